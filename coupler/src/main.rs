@@ -1,0 +1,177 @@
+//! `coupler`: launches the region solvers of a case and runs the Schwarz exchanges.
+//!
+//! ```text
+//! coupler run [CASE.toml] [--out DIR] [--region NAME.binary=PATH]...
+//! coupler check CASE.toml
+//! coupler bench exchange [--iterations N]
+//! ```
+
+mod bench;
+mod error;
+mod flux;
+mod launch;
+mod output;
+mod plan;
+mod plot;
+mod reference;
+mod reference_run;
+mod session;
+mod steady;
+
+use clap::{Parser, Subcommand};
+use error::CouplerError;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// The case `coupler run` uses when none is given.
+pub const DEFAULT_CASE: &str = "ns-ns-couette.toml";
+
+#[derive(Parser)]
+#[command(
+    name = "coupler",
+    version,
+    about = "triple-decker coupler: MD–DPD–NS Schwarz coupling over iceoryx2"
+)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a case (the default case if none is given) and write its run folder.
+    Run {
+        /// Case file.
+        case: Option<PathBuf>,
+        /// Run folder (default runs/<case>-<time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replace a region's solver binary: NAME.binary=PATH (repeatable).
+        #[arg(long = "region", value_name = "NAME.binary=PATH")]
+        regions: Vec<String>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a case and print the plan (regions, exchanges, steps, cost).
+    Check {
+        /// Case file.
+        case: PathBuf,
+        /// Replace a region's solver binary: NAME.binary=PATH (repeatable).
+        #[arg(long = "region", value_name = "NAME.binary=PATH")]
+        regions: Vec<String>,
+    },
+    /// Benchmarks of the coupling machinery.
+    Bench(bench::BenchArgs),
+}
+
+fn parse_overrides(v: &[String]) -> Result<Vec<(String, PathBuf)>, CouplerError> {
+    v.iter()
+        .map(|s| {
+            let (lhs, path) = s.split_once('=').ok_or_else(|| {
+                CouplerError::Usage(format!("--region {s}: expected NAME.binary=PATH"))
+            })?;
+            let name = lhs.strip_suffix(".binary").ok_or_else(|| {
+                CouplerError::Usage(format!("--region {s}: only NAME.binary=PATH can be set"))
+            })?;
+            if name.is_empty() || path.is_empty() {
+                return Err(CouplerError::Usage(format!(
+                    "--region {s}: expected NAME.binary=PATH"
+                )));
+            }
+            Ok((name.to_string(), PathBuf::from(path)))
+        })
+        .collect()
+}
+
+fn default_case() -> PathBuf {
+    let local = PathBuf::from("cases").join(DEFAULT_CASE);
+    if local.is_file() {
+        return local;
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("cases")
+        .join(DEFAULT_CASE)
+}
+
+fn main() -> ExitCode {
+    tracing_init();
+    let cli = Cli::parse();
+    match real_main(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            match e {
+                CouplerError::Proto(
+                    proto::ProtoError::CaseInvalid { .. }
+                    | proto::ProtoError::CaseParse { .. }
+                    | proto::ProtoError::CaseRead { .. },
+                )
+                | CouplerError::Usage(_) => ExitCode::from(2),
+                _ => ExitCode::from(1),
+            }
+        }
+    }
+}
+
+fn tracing_init() {}
+
+fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
+    match cli.cmd {
+        Cmd::Check { case, regions } => {
+            let overrides = parse_overrides(&regions)?;
+            let c = proto::Case::load(&case)?;
+            let plan = plan::Plan::new(&c, &overrides)?;
+            print!("{}", plan.describe(&c));
+            println!("ok: {} is valid", case.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Run {
+            case,
+            out,
+            regions,
+            quiet,
+        } => {
+            let overrides = parse_overrides(&regions)?;
+            let path = case.unwrap_or_else(default_case);
+            let c = proto::Case::load(&path)?;
+            let flag = Arc::new(AtomicBool::new(false));
+            {
+                let f = flag.clone();
+                let _ = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed));
+            }
+            let opts = session::RunOptions {
+                out,
+                overrides,
+                progress: !quiet,
+                interrupted: Some(flag),
+            };
+            eprintln!("running {} ({})", c.name, path.display());
+            let outcome = session::run_case(&c, &opts)?;
+            let r = &outcome.report;
+            println!("case {}: {} after {} iterations in {:.1} s (exchange overhead {:.2}% of the coupled time)", r.case, r.status, r.iterations, r.wall_s, 100.0 * r.exchange_s / r.coupled_s.max(1e-12));
+            for c in &r.cuts {
+                if let Some(e) = &c.errors {
+                    println!(
+                        "  {:<16} vs {}: L∞ {:.3e} = {:.3}% of U, L2 {:.3}% of U",
+                        c.name,
+                        e.reference,
+                        e.linf,
+                        100.0 * e.linf_rel,
+                        100.0 * e.l2_rel
+                    );
+                }
+            }
+            println!("run folder: {}", outcome.out_dir.display());
+            Ok(if r.status == "converged" {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(4)
+            })
+        }
+        Cmd::Bench(args) => bench::run(args),
+    }
+}

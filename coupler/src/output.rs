@@ -1,0 +1,310 @@
+//! The run folder (DESIGN §1): `summary.json`, one `<cut>.csv` and `<cut>.png` per cut,
+//! `residuals.csv`, and the solvers' own files (VTK fields, logs).
+
+use crate::error::{CouplerError, Result};
+use crate::reference::CutStations;
+use proto::case::{Case, Cut, Region};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// What a region did.
+#[derive(Debug, Clone, Serialize)]
+pub struct RegionReport {
+    /// Model.
+    pub solver: String,
+    /// Executable used.
+    pub binary: String,
+    /// Solver's own description (sent with `ready`).
+    pub describe: String,
+    /// Compute wall time (not waiting), seconds.
+    pub wall_s: f64,
+    #[serde(skip)]
+    pub(crate) compute_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Particles (0 for a continuum).
+    pub particles: u64,
+    /// particles × steps / wall_s (0 for a continuum).
+    pub particle_steps_per_s: f64,
+    /// Cells × steps / wall_s (continuum only).
+    pub cell_steps_per_s: f64,
+    /// Last compatibility correction of Dirichlet data (velocity units).
+    pub flux_correction: f64,
+    #[serde(skip)]
+    cells: u64,
+}
+
+impl RegionReport {
+    /// Empty report for a region.
+    pub fn new(r: &Region, binary: &Path) -> Self {
+        RegionReport {
+            solver: r.solver.default_binary().into(),
+            binary: binary.display().to_string(),
+            describe: String::new(),
+            wall_s: 0.0,
+            compute_s: 0.0,
+            steps: 0,
+            particles: 0,
+            particle_steps_per_s: 0.0,
+            cell_steps_per_s: 0.0,
+            flux_correction: 0.0,
+            cells: r.ns.as_ref().map(|n| (n.nx * n.ny) as u64).unwrap_or(0),
+        }
+    }
+    fn finish(&mut self) {
+        self.wall_s = self.compute_s;
+        if self.compute_s > 0.0 {
+            self.particle_steps_per_s = self.particles as f64 * self.steps as f64 / self.compute_s;
+            self.cell_steps_per_s = self.cells as f64 * self.steps as f64 / self.compute_s;
+        }
+    }
+}
+
+/// One phase.
+#[derive(Debug, Clone, Serialize)]
+pub struct PhaseReport {
+    /// Name.
+    pub name: String,
+    /// Iterations run.
+    pub iterations: u64,
+    /// Whether its end condition was met.
+    pub steady: bool,
+    /// Last residual (max boundary-value change / U).
+    pub final_residual: f64,
+}
+
+/// Errors of one cut against its reference.
+#[derive(Debug, Clone, Serialize)]
+pub struct CutErrors {
+    /// `exact`, the reference file, or the reference case.
+    pub reference: String,
+    /// RMS of the compared differences / U.
+    pub l2_rel: f64,
+    /// Largest difference (velocity units).
+    pub linf: f64,
+    /// linf / U.
+    pub linf_rel: f64,
+    /// Values compared.
+    pub compared: usize,
+}
+
+/// Result along one cut.
+#[derive(Debug, Clone)]
+pub struct CutResult {
+    /// Cut name.
+    pub name: String,
+    /// Stations.
+    pub st: CutStations,
+    /// u.
+    pub u: Vec<f64>,
+    /// v.
+    pub v: Vec<f64>,
+    /// Particle number density where sampled from particles.
+    pub density: Vec<Option<f64>>,
+    /// Region the value came from.
+    pub region: Vec<usize>,
+    /// Errors (None without reference).
+    pub errors: Option<CutErrors>,
+}
+
+impl CutResult {
+    /// Empty result on the cut's stations.
+    pub fn new(cut: &Cut, st: &CutStations) -> Self {
+        let n = st.points.len();
+        CutResult {
+            name: cut.name.clone(),
+            st: st.clone(),
+            u: vec![0.0; n],
+            v: vec![0.0; n],
+            density: vec![None; n],
+            region: vec![0; n],
+            errors: None,
+        }
+    }
+
+    /// Compare with the reference where it is known and not excluded.
+    pub fn compute_errors(&mut self, u_scale: f64) {
+        let mut sum2 = 0.0;
+        let mut n = 0usize;
+        let mut linf: f64 = 0.0;
+        for k in 0..self.u.len() {
+            if self.st.excluded[k] {
+                continue;
+            }
+            for (c, val) in [(0, self.u[k]), (1, self.v[k])] {
+                if let Some(r) = self.st.reference[k][c] {
+                    let d = val - r;
+                    sum2 += d * d;
+                    n += 1;
+                    linf = linf.max(d.abs());
+                }
+            }
+        }
+        if n > 0 {
+            self.errors = Some(CutErrors {
+                reference: self.st.label.clone(),
+                l2_rel: (sum2 / n as f64).sqrt() / u_scale,
+                linf,
+                linf_rel: linf / u_scale,
+                compared: n,
+            });
+        }
+    }
+}
+
+/// Everything `summary.json` says.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// Case name.
+    pub case: String,
+    /// `converged`, `max_iterations` or `failed`.
+    pub status: String,
+    /// Failure reason.
+    pub error: Option<String>,
+    /// Run id (channel scope).
+    pub run_id: String,
+    /// Schwarz iterations in all phases.
+    pub iterations: u64,
+    /// Total wall time, seconds.
+    pub wall_s: f64,
+    /// Wall time of the coupled iterations.
+    pub coupled_s: f64,
+    /// Time of the iterations not spent computing on the critical path (messages, mapping,
+    /// wake-ups), seconds.
+    pub exchange_s: f64,
+    /// Per region.
+    pub regions: Vec<RegionReport>,
+    /// Per phase.
+    pub phases: Vec<PhaseReport>,
+    /// Cuts.
+    pub cuts: Vec<CutResult>,
+    /// (iteration, phase, residual, noise).
+    pub residuals: Vec<(u64, usize, f64, f64)>,
+    region_names: Vec<String>,
+}
+
+impl RunReport {
+    /// A report with nothing run yet.
+    pub fn empty(case: &Case) -> Self {
+        RunReport {
+            case: case.name.clone(),
+            status: "failed".into(),
+            error: None,
+            run_id: String::new(),
+            iterations: 0,
+            wall_s: 0.0,
+            coupled_s: 0.0,
+            exchange_s: 0.0,
+            regions: Vec::new(),
+            phases: Vec::new(),
+            cuts: Vec::new(),
+            residuals: Vec::new(),
+            region_names: case.regions.iter().map(|r| r.name.clone()).collect(),
+        }
+    }
+
+    /// The JSON document.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut regions = BTreeMap::new();
+        for (n, r) in self.region_names.iter().zip(&self.regions) {
+            let mut r = r.clone();
+            r.finish();
+            regions.insert(n.clone(), r);
+        }
+        let errors: BTreeMap<String, &CutErrors> = self
+            .cuts
+            .iter()
+            .filter_map(|c| c.errors.as_ref().map(|e| (c.name.clone(), e)))
+            .collect();
+        serde_json::json!({
+            "case": self.case,
+            "status": self.status,
+            "error": self.error,
+            "run_id": self.run_id,
+            "iterations": self.iterations,
+            "wall_s": self.wall_s,
+            "coupled_s": self.coupled_s,
+            "exchange_s": self.exchange_s,
+            "exchange_fraction": if self.coupled_s > 0.0 { self.exchange_s / self.coupled_s } else { 0.0 },
+            "phases": self.phases,
+            "regions": regions,
+            "errors": errors,
+            "statistical_error": serde_json::Map::new(),
+        })
+    }
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> CouplerError + '_ {
+    move |e| CouplerError::Output {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    }
+}
+
+/// Write `summary.json`.
+pub fn write_summary(out: &Path, report: &RunReport) -> Result<PathBuf> {
+    let p = out.join("summary.json");
+    let text = serde_json::to_string_pretty(&report.to_json()).unwrap_or_else(|_| "{}".into());
+    std::fs::write(&p, text + "\n").map_err(io_err(&p))?;
+    Ok(p)
+}
+
+/// Write the summary, the cut CSVs and plots, and the residual history.
+pub fn write_all(case: &Case, out: &Path, report: &RunReport) -> Result<()> {
+    write_summary(out, report)?;
+    for c in &report.cuts {
+        write_cut_csv(out, c)?;
+        let png = out.join(format!("{}.png", c.name));
+        if let Err(e) = crate::plot::cut_plot(&png, case, c) {
+            eprintln!("warning: could not draw {}: {e}", png.display());
+        }
+    }
+    let p = out.join("residuals.csv");
+    let mut f = std::fs::File::create(&p).map_err(io_err(&p))?;
+    writeln!(f, "iteration,phase,residual,noise").map_err(io_err(&p))?;
+    for (it, ph, r, n) in &report.residuals {
+        writeln!(f, "{it},{},{r:e},{n:e}", case.phases[*ph].name).map_err(io_err(&p))?;
+    }
+    Ok(())
+}
+
+/// `<cut>.csv`: s,x,y,u,v[,density][,u_ref,v_ref].
+pub fn write_cut_csv(out: &Path, c: &CutResult) -> Result<()> {
+    let p = out.join(format!("{}.csv", c.name));
+    let mut f = std::fs::File::create(&p).map_err(io_err(&p))?;
+    let has_density = c.density.iter().any(Option::is_some);
+    let has_ref =
+        c.st.reference
+            .iter()
+            .any(|r| r[0].is_some() || r[1].is_some());
+    let mut header = String::from("s,x,y,u,v");
+    if has_density {
+        header += ",density";
+    }
+    if has_ref {
+        header += ",u_ref,v_ref";
+    }
+    writeln!(f, "{header}").map_err(io_err(&p))?;
+    let opt = |v: Option<f64>| v.map(|x| format!("{x:.9e}")).unwrap_or_default();
+    for k in 0..c.u.len() {
+        let p0 = c.st.points[k];
+        let mut line = format!(
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+            c.st.s[k], p0[0], p0[1], c.u[k], c.v[k]
+        );
+        if has_density {
+            line += &format!(",{}", opt(c.density[k]));
+        }
+        if has_ref {
+            line += &format!(
+                ",{},{}",
+                opt(c.st.reference[k][0]),
+                opt(c.st.reference[k][1])
+            );
+        }
+        writeln!(f, "{line}").map_err(io_err(&p))?;
+    }
+    Ok(())
+}

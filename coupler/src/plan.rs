@@ -1,0 +1,357 @@
+//! The coupling plan derived from a case: who needs which values from whom, at which points,
+//! which probe sets each region samples, where each cut point is taken, and what it costs.
+
+use crate::error::{CouplerError, Result};
+use crate::reference::{self, CutStations};
+use proto::case::{Boundary, Case, SolverKind, SIDES};
+use proto::units::UnitMap;
+use std::path::{Path, PathBuf};
+
+/// Values that one region's side receives from another region's interior.
+#[derive(Debug, Clone)]
+pub struct Exchange {
+    /// Receiving region index.
+    pub receiver: usize,
+    /// Receiving side (0 left, 1 right, 2 bottom, 3 top).
+    pub side: usize,
+    /// Source region index.
+    pub source: usize,
+    /// Probe set in the source that samples these points.
+    pub source_set: u32,
+    /// Points along the side, case coordinates.
+    pub points: Vec<[f64; 2]>,
+    /// Outward unit normal of the receiving side.
+    pub normal: [f64; 2],
+}
+
+impl Exchange {
+    /// `receiver.side` label.
+    pub fn label(&self, case: &Case) -> String {
+        format!("{}.{}", case.regions[self.receiver].name, SIDES[self.side])
+    }
+}
+
+/// Where the points of a cut are taken.
+#[derive(Debug, Clone)]
+pub struct CutPlan {
+    /// Index into `case.cuts`.
+    pub cut: usize,
+    /// Stations and reference values.
+    pub stations: CutStations,
+    /// For each point: (region, probe set, index in set).
+    pub owner: Vec<(usize, u32, usize)>,
+}
+
+/// What each region does.
+#[derive(Debug, Clone)]
+pub struct RegionPlan {
+    /// Probe sets (case coordinates); the set id is the index.
+    pub probe_sets: Vec<Vec<[f64; 2]>>,
+    /// Case → region units.
+    pub map: UnitMap,
+    /// Executable.
+    pub binary: PathBuf,
+    /// Steps per exchange in each phase: τ/dt (as in the paper, τ is the same number in every
+    /// region's own time units).
+    pub steps: Vec<u64>,
+}
+
+/// The whole plan.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// Per region.
+    pub regions: Vec<RegionPlan>,
+    /// Boundary exchanges.
+    pub exchanges: Vec<Exchange>,
+    /// Cuts.
+    pub cuts: Vec<CutPlan>,
+}
+
+/// Default number of exchange points along a side: one per NS face and centre (2n+1), so that
+/// the receiving grid's own positions are sample points; 33 for particle receivers.
+fn default_points(case: &Case, receiver: usize, side: usize) -> usize {
+    let r = &case.regions[receiver];
+    match (&r.ns, side) {
+        (Some(ns), 0 | 1) => 2 * ns.ny + 1,
+        (Some(ns), _) => 2 * ns.nx + 1,
+        _ => 33,
+    }
+}
+
+/// Find the executable for a region: an override, the case's `binary`, or the default name
+/// next to the coupler executable, then on PATH.
+pub fn resolve_binary(
+    case: &Case,
+    region: usize,
+    overrides: &[(String, PathBuf)],
+) -> Result<PathBuf> {
+    let r = &case.regions[region];
+    if let Some((_, p)) = overrides.iter().find(|(n, _)| *n == r.name) {
+        return check_exe(&r.name, p.clone());
+    }
+    if let Some(b) = &r.binary {
+        let p = Path::new(b);
+        if p.components().count() > 1 {
+            return check_exe(&r.name, case.resolve(b));
+        }
+        return which(&r.name, b);
+    }
+    which(&r.name, r.solver.default_binary())
+}
+
+fn check_exe(region: &str, p: PathBuf) -> Result<PathBuf> {
+    if p.is_file() {
+        Ok(p)
+    } else {
+        Err(CouplerError::Launch {
+            region: region.into(),
+            binary: p.display().to_string(),
+            reason: "no such file".into(),
+        })
+    }
+}
+
+fn which(region: &str, name: &str) -> Result<PathBuf> {
+    if let Ok(me) = std::env::current_exe() {
+        if let Some(dir) = me.parent() {
+            for d in [Some(dir), dir.parent()].into_iter().flatten() {
+                let p = d.join(name);
+                if p.is_file() {
+                    return Ok(p);
+                }
+            }
+        }
+    }
+    if let Some(path) = std::env::var_os("PATH") {
+        for d in std::env::split_paths(&path) {
+            let p = d.join(name);
+            if p.is_file() {
+                return Ok(p);
+            }
+        }
+    }
+    Err(CouplerError::Launch {
+        region: region.into(),
+        binary: name.into(),
+        reason: "not found next to the coupler or on PATH: build it (cargo build --release --workspace) or pass --region NAME.binary=PATH".into(),
+    })
+}
+
+impl Plan {
+    /// Build the plan of a validated case.
+    pub fn new(case: &Case, overrides: &[(String, PathBuf)]) -> Result<Plan> {
+        for (name, _) in overrides {
+            if case.region(name).is_none() {
+                return Err(CouplerError::Usage(format!(
+                    "--region {name}.binary=...: the case has no region `{name}` (regions: {})",
+                    case.regions
+                        .iter()
+                        .map(|r| r.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            }
+        }
+        let mut regions = Vec::new();
+        for (i, r) in case.regions.iter().enumerate() {
+            let map = UnitMap::between(case.units, r.units_or(case.units));
+            let steps = case
+                .phases
+                .iter()
+                .map(|ph| (ph.tau / r.dt).round() as u64)
+                .collect();
+            regions.push(RegionPlan {
+                probe_sets: Vec::new(),
+                map,
+                binary: resolve_binary(case, i, overrides)?,
+                steps,
+            });
+        }
+        let mut exchanges = Vec::new();
+        for (ri, r) in case.regions.iter().enumerate() {
+            for side in 0..4 {
+                if let Boundary::Coupled { source, points } = r.side(side) {
+                    let si = case.region_index(source).expect("validated");
+                    let n = points.unwrap_or_else(|| default_points(case, ri, side));
+                    let (p0, p1) = r.side_segment(side);
+                    let pts: Vec<[f64; 2]> = (0..n)
+                        .map(|k| {
+                            let t = k as f64 / (n - 1) as f64;
+                            [p0[0] + t * (p1[0] - p0[0]), p0[1] + t * (p1[1] - p0[1])]
+                        })
+                        .collect();
+                    let set = regions[si].probe_sets.len() as u32;
+                    regions[si].probe_sets.push(pts.clone());
+                    let normal = match side {
+                        0 => [-1.0, 0.0],
+                        1 => [1.0, 0.0],
+                        2 => [0.0, -1.0],
+                        _ => [0.0, 1.0],
+                    };
+                    exchanges.push(Exchange {
+                        receiver: ri,
+                        side,
+                        source: si,
+                        source_set: set,
+                        points: pts,
+                        normal,
+                    });
+                }
+            }
+        }
+        let mut cuts = Vec::new();
+        for (ci, cut) in case.cuts.iter().enumerate() {
+            let stations = reference::stations(case, cut)?;
+            // each point is taken from the region that holds it most deeply (farthest from its
+            // coupled sides), so that overlap points come from where the solution is best
+            let mut owner_pts: Vec<Vec<(usize, [f64; 2])>> = vec![Vec::new(); case.regions.len()];
+            let mut owner = Vec::with_capacity(stations.points.len());
+            for (k, &p) in stations.points.iter().enumerate() {
+                let best = case
+                    .regions
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, r)| r.contains(p))
+                    .max_by(|a, b| {
+                        a.1.distance_to_coupled(p)
+                            .total_cmp(&b.1.distance_to_coupled(p))
+                    })
+                    .map(|(i, _)| i)
+                    .ok_or_else(|| CouplerError::Reference {
+                        cut: cut.name.clone(),
+                        reason: format!("point {p:?} lies in no region"),
+                    })?;
+                owner.push((best, 0, owner_pts[best].len()));
+                owner_pts[best].push((k, p));
+            }
+            let mut set_of = vec![None; case.regions.len()];
+            for (ri, pts) in owner_pts.iter().enumerate() {
+                if !pts.is_empty() {
+                    set_of[ri] = Some(regions[ri].probe_sets.len() as u32);
+                    regions[ri]
+                        .probe_sets
+                        .push(pts.iter().map(|(_, p)| *p).collect());
+                }
+            }
+            for o in owner.iter_mut() {
+                o.1 = set_of[o.0].expect("owner has a set");
+            }
+            cuts.push(CutPlan {
+                cut: ci,
+                stations,
+                owner,
+            });
+        }
+        Ok(Plan {
+            regions,
+            exchanges,
+            cuts,
+        })
+    }
+
+    /// Human-readable plan for `coupler check`.
+    pub fn describe(&self, case: &Case) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "case `{}` (version {}): {}",
+            case.name,
+            case.version,
+            case.description.trim()
+        );
+        let _ = writeln!(
+            s,
+            "schedule: {:?}, order {}",
+            case.schedule.mode,
+            case.schedule.order.join(" → ")
+        );
+        for (i, r) in case.regions.iter().enumerate() {
+            let p = &self.regions[i];
+            let size = match (r.solver, &r.ns, &r.particles) {
+                (SolverKind::Ns, Some(ns), _) => {
+                    format!("{}×{} cells, ν = {}", ns.nx, ns.ny, r.nu.unwrap_or(0.0))
+                }
+                (_, _, Some(pp)) => format!("fluid {}, depth {}", pp.fluid, pp.depth),
+                _ => String::new(),
+            };
+            let _ = writeln!(
+                s,
+                "region {:<10} {:<4} x∈[{}, {}] y∈[{}, {}] dt {}  {}  binary {}",
+                r.name,
+                r.solver.as_str(),
+                r.x[0],
+                r.x[1],
+                r.y[0],
+                r.y[1],
+                r.dt,
+                size,
+                p.binary.display()
+            );
+            let sides: Vec<String> = (0..4)
+                .map(|k| match r.side(k) {
+                    Boundary::Periodic => format!("{} periodic", SIDES[k]),
+                    Boundary::Wall { velocity } => format!("{} wall {:?}", SIDES[k], velocity),
+                    Boundary::Coupled { source, .. } => format!("{} ← {}", SIDES[k], source),
+                })
+                .collect();
+            let _ = writeln!(s, "    {}", sides.join(", "));
+        }
+        for (pi, ph) in case.phases.iter().enumerate() {
+            let steps: Vec<String> = case
+                .regions
+                .iter()
+                .zip(&self.regions)
+                .map(|(r, p)| format!("{} {}", r.name, p.steps[pi]))
+                .collect();
+            let cost: f64 = case
+                .regions
+                .iter()
+                .zip(&self.regions)
+                .map(|(r, p)| work_units(r) * p.steps[pi] as f64)
+                .sum();
+            let _ = writeln!(
+                s,
+                "phase {:<12} τ = {}, ≤ {} iterations ({:?}, tol {}), steps per exchange: {}; ≈ {:.2e} cell- or particle-steps per iteration",
+                ph.name,
+                ph.tau,
+                ph.max_iterations,
+                ph.until,
+                ph.tolerance,
+                steps.join(", "),
+                cost
+            );
+        }
+        for e in &self.exchanges {
+            let _ = writeln!(
+                s,
+                "exchange {} ← {} ({} points)",
+                e.label(case),
+                case.regions[e.source].name,
+                e.points.len()
+            );
+        }
+        for c in &self.cuts {
+            let cut = &case.cuts[c.cut];
+            let _ = writeln!(
+                s,
+                "cut {} {:?} → {:?}: {} points, reference {}",
+                cut.name,
+                cut.from,
+                cut.to,
+                c.stations.points.len(),
+                c.stations.label
+            );
+        }
+        s
+    }
+}
+
+/// Work per step of a region: NS cells, or an estimate of the particle count (density 3).
+pub fn work_units(r: &proto::case::Region) -> f64 {
+    match (&r.ns, &r.particles) {
+        (Some(ns), _) => (ns.nx * ns.ny) as f64,
+        (_, Some(p)) => 3.0 * (r.x[1] - r.x[0]) * (r.y[1] - r.y[0]) * p.depth,
+        _ => 0.0,
+    }
+}

@@ -1,0 +1,612 @@
+//! One coupled run: launch, handshake, the Schwarz iteration through the case's phases, final
+//! sampling, output and cleanup (DESIGN §2, §4.5).
+
+use crate::error::{CouplerError, Result};
+use crate::launch::Fleet;
+use crate::output::{self, CutResult, RegionReport, RunReport};
+use crate::plan::Plan;
+use crate::steady::Steadiness;
+use indicatif::{ProgressBar, ProgressStyle};
+use proto::case::{Case, Mode, Until};
+use proto::channel::{create_node, CouplerWake, RegionLink, SampleMessage};
+use proto::payload::*;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// How a run is started.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Run folder (default `runs/<case>-<time>`).
+    pub out: Option<PathBuf>,
+    /// Binary overrides by region.
+    pub overrides: Vec<(String, PathBuf)>,
+    /// Show a progress bar (when stderr is a terminal).
+    pub progress: bool,
+    /// Set by Ctrl-C.
+    pub interrupted: Option<Arc<AtomicBool>>,
+}
+
+/// A finished run (converged or not).
+pub struct RunOutcome {
+    /// What was written to `summary.json`.
+    pub report: RunReport,
+    /// Run folder.
+    pub out_dir: PathBuf,
+}
+
+/// A fresh run id: time and pid, short enough for iceoryx2 file names.
+pub fn new_run_id() -> String {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_micros())
+        .unwrap_or(0);
+    format!(
+        "{:x}{:x}",
+        (t & 0x00ff_ffff_ffff) as u64,
+        std::process::id() & 0xffff
+    )
+}
+
+fn default_out(case: &Case) -> PathBuf {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    PathBuf::from("runs").join(format!("{}-{}", case.name, t))
+}
+
+/// Run a case to completion. Always cleans up processes and shared memory; on failure the
+/// run folder still gets a `summary.json` with `status = "failed"` and the reason.
+pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunOutcome> {
+    let plan = Plan::new(case, &opts.overrides)?;
+    let out = opts.out.clone().unwrap_or_else(|| default_out(case));
+    std::fs::create_dir_all(&out).map_err(|e| CouplerError::Output {
+        path: out.clone(),
+        reason: e.to_string(),
+    })?;
+    // references computed by other cases run first, so their failures show before the long run
+    let mut plan = plan;
+    crate::reference_run::attach(case, &mut plan, &out, opts)?;
+    let run_id = new_run_id();
+    let t0 = Instant::now();
+    let result = Session::run(case, &plan, &run_id, &out, opts);
+    // cleanup whatever happened: dead nodes first, then any file of the run
+    let cleaned = proto::cleanup::remove_dead_nodes(&run_id).unwrap_or(0);
+    let removed = proto::cleanup::remove_leftovers(&run_id);
+    if cleaned + removed > 0 {
+        tracing::debug!(
+            "cleaned {cleaned} dead nodes and {removed} leftover files of run {run_id}"
+        );
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    match result {
+        Ok(mut report) => {
+            report.wall_s = wall;
+            report.run_id = run_id;
+            output::write_all(case, &out, &report)?;
+            Ok(RunOutcome {
+                report,
+                out_dir: out,
+            })
+        }
+        Err(failure) => {
+            let (e, partial) = *failure;
+            let mut report = partial.unwrap_or_else(|| RunReport::empty(case));
+            report.status = "failed".into();
+            report.error = Some(e.to_string());
+            report.wall_s = wall;
+            report.run_id = run_id;
+            let _ = output::write_summary(&out, &report);
+            Err(e)
+        }
+    }
+}
+
+struct Session<'a> {
+    case: &'a Case,
+    plan: &'a Plan,
+    links: Vec<RegionLink>,
+    wake: CouplerWake,
+    fleet: Fleet,
+    /// latest samples per region and probe set
+    latest: Vec<Vec<Option<SampleMessage>>>,
+    /// current boundary values per exchange (case units, [u, v] per point)
+    bc: Vec<Option<Vec<[f64; 2]>>>,
+    last_heard: Vec<Instant>,
+    regions: Vec<RegionReport>,
+    timeout: Duration,
+    interrupted: Option<Arc<AtomicBool>>,
+}
+
+type Failure = Box<(CouplerError, Option<RunReport>)>;
+
+impl<'a> Session<'a> {
+    fn run(
+        case: &'a Case,
+        plan: &'a Plan,
+        run_id: &str,
+        out: &Path,
+        opts: &RunOptions,
+    ) -> std::result::Result<RunReport, Failure> {
+        let fail = |e: CouplerError| Box::new((e, None));
+        let node = create_node(run_id, "td-coupler").map_err(|e| fail(e.into()))?;
+        let wake =
+            CouplerWake::open(&node, run_id, case.regions.len()).map_err(|e| fail(e.into()))?;
+        let mut links = Vec::new();
+        for (i, r) in case.regions.iter().enumerate() {
+            let max_bc = plan
+                .regions
+                .iter()
+                .flat_map(|p| p.probe_sets.iter().map(Vec::len))
+                .chain(plan.exchanges.iter().map(|e| e.points.len()))
+                .max()
+                .unwrap_or(1);
+            links.push(
+                RegionLink::open(&node, run_id, &r.name, i as u32, max_bc)
+                    .map_err(|e| fail(e.into()))?,
+            );
+        }
+        let fleet = Fleet::spawn(case, plan, run_id, out).map_err(fail)?;
+        let _ = std::fs::write(
+            out.join("processes.json"),
+            serde_json::to_string_pretty(&serde_json::json!({
+                "coupler": std::process::id(),
+                "run_id": run_id,
+                "regions": fleet.pids().into_iter().map(|(n, p)| (n, p.unwrap_or(0))).collect::<std::collections::BTreeMap<_, _>>(),
+            }))
+            .unwrap_or_default(),
+        );
+        let n = case.regions.len();
+        let mut s = Session {
+            case,
+            plan,
+            links,
+            wake,
+            fleet,
+            latest: plan
+                .regions
+                .iter()
+                .map(|p| vec![None; p.probe_sets.len()])
+                .collect(),
+            bc: vec![None; plan.exchanges.len()],
+            last_heard: vec![Instant::now(); n],
+            regions: case
+                .regions
+                .iter()
+                .enumerate()
+                .map(|(i, r)| RegionReport::new(r, &plan.regions[i].binary))
+                .collect(),
+            timeout: Duration::from_secs_f64(case.schedule.timeout_s),
+            interrupted: opts.interrupted.clone(),
+        };
+        let mut report = RunReport::empty(case);
+        let r = s.drive(&mut report, opts);
+        match r {
+            Ok(()) => {
+                s.fleet.wait_all(Duration::from_secs(5));
+                report.regions = s.regions.clone();
+                Ok(report)
+            }
+            Err(e) => {
+                // stop everybody, politely first
+                for l in s.links.iter_mut() {
+                    let _ = l.command(CommandKind::Shutdown, 0, 0, 0, 0.0);
+                }
+                s.fleet.wait_all(Duration::from_millis(500));
+                report.regions = s.regions.clone();
+                Err(Box::new((e, Some(report))))
+            }
+        }
+    }
+
+    fn drive(&mut self, report: &mut RunReport, opts: &RunOptions) -> Result<()> {
+        let case = self.case;
+        // 1. everybody up
+        let all: Vec<usize> = (0..case.regions.len()).collect();
+        self.wait_for(
+            &all,
+            StatusKind::Ready,
+            &vec![0; all.len()],
+            Duration::from_secs_f64(case.schedule.startup_timeout_s),
+        )?;
+        // 2. probe sets, then initial samples
+        for (ri, p) in self.plan.regions.iter().enumerate() {
+            for (set, pts) in p.probe_sets.iter().enumerate() {
+                let recs: Vec<PointValue> = pts
+                    .iter()
+                    .map(|q| PointValue {
+                        x: q[0] * p.map.length,
+                        y: q[1] * p.map.length,
+                        u: 0.0,
+                        v: 0.0,
+                    })
+                    .collect();
+                self.links[ri].send_bc(
+                    BcKind::Probes,
+                    set as u32,
+                    0,
+                    (p.map.length, p.map.velocity),
+                    &recs,
+                )?;
+            }
+        }
+        let seqs: Vec<u64> = (0..all.len())
+            .map(|ri| self.links[ri].command(CommandKind::Sample, 0, 0, 0, 0.0))
+            .collect::<proto::Result<_>>()?;
+        self.wait_for(&all, StatusKind::Done, &seqs, self.timeout)?;
+        // 3. phases
+        let mut iteration: u64 = 0;
+        let mut exchange_s = 0.0;
+        let t_run = Instant::now();
+        let mut status = "converged".to_string();
+        let mut residual_log = Vec::new();
+        for (pi, ph) in case.phases.iter().enumerate() {
+            let bar = progress_bar(opts.progress, ph.max_iterations, &ph.name);
+            let mut steady = Steadiness::new(ph.tolerance, ph.window, ph.min_iterations);
+            let mut reached = false;
+            for k in 0..ph.max_iterations {
+                iteration += 1;
+                let flags = if ph.average && k > 0 {
+                    FLAG_ACCUMULATE
+                } else {
+                    0
+                };
+                let t_it = Instant::now();
+                let (residual, noise, compute) = self.iterate(pi, iteration, flags)?;
+                let wall = t_it.elapsed().as_secs_f64();
+                exchange_s += (wall - compute).max(0.0);
+                residual_log.push((iteration, pi, residual, noise));
+                let done = steady.push(residual, noise);
+                if let Some(b) = &bar {
+                    b.set_position(k + 1);
+                    b.set_message(format!("residual {residual:.2e} (noise {noise:.1e})"));
+                }
+                if ph.until == Until::Steady && done {
+                    reached = true;
+                    break;
+                }
+            }
+            if let Some(b) = bar {
+                b.finish_and_clear();
+            }
+            let iters = steady.count();
+            report.phases.push(output::PhaseReport {
+                name: ph.name.clone(),
+                iterations: iters,
+                steady: ph.until == Until::Iterations || reached,
+                final_residual: steady.last(),
+            });
+            if ph.until == Until::Steady && !reached {
+                status = "max_iterations".into();
+            }
+            eprintln!(
+                "phase {:<12} {:>6} iterations, residual {:.2e}{}",
+                ph.name,
+                iters,
+                steady.last(),
+                if ph.until == Until::Steady && !reached {
+                    "  (not steady: max_iterations reached)"
+                } else {
+                    ""
+                }
+            );
+        }
+        report.iterations = iteration;
+        report.status = status;
+        report.exchange_s = exchange_s;
+        report.coupled_s = t_run.elapsed().as_secs_f64();
+        report.residuals = residual_log;
+        // 4. cuts
+        report.cuts = self.collect_cuts()?;
+        // 5. output by the solvers, then they exit
+        let seqs: Vec<u64> = (0..all.len())
+            .map(|ri| self.links[ri].command(CommandKind::Finish, 0, iteration, 0, 0.0))
+            .collect::<proto::Result<_>>()?;
+        self.wait_for(
+            &all,
+            StatusKind::Finished,
+            &seqs,
+            Duration::from_secs(120).max(self.timeout),
+        )?;
+        Ok(())
+    }
+
+    /// One Schwarz iteration; returns (residual, noise, compute seconds on the critical path).
+    fn iterate(&mut self, phase: usize, iteration: u64, flags: u32) -> Result<(f64, f64, f64)> {
+        let case = self.case;
+        let mut residual: f64 = 0.0;
+        let mut noise: f64 = 0.0;
+        let order: Vec<usize> = case
+            .schedule
+            .order
+            .iter()
+            .map(|n| case.region_index(n).expect("validated"))
+            .collect();
+        let before: Vec<f64> = self.regions.iter().map(|r| r.compute_s).collect();
+        match case.schedule.mode {
+            Mode::Sequential => {
+                for &r in &order {
+                    let (res, nz) = self.send_boundaries(r, iteration)?;
+                    residual = residual.max(res);
+                    noise = noise.max(nz);
+                    let seq = self.advance(r, phase, iteration, flags)?;
+                    self.wait_for(&[r], StatusKind::Done, &[seq], self.timeout)?;
+                }
+            }
+            Mode::Concurrent => {
+                for &r in &order {
+                    let (res, nz) = self.send_boundaries(r, iteration)?;
+                    residual = residual.max(res);
+                    noise = noise.max(nz);
+                }
+                let mut seqs = Vec::new();
+                for &r in &order {
+                    seqs.push(self.advance(r, phase, iteration, flags)?);
+                }
+                self.wait_for(&order, StatusKind::Done, &seqs, self.timeout)?;
+            }
+        }
+        let deltas: Vec<f64> = self
+            .regions
+            .iter()
+            .zip(before)
+            .map(|(r, b)| r.compute_s - b)
+            .collect();
+        let compute = match case.schedule.mode {
+            Mode::Sequential => deltas.iter().sum(),
+            Mode::Concurrent => deltas.iter().cloned().fold(0.0, f64::max),
+        };
+        Ok((residual, noise, compute))
+    }
+
+    fn advance(&mut self, r: usize, phase: usize, iteration: u64, flags: u32) -> Result<u64> {
+        let steps = self.plan.regions[r].steps[phase];
+        let tau = steps as f64 * self.case.regions[r].dt;
+        self.last_heard[r] = Instant::now();
+        Ok(self.links[r].command(CommandKind::Advance, flags, iteration, steps, tau)?)
+    }
+
+    /// Map the latest source samples onto region `r`'s coupled sides (units, relaxation, mass
+    /// flux) and send them. Returns the largest change relative to the velocity scale and the
+    /// statistical noise of the sampled values on the same scale.
+    fn send_boundaries(&mut self, r: usize, iteration: u64) -> Result<(f64, f64)> {
+        let case = self.case;
+        let u_scale = case.velocity_scale;
+        let omega = case.schedule.relaxation;
+        let mut residual: f64 = 0.0;
+        let mut noise: f64 = 0.0;
+        let ex: Vec<usize> = (0..self.plan.exchanges.len())
+            .filter(|&e| self.plan.exchanges[e].receiver == r)
+            .collect();
+        for &e in &ex {
+            let x = &self.plan.exchanges[e];
+            let src_map = self.plan.regions[x.source].map;
+            let msg = self.latest[x.source][x.source_set as usize]
+                .as_ref()
+                .ok_or_else(|| {
+                    CouplerError::Proto(proto::ProtoError::Protocol(format!(
+                        "no samples yet from `{}` for {}",
+                        case.regions[x.source].name,
+                        x.label(case)
+                    )))
+                })?;
+            if msg.records.len() != x.points.len() {
+                return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
+                    "`{}` sent {} samples for {}, expected {}",
+                    case.regions[x.source].name,
+                    msg.records.len(),
+                    x.label(case),
+                    x.points.len()
+                ))));
+            }
+            let sampled: Vec<[f64; 2]> = msg
+                .records
+                .iter()
+                .map(|s| [s.u / src_map.velocity, s.v / src_map.velocity])
+                .collect();
+            for s in &msg.records {
+                if s.count > 0.0 {
+                    let se = ((s.var_u + s.var_v) / s.count).sqrt() / src_map.velocity;
+                    noise = noise.max(se / u_scale);
+                }
+            }
+            let new: Vec<[f64; 2]> = match &self.bc[e] {
+                None => {
+                    residual = f64::INFINITY;
+                    sampled
+                }
+                Some(old) => old
+                    .iter()
+                    .zip(&sampled)
+                    .map(|(o, s)| {
+                        let n = [
+                            (1.0 - omega) * o[0] + omega * s[0],
+                            (1.0 - omega) * o[1] + omega * s[1],
+                        ];
+                        residual =
+                            residual.max(((n[0] - o[0]).abs().max((n[1] - o[1]).abs())) / u_scale);
+                        n
+                    })
+                    .collect(),
+            };
+            self.bc[e] = Some(new);
+        }
+        if case.schedule.mass_flux_correction && !ex.is_empty() {
+            crate::flux::correct(self.plan, &ex, &mut self.bc, &case.regions[r]);
+        }
+        let map = self.plan.regions[r].map;
+        for &e in &ex {
+            let x = &self.plan.exchanges[e];
+            let vals = self.bc[e].as_ref().expect("set above");
+            let recs: Vec<PointValue> = x
+                .points
+                .iter()
+                .zip(vals)
+                .map(|(p, v)| PointValue {
+                    x: p[0] * map.length,
+                    y: p[1] * map.length,
+                    u: v[0] * map.velocity,
+                    v: v[1] * map.velocity,
+                })
+                .collect();
+            self.links[r].send_bc(
+                BcKind::Values,
+                x.side as u32,
+                iteration,
+                (map.length, map.velocity),
+                &recs,
+            )?;
+        }
+        Ok((residual, noise))
+    }
+
+    /// Wait until every region in `who` reports `kind` for its `seqs` entry (0 = any), while
+    /// storing samples, watching exits, deadlines and Ctrl-C.
+    fn wait_for(
+        &mut self,
+        who: &[usize],
+        kind: StatusKind,
+        seqs: &[u64],
+        deadline: Duration,
+    ) -> Result<()> {
+        let mut pending: Vec<(usize, u64)> =
+            who.iter().cloned().zip(seqs.iter().cloned()).collect();
+        for &(r, _) in &pending {
+            self.last_heard[r] = Instant::now();
+        }
+        loop {
+            for r in 0..self.links.len() {
+                while let Some(st) = self.links[r].next_status()? {
+                    self.last_heard[r] = Instant::now();
+                    match StatusKind::from_u32(st.kind) {
+                        Some(StatusKind::Error) => {
+                            return Err(CouplerError::SolverFailed {
+                                region: self.case.regions[r].name.clone(),
+                                reason: st.text(),
+                            })
+                        }
+                        Some(StatusKind::Heartbeat) => {}
+                        Some(k) => {
+                            let rep = &mut self.regions[r];
+                            if k == StatusKind::Ready {
+                                rep.describe = st.text();
+                            }
+                            rep.steps = st.steps.max(rep.steps);
+                            rep.particles = st.particles;
+                            rep.compute_s = st.compute_s.max(rep.compute_s);
+                            rep.flux_correction = st.flux_correction;
+                            if k == kind {
+                                pending.retain(|&(pr, ps)| !(pr == r && (ps == 0 || ps == st.seq)));
+                            }
+                        }
+                        None => {
+                            return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
+                                "region `{}` sent unknown status kind {}",
+                                self.case.regions[r].name, st.kind
+                            ))))
+                        }
+                    }
+                }
+                while let Some(m) = self.links[r].next_samples()? {
+                    let set = m.header.set as usize;
+                    if set >= self.latest[r].len() {
+                        return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
+                            "region `{}` sent samples for unknown probe set {set}",
+                            self.case.regions[r].name
+                        ))));
+                    }
+                    self.latest[r][set] = Some(m);
+                }
+            }
+            if pending.is_empty() {
+                return Ok(());
+            }
+            if let Some((i, why)) = self.fleet.exited() {
+                return Err(CouplerError::SolverFailed {
+                    region: self.case.regions[i].name.clone(),
+                    reason: why,
+                });
+            }
+            for &(r, _) in &pending {
+                let quiet = self.last_heard[r].elapsed();
+                if quiet > deadline {
+                    return Err(CouplerError::SolverFailed {
+                        region: self.case.regions[r].name.clone(),
+                        reason: format!(
+                            "no message for {:.1} s while waiting for {:?} (hung or stopped?); deadline schedule.timeout_s = {}{}",
+                            quiet.as_secs_f64(),
+                            kind,
+                            deadline.as_secs_f64(),
+                            self.fleet.log_tail(r)
+                        ),
+                    });
+                }
+            }
+            if self
+                .interrupted
+                .as_ref()
+                .is_some_and(|f| f.load(Ordering::Relaxed))
+            {
+                return Err(CouplerError::Interrupted);
+            }
+            self.wake.wait(Duration::from_millis(100))?;
+        }
+    }
+
+    fn collect_cuts(&self) -> Result<Vec<CutResult>> {
+        let mut out = Vec::new();
+        for cp in &self.plan.cuts {
+            let cut = &self.case.cuts[cp.cut];
+            let mut res = CutResult::new(cut, &cp.stations);
+            for (k, &(r, set, idx)) in cp.owner.iter().enumerate() {
+                let map = self.plan.regions[r].map;
+                let msg = self.latest[r][set as usize].as_ref().ok_or_else(|| {
+                    CouplerError::Reference {
+                        cut: cut.name.clone(),
+                        reason: format!(
+                            "region `{}` sent no samples for it",
+                            self.case.regions[r].name
+                        ),
+                    }
+                })?;
+                let s = msg
+                    .records
+                    .get(idx)
+                    .ok_or_else(|| CouplerError::Reference {
+                        cut: cut.name.clone(),
+                        reason: format!(
+                            "region `{}` sent too few samples",
+                            self.case.regions[r].name
+                        ),
+                    })?;
+                res.u[k] = s.u / map.velocity;
+                res.v[k] = s.v / map.velocity;
+                res.density[k] = if s.count > 0.0 {
+                    Some(s.density * map.length.powi(3))
+                } else {
+                    None
+                };
+                res.region[k] = r;
+            }
+            res.compute_errors(self.case.velocity_scale);
+            out.push(res);
+        }
+        Ok(out)
+    }
+}
+
+fn progress_bar(show: bool, len: u64, name: &str) -> Option<ProgressBar> {
+    if !show {
+        return None;
+    }
+    let b = ProgressBar::new(len);
+    b.set_style(
+        ProgressStyle::with_template("{prefix:>12} [{bar:30}] {pos}/{len} it  {msg}  ({elapsed} elapsed, ~{eta} left at most)")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    b.set_prefix(name.to_string());
+    Some(b)
+}

@@ -1,0 +1,75 @@
+//! The case file: a TOML description of one coupled run (regions, boundaries, schedule,
+//! phases, cuts and their references). Loaded and validated by [`Case::load`]; every solver
+//! binary reads its own region from the same file.
+//!
+//! Coordinates and velocities in the file are in the case's common units (DESIGN §4.6); a
+//! region may state its own units, in which case [`crate::units::UnitMap`] converts.
+
+mod schema;
+mod validate;
+
+pub use schema::*;
+
+use crate::error::{ProtoError, Result};
+use std::path::{Path, PathBuf};
+
+/// The only case-file version this build understands.
+pub const CASE_VERSION: u32 = 1;
+
+impl Case {
+    /// Read, parse and validate a case file. Errors name the file, the key and the reason.
+    pub fn load(path: &Path) -> Result<Case> {
+        let text = std::fs::read_to_string(path).map_err(|source| ProtoError::CaseRead {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Case::from_toml(&text, path)
+    }
+
+    /// Parse and validate case text; `path` is used for messages and to resolve relative paths.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Case> {
+        let mut case: Case = toml::from_str(text).map_err(|e| ProtoError::CaseParse {
+            path: path.to_path_buf(),
+            message: format!("{e}").trim_end().to_string(),
+        })?;
+        case.source_path = path.to_path_buf();
+        validate::validate(&case)?;
+        Ok(case)
+    }
+
+    /// The directory relative paths in the case are resolved against.
+    pub fn base_dir(&self) -> PathBuf {
+        self.source_path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."))
+    }
+
+    /// Resolve a path written in the case file (relative to the case file's directory).
+    pub fn resolve(&self, p: &str) -> PathBuf {
+        let path = Path::new(p);
+        if path.is_absolute() {
+            path.to_path_buf()
+        } else {
+            self.base_dir().join(path)
+        }
+    }
+
+    /// Region by name.
+    pub fn region(&self, name: &str) -> Option<&Region> {
+        self.regions.iter().find(|r| r.name == name)
+    }
+
+    /// Index of a region by name.
+    pub fn region_index(&self, name: &str) -> Option<usize> {
+        self.regions.iter().position(|r| r.name == name)
+    }
+
+    pub(crate) fn invalid(&self, key: impl Into<String>, reason: impl Into<String>) -> ProtoError {
+        ProtoError::CaseInvalid {
+            path: self.source_path.clone(),
+            key: key.into(),
+            reason: reason.into(),
+        }
+    }
+}

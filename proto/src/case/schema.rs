@@ -1,0 +1,417 @@
+//! Serde schema of the case file. Unknown keys are rejected everywhere.
+
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// One coupled run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// Case-file format version; must equal [`super::CASE_VERSION`].
+    pub version: u32,
+    /// Short name, used for the run folder.
+    pub name: String,
+    /// Free text shown by `coupler check`.
+    #[serde(default)]
+    pub description: String,
+    /// Velocity scale U (wall or lid speed, or the exact maximum) that relative errors and the
+    /// steady-state residual are measured against, in case units.
+    pub velocity_scale: f64,
+    /// The case's common units (DESIGN §4.6); regions without their own units use these.
+    #[serde(default)]
+    pub units: Units,
+    /// How and in which order regions advance.
+    pub schedule: Schedule,
+    /// Phases run one after the other (transient, refinement, averaging).
+    #[serde(rename = "phase")]
+    pub phases: Vec<Phase>,
+    /// The subdomains.
+    #[serde(rename = "region")]
+    pub regions: Vec<Region>,
+    /// Lines along which the result is sampled, written and compared.
+    #[serde(default, rename = "cut")]
+    pub cuts: Vec<Cut>,
+    /// Where the case was read from (not part of the file).
+    #[serde(skip)]
+    pub source_path: PathBuf,
+}
+
+/// Characteristic length L and kinematic viscosity ν of a unit system (Eq. 13).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Units {
+    /// Characteristic length L in this unit system.
+    #[serde(default = "one")]
+    pub length: f64,
+    /// Kinematic viscosity ν in this unit system.
+    #[serde(default = "one")]
+    pub nu: f64,
+}
+
+impl Default for Units {
+    fn default() -> Self {
+        Units {
+            length: 1.0,
+            nu: 1.0,
+        }
+    }
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// Exchange pattern of the Schwarz iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Regions advance one after the other in `order`; each region's outgoing values are
+    /// extracted right after it advances.
+    Sequential,
+    /// All regions advance together on the last exchanged values.
+    Concurrent,
+}
+
+/// Scheduling of the exchanges.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Schedule {
+    /// Sequential or concurrent.
+    pub mode: Mode,
+    /// Region names in the order they advance (every region exactly once).
+    pub order: Vec<String>,
+    /// Under-relaxation ω of boundary values: b ← (1−ω) b + ω b_new, 0 < ω ≤ 1.
+    #[serde(default = "one")]
+    pub relaxation: f64,
+    /// Correct boundary values extracted from particles so that the net mass flux through a
+    /// closed region's coupled boundary is zero.
+    #[serde(default)]
+    pub mass_flux_correction: bool,
+    /// A solver that sends nothing (not even a heartbeat) for this long is declared hung.
+    #[serde(default = "default_timeout")]
+    pub timeout_s: f64,
+    /// Time a solver may take from launch to `ready`.
+    #[serde(default = "default_startup")]
+    pub startup_timeout_s: f64,
+}
+
+fn default_timeout() -> f64 {
+    4.0
+}
+fn default_startup() -> f64 {
+    60.0
+}
+
+/// When a phase ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Until {
+    /// When the boundary values stop changing (judged against the statistical noise).
+    Steady,
+    /// After exactly `max_iterations`.
+    Iterations,
+}
+
+/// One phase of the run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Phase {
+    /// Name shown in the progress bar and summary.
+    pub name: String,
+    /// Time between exchanges τ (case time units); an integer multiple of every region's dt.
+    pub tau: f64,
+    /// Upper bound on Schwarz iterations in this phase.
+    pub max_iterations: u64,
+    /// Lower bound on iterations before steadiness is judged.
+    #[serde(default)]
+    pub min_iterations: u64,
+    /// End condition.
+    #[serde(default = "default_until")]
+    pub until: Until,
+    /// Steady when the largest boundary-value change per iteration, relative to
+    /// `velocity_scale`, stays below this (plus the statistical noise) for `window` iterations.
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// Consecutive iterations that must satisfy the steadiness test.
+    #[serde(default = "default_window")]
+    pub window: u64,
+    /// Accumulate samples across the iterations of this phase (final averaging).
+    #[serde(default)]
+    pub average: bool,
+}
+
+fn default_until() -> Until {
+    Until::Steady
+}
+fn default_tolerance() -> f64 {
+    1e-6
+}
+fn default_window() -> u64 {
+    3
+}
+
+/// Which model a region runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SolverKind {
+    /// Incompressible Navier–Stokes (`ns-solver`).
+    Ns,
+    /// Dissipative particle dynamics (`dpd-solver`).
+    Dpd,
+    /// Molecular dynamics (`md-solver`).
+    Md,
+}
+
+impl SolverKind {
+    /// Default executable name.
+    pub fn default_binary(self) -> &'static str {
+        match self {
+            SolverKind::Ns => "ns-solver",
+            SolverKind::Dpd => "dpd-solver",
+            SolverKind::Md => "md-solver",
+        }
+    }
+    /// Lower-case name as written in case files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SolverKind::Ns => "ns",
+            SolverKind::Dpd => "dpd",
+            SolverKind::Md => "md",
+        }
+    }
+    /// Whether the region samples particles (noisy values with variances).
+    pub fn is_particle(self) -> bool {
+        !matches!(self, SolverKind::Ns)
+    }
+}
+
+/// One subdomain, a rectangle [x0,x1]×[y0,y1] in case coordinates.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Region {
+    /// Unique name; also the channel scope `td/<run>/<name>/...`.
+    pub name: String,
+    /// Model.
+    pub solver: SolverKind,
+    /// Executable to launch instead of the default (relative to the case file or on PATH).
+    #[serde(default)]
+    pub binary: Option<String>,
+    /// Time step (region time units).
+    pub dt: f64,
+    /// Extent in x, case units.
+    pub x: [f64; 2],
+    /// Extent in y, case units.
+    pub y: [f64; 2],
+    /// Side x = x0.
+    pub left: Boundary,
+    /// Side x = x1.
+    pub right: Boundary,
+    /// Side y = y0.
+    pub bottom: Boundary,
+    /// Side y = y1.
+    pub top: Boundary,
+    /// Body force per unit mass (acceleration), case units.
+    #[serde(default)]
+    pub body_force: [f64; 2],
+    /// Kinematic viscosity of a continuum region (required for `ns`).
+    #[serde(default)]
+    pub nu: Option<f64>,
+    /// Own unit system (Eq. 13); absent = the case's units.
+    #[serde(default)]
+    pub units: Option<Units>,
+    /// Navier–Stokes discretisation.
+    #[serde(default)]
+    pub ns: Option<NsParams>,
+    /// Particle-region parameters (DPD and MD).
+    #[serde(default)]
+    pub particles: Option<ParticleParams>,
+}
+
+/// Sides of a rectangular region, in the order used for boundary indices.
+pub const SIDES: [&str; 4] = ["left", "right", "bottom", "top"];
+
+impl Region {
+    /// Boundary of side `i` (0 left, 1 right, 2 bottom, 3 top).
+    pub fn side(&self, i: usize) -> &Boundary {
+        match i {
+            0 => &self.left,
+            1 => &self.right,
+            2 => &self.bottom,
+            _ => &self.top,
+        }
+    }
+    /// End points of side `i` in case coordinates, in increasing along-side coordinate.
+    pub fn side_segment(&self, i: usize) -> ([f64; 2], [f64; 2]) {
+        let [x0, x1] = self.x;
+        let [y0, y1] = self.y;
+        match i {
+            0 => ([x0, y0], [x0, y1]),
+            1 => ([x1, y0], [x1, y1]),
+            2 => ([x0, y0], [x1, y0]),
+            _ => ([x0, y1], [x1, y1]),
+        }
+    }
+    /// Whether (x, y) lies in the closed rectangle (with a small tolerance).
+    pub fn contains(&self, p: [f64; 2]) -> bool {
+        let e = 1e-9
+            * (self.x[1] - self.x[0])
+                .abs()
+                .max(self.y[1] - self.y[0])
+                .max(1.0);
+        p[0] >= self.x[0] - e
+            && p[0] <= self.x[1] + e
+            && p[1] >= self.y[0] - e
+            && p[1] <= self.y[1] + e
+    }
+    /// Distance from an inside point to the nearest coupled side (∞ if none): used to pick the
+    /// region that owns a point where regions overlap (the most interior one).
+    pub fn distance_to_coupled(&self, p: [f64; 2]) -> f64 {
+        let d = [
+            p[0] - self.x[0],
+            self.x[1] - p[0],
+            p[1] - self.y[0],
+            self.y[1] - p[1],
+        ];
+        (0..4)
+            .filter(|&i| matches!(self.side(i), Boundary::Coupled { .. }))
+            .map(|i| d[i])
+            .fold(f64::INFINITY, f64::min)
+    }
+    /// Units of this region (its own or the case's).
+    pub fn units_or(&self, case_units: Units) -> Units {
+        self.units.unwrap_or(case_units)
+    }
+}
+
+/// Boundary condition on one side of a region.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Boundary {
+    /// Periodic (must be paired with the opposite side).
+    Periodic,
+    /// Solid wall moving with the given velocity (case units).
+    Wall {
+        /// Wall velocity [u, v].
+        #[serde(default)]
+        velocity: [f64; 2],
+    },
+    /// Dirichlet values exchanged through the coupler from `source`'s interior.
+    Coupled {
+        /// Region whose interior covers this side.
+        source: String,
+        /// Number of equally spaced exchange points along the side (default 33).
+        #[serde(default)]
+        points: Option<usize>,
+    },
+}
+
+/// Navier–Stokes grid.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NsParams {
+    /// Cells in x.
+    pub nx: usize,
+    /// Cells in y.
+    pub ny: usize,
+}
+
+/// Particle-region parameters (filled in by the DPD and MD solvers).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleParams {
+    /// Fluid preset (`table1`, `table2`) or a name the solver understands.
+    pub fluid: String,
+    /// Box depth in z (periodic).
+    #[serde(default = "default_depth")]
+    pub depth: f64,
+    /// Random seed.
+    #[serde(default)]
+    pub seed: u64,
+    /// Worker threads (0 = all cores).
+    #[serde(default)]
+    pub threads: usize,
+}
+
+fn default_depth() -> f64 {
+    10.0
+}
+
+/// A straight line along which the result is reported.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Cut {
+    /// Name; the run writes `<name>.csv` and `<name>.png`.
+    pub name: String,
+    /// Start point (case coordinates).
+    pub from: [f64; 2],
+    /// End point.
+    pub to: [f64; 2],
+    /// Equally spaced sample points (ignored where a file reference gives its own stations).
+    #[serde(default = "default_cut_points")]
+    pub points: usize,
+    /// What the result is compared with.
+    #[serde(default)]
+    pub reference: Option<Reference>,
+}
+
+fn default_cut_points() -> usize {
+    65
+}
+
+/// Reference solution along a cut.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Reference {
+    /// Steady plane Couette u = u0 + (u1−u0)(y−y0)/(y1−y0), v = 0.
+    Couette {
+        /// Lower wall position.
+        y0: f64,
+        /// Upper wall position.
+        y1: f64,
+        /// Lower wall speed.
+        u0: f64,
+        /// Upper wall speed.
+        u1: f64,
+    },
+    /// Steady body-force Poiseuille u = g (y−y0)(y1−y) / (2ν), v = 0.
+    Poiseuille {
+        /// Lower wall position.
+        y0: f64,
+        /// Upper wall position.
+        y1: f64,
+        /// Body force per unit mass.
+        g: f64,
+        /// Kinematic viscosity.
+        nu: f64,
+    },
+    /// Tabulated CSV (`# source:` line, header row); the cut is sampled at the file's stations.
+    File {
+        /// CSV path relative to the case file.
+        path: String,
+        /// Which case coordinate the station column gives (`x` or `y`); the other is taken
+        /// from the cut line.
+        coordinate: String,
+        /// Column holding the station coordinate (default: `<coordinate>_exact` if present,
+        /// else `<coordinate>`).
+        #[serde(default)]
+        station_column: Option<String>,
+        /// Column holding the velocity component.
+        column: String,
+        /// Which component the column is (`u` or `v`).
+        component: String,
+        /// Case length per file length unit.
+        #[serde(default = "one")]
+        length_scale: f64,
+        /// Case velocity per file velocity unit.
+        #[serde(default = "one")]
+        velocity_scale: f64,
+        /// Stations to leave out of pass/fail (file coordinates), e.g. disputed entries.
+        #[serde(default)]
+        exclude: Vec<f64>,
+    },
+    /// Another case (e.g. a single-domain NS run); its cut of the same name is the reference.
+    Case {
+        /// Case file path relative to this case file.
+        path: String,
+    },
+}

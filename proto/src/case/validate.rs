@@ -1,0 +1,364 @@
+//! Load-time validation: every rule names the key it checks and says how to fix it.
+
+use super::{Boundary, Case, Reference, SolverKind, CASE_VERSION, SIDES};
+use crate::error::Result;
+use std::collections::HashSet;
+
+/// Relative tolerance for "integer multiple" and geometric coincidence tests.
+const REL_EPS: f64 = 1e-9;
+
+pub(super) fn validate(case: &Case) -> Result<()> {
+    if case.version != CASE_VERSION {
+        return Err(case.invalid(
+            "version",
+            format!(
+                "this build reads version {CASE_VERSION}, the file says {}",
+                case.version
+            ),
+        ));
+    }
+    if case.name.trim().is_empty() || case.name.contains(['/', ' ']) {
+        return Err(case.invalid("name", "must be a non-empty name without spaces or '/'"));
+    }
+    positive(case, "velocity_scale", case.velocity_scale)?;
+    positive(case, "units.length", case.units.length)?;
+    positive(case, "units.nu", case.units.nu)?;
+    if case.regions.is_empty() {
+        return Err(case.invalid("region", "at least one [[region]] is required"));
+    }
+    if case.phases.is_empty() {
+        return Err(case.invalid("phase", "at least one [[phase]] is required"));
+    }
+    let mut names = HashSet::new();
+    for (ri, r) in case.regions.iter().enumerate() {
+        let key = |k: &str| format!("region[{ri}] ({}).{k}", r.name);
+        if r.name.is_empty()
+            || !r
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(case.invalid(key("name"), "use letters, digits, '_' or '-' only"));
+        }
+        if !names.insert(r.name.as_str()) {
+            return Err(case.invalid(key("name"), "region names must be unique"));
+        }
+        positive(case, &key("dt"), r.dt)?;
+        for (k, [a, b]) in [("x", r.x), ("y", r.y)] {
+            if !(a.is_finite() && b.is_finite() && b > a) {
+                return Err(case.invalid(
+                    key(k),
+                    format!("need [lower, upper] with upper > lower, got [{a}, {b}]"),
+                ));
+            }
+        }
+        for (k, f) in [("body_force", r.body_force)] {
+            if !f.iter().all(|v| v.is_finite()) {
+                return Err(case.invalid(key(k), "must be finite"));
+            }
+        }
+        if let Some(u) = r.units {
+            positive(case, &key("units.length"), u.length)?;
+            positive(case, &key("units.nu"), u.nu)?;
+        }
+        // periodic sides come in pairs
+        for (a, b) in [(0, 1), (2, 3)] {
+            let pa = matches!(r.side(a), Boundary::Periodic);
+            let pb = matches!(r.side(b), Boundary::Periodic);
+            if pa != pb {
+                return Err(case.invalid(
+                    key(SIDES[if pa { b } else { a }]),
+                    format!(
+                        "{} is periodic, so {} must be periodic too",
+                        SIDES[if pa { a } else { b }],
+                        SIDES[if pa { b } else { a }]
+                    ),
+                ));
+            }
+        }
+        match r.solver {
+            SolverKind::Ns => {
+                let Some(ns) = &r.ns else {
+                    return Err(
+                        case.invalid(key("ns"), "an ns region needs [region.ns] with nx and ny")
+                    );
+                };
+                if ns.nx < 2 || ns.ny < 2 {
+                    return Err(case.invalid(key("ns"), "nx and ny must be at least 2"));
+                }
+                match r.nu {
+                    Some(nu) => positive(case, &key("nu"), nu)?,
+                    None => {
+                        return Err(case
+                            .invalid(key("nu"), "an ns region needs its kinematic viscosity nu"))
+                    }
+                }
+                if r.particles.is_some() {
+                    return Err(case.invalid(
+                        key("particles"),
+                        "only dpd and md regions take [region.particles]",
+                    ));
+                }
+            }
+            SolverKind::Dpd | SolverKind::Md => {
+                let Some(p) = &r.particles else {
+                    return Err(case.invalid(
+                        key("particles"),
+                        "a particle region needs [region.particles] with at least `fluid`",
+                    ));
+                };
+                positive(case, &key("particles.depth"), p.depth)?;
+                if r.ns.is_some() {
+                    return Err(case.invalid(key("ns"), "only ns regions take [region.ns]"));
+                }
+            }
+        }
+        for (pi, ph) in case.phases.iter().enumerate() {
+            let steps = ph.tau / r.dt;
+            if (steps - steps.round()).abs() > REL_EPS * steps.max(1.0) || steps.round() < 1.0 {
+                return Err(case.invalid(
+                    format!("phase[{pi}] ({}).tau", ph.name),
+                    format!("tau = {} is not an integer multiple of region {}'s dt = {} (tau/dt = {steps:.6})", ph.tau, r.name, r.dt),
+                ));
+            }
+        }
+    }
+    // coupled boundaries: the source exists, is another region, and its interior covers the side
+    for (ri, r) in case.regions.iter().enumerate() {
+        for (side, side_name) in SIDES.iter().enumerate() {
+            let key = format!("region[{ri}] ({}).{side_name}", r.name);
+            let (p0, p1) = r.side_segment(side);
+            match r.side(side) {
+                Boundary::Coupled { source, points } => {
+                    let Some(src) = case.region(source) else {
+                        return Err(case.invalid(
+                            format!("{key}.source"),
+                            format!("no region named `{source}`"),
+                        ));
+                    };
+                    if src.name == r.name {
+                        return Err(case.invalid(
+                            format!("{key}.source"),
+                            "a region cannot be its own source",
+                        ));
+                    }
+                    if let Some(n) = points {
+                        if *n < 2 {
+                            return Err(case.invalid(
+                                format!("{key}.points"),
+                                "need at least 2 exchange points",
+                            ));
+                        }
+                    }
+                    if !interior_covers(src, side, p0, p1) {
+                        return Err(case.invalid(
+                            format!("{key}.source"),
+                            format!(
+                                "region `{}` ([{}, {}]×[{}, {}]) does not cover this side ({:?}–{:?}) in its interior: move the side inside `{}` or pick another source",
+                                src.name, src.x[0], src.x[1], src.y[0], src.y[1], p0, p1, src.name
+                            ),
+                        ));
+                    }
+                }
+                Boundary::Wall { velocity } => {
+                    if !velocity.iter().all(|v| v.is_finite()) {
+                        return Err(case.invalid(format!("{key}.velocity"), "must be finite"));
+                    }
+                    // overlaps consistent: a wall may not stand inside another region's fluid
+                    for other in case.regions.iter().filter(|o| o.name != r.name) {
+                        if interior_covers(other, side, p0, p1) {
+                            return Err(case.invalid(
+                                key.clone(),
+                                format!("this wall lies inside region `{}`'s fluid: make it `coupled` with source `{}`, or move it", other.name, other.name),
+                            ));
+                        }
+                    }
+                }
+                Boundary::Periodic => {}
+            }
+        }
+    }
+    // regions sharing a periodic direction must have the same extent in it
+    for a in &case.regions {
+        for b in &case.regions {
+            if a.name < b.name {
+                for (dir, sa, sb, ea, eb) in [("x", 0, 0, a.x, b.x), ("y", 2, 2, a.y, b.y)] {
+                    let pa = matches!(a.side(sa), Boundary::Periodic);
+                    let pb = matches!(b.side(sb), Boundary::Periodic);
+                    if pa && pb && !(close(ea[0], eb[0]) && close(ea[1], eb[1])) {
+                        return Err(case.invalid(
+                            format!("region ({}).{dir}", b.name),
+                            format!("periodic in {dir} like region `{}`, so the extents must match ({:?} vs {:?})", a.name, ea, eb),
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    // schedule
+    let s = &case.schedule;
+    let mut seen = HashSet::new();
+    for (i, n) in s.order.iter().enumerate() {
+        if case.region(n).is_none() {
+            return Err(case.invalid(
+                format!("schedule.order[{i}]"),
+                format!("no region named `{n}`"),
+            ));
+        }
+        if !seen.insert(n.as_str()) {
+            return Err(case.invalid(
+                format!("schedule.order[{i}]"),
+                format!("`{n}` is listed twice"),
+            ));
+        }
+    }
+    if let Some(missing) = case
+        .regions
+        .iter()
+        .find(|r| !seen.contains(r.name.as_str()))
+    {
+        return Err(case.invalid(
+            "schedule.order",
+            format!(
+                "region `{}` is missing: list every region once",
+                missing.name
+            ),
+        ));
+    }
+    if !(s.relaxation > 0.0 && s.relaxation <= 1.0) {
+        return Err(case.invalid(
+            "schedule.relaxation",
+            format!("must be in (0, 1], got {}", s.relaxation),
+        ));
+    }
+    positive(case, "schedule.timeout_s", s.timeout_s)?;
+    positive(case, "schedule.startup_timeout_s", s.startup_timeout_s)?;
+    for (pi, ph) in case.phases.iter().enumerate() {
+        let key = |k: &str| format!("phase[{pi}] ({}).{k}", ph.name);
+        positive(case, &key("tau"), ph.tau)?;
+        positive(case, &key("tolerance"), ph.tolerance)?;
+        if ph.max_iterations == 0 {
+            return Err(case.invalid(key("max_iterations"), "must be at least 1"));
+        }
+        if ph.window == 0 {
+            return Err(case.invalid(key("window"), "must be at least 1"));
+        }
+    }
+    // cuts
+    let mut cut_names = HashSet::new();
+    for (ci, c) in case.cuts.iter().enumerate() {
+        let key = |k: &str| format!("cut[{ci}] ({}).{k}", c.name);
+        if c.name.is_empty()
+            || !c
+                .name
+                .chars()
+                .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-')
+        {
+            return Err(case.invalid(key("name"), "use letters, digits, '_' or '-' only"));
+        }
+        if !cut_names.insert(c.name.as_str()) {
+            return Err(case.invalid(key("name"), "cut names must be unique"));
+        }
+        if c.points < 2 {
+            return Err(case.invalid(key("points"), "need at least 2"));
+        }
+        if c.from == c.to {
+            return Err(case.invalid(key("to"), "a cut needs two different end points"));
+        }
+        for (k, p) in [("from", c.from), ("to", c.to)] {
+            if !case.regions.iter().any(|r| r.contains(p)) {
+                return Err(case.invalid(key(k), format!("{p:?} lies in no region")));
+            }
+        }
+        match &c.reference {
+            Some(Reference::File {
+                path,
+                coordinate,
+                component,
+                length_scale,
+                velocity_scale,
+                ..
+            }) => {
+                let full = case.resolve(path);
+                if !full.is_file() {
+                    return Err(case.invalid(
+                        key("reference.path"),
+                        format!(
+                            "{} does not exist (paths are relative to the case file)",
+                            full.display()
+                        ),
+                    ));
+                }
+                if coordinate != "x" && coordinate != "y" {
+                    return Err(case.invalid(key("reference.coordinate"), "must be \"x\" or \"y\""));
+                }
+                if component != "u" && component != "v" {
+                    return Err(case.invalid(key("reference.component"), "must be \"u\" or \"v\""));
+                }
+                positive(case, &key("reference.length_scale"), *length_scale)?;
+                positive(case, &key("reference.velocity_scale"), *velocity_scale)?;
+            }
+            Some(Reference::Case { path }) => {
+                let full = case.resolve(path);
+                if !full.is_file() {
+                    return Err(case.invalid(
+                        key("reference.path"),
+                        format!(
+                            "{} does not exist (paths are relative to the case file)",
+                            full.display()
+                        ),
+                    ));
+                }
+                if full.canonicalize().ok() == case.source_path.canonicalize().ok() {
+                    return Err(
+                        case.invalid(key("reference.path"), "a case cannot be its own reference")
+                    );
+                }
+            }
+            Some(Reference::Couette { y0, y1, .. })
+            | Some(Reference::Poiseuille { y0, y1, .. }) => {
+                if y1.partial_cmp(y0) != Some(std::cmp::Ordering::Greater) {
+                    return Err(case.invalid(key("reference.y1"), "need y1 > y0"));
+                }
+                if let Some(Reference::Poiseuille { nu, .. }) = &c.reference {
+                    positive(case, &key("reference.nu"), *nu)?;
+                }
+            }
+            None => {}
+        }
+    }
+    Ok(())
+}
+
+fn positive(case: &Case, key: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(case.invalid(key, format!("must be a finite number > 0, got {v}")))
+    }
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= REL_EPS * a.abs().max(b.abs()).max(1.0)
+}
+
+/// Whether region `src`'s interior covers side `side` (segment p0–p1) of another region:
+/// strictly inside in the side's normal direction, within the closed extent along it.
+pub(crate) fn interior_covers(
+    src: &super::Region,
+    side: usize,
+    p0: [f64; 2],
+    p1: [f64; 2],
+) -> bool {
+    let eps = REL_EPS * (src.x[1] - src.x[0]).max(src.y[1] - src.y[0]).max(1.0);
+    let (normal_axis, along_axis) = if side < 2 { (0, 1) } else { (1, 0) };
+    let ext = [src.x, src.y];
+    let n = p0[normal_axis];
+    let inside_normal = n > ext[normal_axis][0] + eps && n < ext[normal_axis][1] - eps;
+    let (a, b) = (
+        p0[along_axis].min(p1[along_axis]),
+        p0[along_axis].max(p1[along_axis]),
+    );
+    let inside_along = a >= ext[along_axis][0] - eps && b <= ext[along_axis][1] + eps;
+    inside_normal && inside_along
+}

@@ -1,0 +1,20 @@
+//! # proto — the contract of triple-decker
+//!
+//! Everything two processes must agree on: the case file ([`case`]), the payload types
+//! ([`payload`]), the iceoryx2 channels for both ends ([`channel`]), unit maps ([`units`]), the
+//! [`Solver`] trait and the [`serve`] loop every solver binary runs, and run cleanup
+//! ([`cleanup`]). Any executable that speaks this crate can stand in for a region solver.
+
+pub mod case;
+pub mod channel;
+pub mod cleanup;
+pub mod error;
+pub mod payload;
+pub mod serve;
+pub mod solver;
+pub mod units;
+
+pub use case::Case;
+pub use error::{ProtoError, Result};
+pub use serve::{serve, SolverArgs};
+pub use solver::{Solver, SolverContext};

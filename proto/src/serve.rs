@@ -1,0 +1,228 @@
+//! The serve loop every solver binary runs in a coupled run:
+//! `<solver> --case CASE.toml --region NAME --run-id ID [--out DIR]`.
+//!
+//! It opens the region's channels, builds the solver, reports `Ready`, then applies boundary
+//! values and probe definitions and executes commands until `Finish` or `Shutdown`. During long
+//! work it sends a heartbeat at least every [`HEARTBEAT`], so that the coupler can tell a busy
+//! solver from a hung one. It exits by itself when its parent (the coupler) disappears.
+
+use crate::case::Case;
+use crate::channel::SolverEnd;
+use crate::error::ProtoError;
+use crate::payload::*;
+use crate::solver::{Solver, SolverContext};
+use crate::units::UnitMap;
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// Longest quiet period of a working solver.
+pub const HEARTBEAT: Duration = Duration::from_millis(400);
+/// How long the loop sleeps between checks of its parent when idle.
+const IDLE_WAIT: Duration = Duration::from_millis(250);
+
+/// Command-line arguments of a solver in a coupled run.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SolverArgs {
+    /// Case file.
+    #[arg(long)]
+    pub case: PathBuf,
+    /// Region of the case this process runs.
+    #[arg(long)]
+    pub region: String,
+    /// Run id given by the coupler (scopes the channels).
+    #[arg(long = "run-id")]
+    pub run_id: String,
+    /// Run folder for output files.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Exit code when the solver itself failed.
+pub const EXIT_SOLVER_ERROR: u8 = 1;
+/// Exit code for bad arguments or case.
+pub const EXIT_USAGE: u8 = 2;
+/// Exit code when the coupler went away.
+pub const EXIT_ORPHANED: u8 = 3;
+
+/// Run the serve loop; `build` makes the solver from its context.
+pub fn serve<S, F>(args: &SolverArgs, build: F) -> ExitCode
+where
+    S: Solver,
+    F: FnOnce(&SolverContext) -> Result<S, S::Error>,
+{
+    let case = match Case::load(&args.case) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(EXIT_USAGE);
+        }
+    };
+    let Some(region_index) = case.region_index(&args.region) else {
+        eprintln!(
+            "error: --region {}: no such region in {} (regions: {})",
+            args.region,
+            args.case.display(),
+            case.regions
+                .iter()
+                .map(|r| r.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        return ExitCode::from(EXIT_USAGE);
+    };
+    let region = &case.regions[region_index];
+    let end = match SolverEnd::open(&args.run_id, &region.name, case.regions.len(), 1024) {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("error: region {}: cannot open channels: {e}", region.name);
+            return ExitCode::from(EXIT_SOLVER_ERROR);
+        }
+    };
+    let region_units = region.units_or(case.units);
+    let ctx = SolverContext {
+        case: &case,
+        region,
+        region_index,
+        units: UnitMap::between(case.units, region_units),
+        region_units,
+        out_dir: args.out.clone(),
+        run_id: &args.run_id,
+    };
+    let result =
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<(), String> {
+            let mut solver = build(&ctx).map_err(|e| format!("setup failed: {e}"))?;
+            run_loop(&end, &mut solver, &ctx)
+        }));
+    let failure = match result {
+        Ok(Ok(())) => None,
+        Ok(Err(msg)) => Some(msg),
+        Err(panic) => Some(format!(
+            "panicked: {}",
+            panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".into())
+        )),
+    };
+    match failure {
+        None => ExitCode::SUCCESS,
+        Some(msg) if msg == ORPHANED => {
+            eprintln!("region {}: coupler went away, exiting", region.name);
+            ExitCode::from(EXIT_ORPHANED)
+        }
+        Some(msg) => {
+            let text = format!("region {}: {msg}", region.name);
+            eprintln!("error: {text}");
+            let _ = end.publish_status(Status::new(StatusKind::Error, 0, &text));
+            ExitCode::from(EXIT_SOLVER_ERROR)
+        }
+    }
+}
+
+const ORPHANED: &str = "\u{0}orphaned";
+
+fn run_loop<S: Solver>(end: &SolverEnd, solver: &mut S, ctx: &SolverContext) -> Result<(), String> {
+    let parent = std::os::unix::process::parent_id();
+    let ipc = |e: ProtoError| e.to_string();
+    let err = |e: S::Error| e.to_string();
+    let mut sets: BTreeSet<u32> = BTreeSet::new();
+    let mut out = Vec::new();
+    let mut compute = Duration::ZERO;
+    let mut steps_total: u64 = 0;
+    let mut ready = Status::new(StatusKind::Ready, 0, &solver.describe());
+    ready.particles = solver.particles();
+    end.publish_status(ready).map_err(ipc)?;
+    loop {
+        end.wait(IDLE_WAIT).map_err(ipc)?;
+        if std::os::unix::process::parent_id() != parent {
+            return Err(ORPHANED.into());
+        }
+        while let Some(msg) = end.next_bc().map_err(ipc)? {
+            let h = msg.header;
+            if h.kind == BcKind::Values as u32 {
+                solver
+                    .set_boundary(h.index as usize, &msg.records)
+                    .map_err(err)?;
+            } else if h.kind == BcKind::Probes as u32 {
+                let pts: Vec<[f64; 2]> = msg.records.iter().map(|r| [r.x, r.y]).collect();
+                solver.define_probes(h.index, &pts).map_err(err)?;
+                sets.insert(h.index);
+            } else {
+                return Err(format!("unknown bc message kind {}", h.kind));
+            }
+        }
+        while let Some(cmd) = end.next_command().map_err(ipc)? {
+            let Some(kind) = CommandKind::from_u32(cmd.kind) else {
+                return Err(format!("unknown command kind {}", cmd.kind));
+            };
+            match kind {
+                CommandKind::Advance | CommandKind::Sample => {
+                    let t0 = Instant::now();
+                    if kind == CommandKind::Advance {
+                        let expect = cmd.steps as f64 * solver.dt();
+                        if (expect - cmd.tau).abs() > 1e-9 * cmd.tau.abs().max(1.0) {
+                            return Err(format!(
+                                "advance of {} steps × dt {} = {expect} does not match tau {}",
+                                cmd.steps,
+                                solver.dt(),
+                                cmd.tau
+                            ));
+                        }
+                        if cmd.flags & FLAG_ACCUMULATE == 0 {
+                            solver.begin_window();
+                        }
+                        let mut beat = Instant::now();
+                        for _ in 0..cmd.steps {
+                            solver.step().map_err(err)?;
+                            steps_total += 1;
+                            if beat.elapsed() >= HEARTBEAT {
+                                beat = Instant::now();
+                                let mut s = Status::new(StatusKind::Heartbeat, cmd.seq, "");
+                                s.steps = steps_total;
+                                end.publish_status(s).map_err(ipc)?;
+                                if std::os::unix::process::parent_id() != parent {
+                                    return Err(ORPHANED.into());
+                                }
+                            }
+                        }
+                    }
+                    for &set in &sets {
+                        solver.sample(set, &mut out).map_err(err)?;
+                        let header = SampleHeader {
+                            run: 0,
+                            seq: cmd.seq,
+                            iteration: cmd.iteration,
+                            set,
+                            len: out.len() as u32,
+                            time: solver.time(),
+                            window_steps: solver.window_steps(),
+                        };
+                        end.publish_samples(header, &out).map_err(ipc)?;
+                    }
+                    compute += t0.elapsed();
+                    let mut s = Status::new(StatusKind::Done, cmd.seq, "");
+                    s.steps = steps_total;
+                    s.particles = solver.particles();
+                    s.compute_s = compute.as_secs_f64();
+                    s.flux_correction = solver.flux_correction();
+                    end.publish_status(s).map_err(ipc)?;
+                }
+                CommandKind::Finish => {
+                    if let Some(dir) = &ctx.out_dir {
+                        solver.write_output(dir).map_err(err)?;
+                    }
+                    let mut s = Status::new(StatusKind::Finished, cmd.seq, "");
+                    s.steps = steps_total;
+                    s.particles = solver.particles();
+                    s.compute_s = compute.as_secs_f64();
+                    end.publish_status(s).map_err(ipc)?;
+                    return Ok(());
+                }
+                CommandKind::Shutdown => return Ok(()),
+            }
+        }
+    }
+}

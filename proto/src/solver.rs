@@ -1,0 +1,68 @@
+//! The `Solver` trait: what every region solver implements so that [`crate::serve`] can drive
+//! it over the protocol. A solver knows only its own region, in its own units.
+
+use crate::case::{Case, Region, Units};
+use crate::payload::{PointValue, SampleRecord};
+use crate::units::UnitMap;
+use std::path::{Path, PathBuf};
+
+/// Everything a solver needs to build itself for a coupled run.
+pub struct SolverContext<'a> {
+    /// The whole case (read-only).
+    pub case: &'a Case,
+    /// This solver's region.
+    pub region: &'a Region,
+    /// Its index in the case.
+    pub region_index: usize,
+    /// Case → region unit conversion (positions and velocities arriving are already converted).
+    pub units: UnitMap,
+    /// The region's own units.
+    pub region_units: Units,
+    /// Run folder where output files go (None when not requested).
+    pub out_dir: Option<PathBuf>,
+    /// Run id.
+    pub run_id: &'a str,
+}
+
+/// A region solver.
+///
+/// Boundary indices: 0 left (x = x0), 1 right (x = x1), 2 bottom (y = y0), 3 top (y = y1).
+/// All positions and velocities are in the region's own units.
+pub trait Solver {
+    /// The solver's error type; its `Display` travels to the coupler.
+    type Error: std::fmt::Display;
+
+    /// Name and model, e.g. `ns-solver (MAC projection 64×64)`.
+    fn describe(&self) -> String;
+    /// Time step.
+    fn dt(&self) -> f64;
+    /// Current time.
+    fn time(&self) -> f64;
+    /// Particles simulated (0 for a continuum).
+    fn particles(&self) -> u64 {
+        0
+    }
+    /// Impose Dirichlet velocity `values` (points along the side with u, v) on a coupled side.
+    fn set_boundary(&mut self, side: usize, values: &[PointValue]) -> Result<(), Self::Error>;
+    /// Define (or redefine) probe set `set`: points at which [`Solver::sample`] reports.
+    fn define_probes(&mut self, set: u32, points: &[[f64; 2]]) -> Result<(), Self::Error>;
+    /// Start a new averaging window (particle solvers reset their accumulators).
+    fn begin_window(&mut self) {}
+    /// Advance one step of dt.
+    fn step(&mut self) -> Result<(), Self::Error>;
+    /// Values at probe set `set`, averaged over the current window (continuum solvers report
+    /// the instantaneous field). `out` is cleared and filled in the order the points were given.
+    fn sample(&mut self, set: u32, out: &mut Vec<SampleRecord>) -> Result<(), Self::Error>;
+    /// Steps accumulated in the current averaging window (0 for instantaneous values).
+    fn window_steps(&self) -> u64 {
+        0
+    }
+    /// Size of the last compatibility (net-flux) correction applied to Dirichlet data.
+    fn flux_correction(&self) -> f64 {
+        0.0
+    }
+    /// Write output files (fields, logs) into `dir`.
+    fn write_output(&mut self, _dir: &Path) -> Result<(), Self::Error> {
+        Ok(())
+    }
+}

@@ -1,0 +1,111 @@
+//! Helpers for the integration tests: find the workspace binaries, run the coupler on a case,
+//! read its run folder.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A case file of `cases/`.
+pub fn case(name: &str) -> PathBuf {
+    root().join("cases").join(name)
+}
+
+/// The folder holding the workspace binaries of the profile the tests were built with.
+pub fn bin_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    let deps = exe.parent().expect("deps dir");
+    deps.parent().expect("profile dir").to_path_buf()
+}
+
+/// Path of a workspace binary; builds the binaries if they are missing (e.g. `cargo test -p tests`).
+pub fn bin(name: &str) -> PathBuf {
+    let p = bin_dir().join(name);
+    if !p.is_file() {
+        let release = bin_dir().ends_with("release");
+        let mut c = Command::new(env!("CARGO"));
+        c.args(["build", "--workspace", "--bins"])
+            .current_dir(root());
+        if release {
+            c.arg("--release");
+        }
+        let st = c.status().expect("cargo build");
+        assert!(st.success(), "building the workspace binaries failed");
+    }
+    assert!(p.is_file(), "{} not found after building", p.display());
+    p
+}
+
+/// A fresh, empty output folder under the target dir.
+pub fn out_dir(tag: &str) -> PathBuf {
+    let d = bin_dir()
+        .join("test-runs")
+        .join(format!("{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("create out dir");
+    d
+}
+
+/// Run `coupler run CASE --out OUT --quiet [extra]`.
+pub fn coupler_run(case: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut c = Command::new(bin("coupler"));
+    c.arg("run")
+        .arg(case)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .args(extra);
+    // make sure every solver binary exists before the coupler looks for them
+    for b in ["ns-solver", "fault-solver"] {
+        let _ = bin(b);
+    }
+    c.output().expect("spawn coupler")
+}
+
+/// Parse `summary.json` of a run folder.
+pub fn summary(out: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(out.join("summary.json"))
+        .unwrap_or_else(|e| panic!("{}: {e}", out.join("summary.json").display()));
+    serde_json::from_str(&text).expect("summary.json parses")
+}
+
+/// Print a finished command's output (for failing assertions).
+pub fn show(o: &Output) -> String {
+    format!(
+        "exit {:?}\n--- stdout\n{}\n--- stderr\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// Read a cut CSV into (header, rows).
+pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|x| x.parse::<f64>().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+/// Whether a process is alive (signal 0).
+pub fn alive(pid: u32) -> bool {
+    Path::new(&format!("/proc/{pid}")).exists()
+        && std::fs::read_to_string(format!("/proc/{pid}/stat"))
+            .map(|s| !s.contains(") Z "))
+            .unwrap_or(false)
+}
