@@ -1,0 +1,52 @@
+//! Throughput benchmark of a periodic DPD box.
+
+use crate::fluid::DpdFluid;
+use crate::region::{DpdRegion, DpdRegionSpec, RegionError};
+use serde::Serialize;
+use std::time::Instant;
+
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchResult {
+    pub fluid: String,
+    pub box_len: [f64; 3],
+    pub particles: usize,
+    pub steps: usize,
+    pub threads: usize,
+    pub wall_s: f64,
+    pub particle_steps_per_s: f64,
+    pub bytes_per_particle: f64,
+    pub temperature: f64,
+}
+
+/// Run `steps` steps of a periodic box at the fluid's density (after 20 warm-up steps).
+pub fn bench(
+    fluid: DpdFluid,
+    box_len: [f64; 3],
+    steps: usize,
+    threads: usize,
+    seed: u64,
+    dt: f64,
+) -> Result<BenchResult, RegionError> {
+    let mut spec = DpdRegionSpec::new(fluid.clone(), box_len);
+    spec.seed = seed;
+    spec.dt = dt;
+    spec.threads = threads;
+    let mut r = DpdRegion::new(spec)?;
+    r.sys.sampling = false;
+    r.step(20);
+    let t0 = Instant::now();
+    r.step(steps);
+    let wall = t0.elapsed().as_secs_f64();
+    let n = r.num_particles();
+    Ok(BenchResult {
+        fluid: fluid.name,
+        box_len,
+        particles: n,
+        steps,
+        threads: r.sys.threads(),
+        wall_s: wall,
+        particle_steps_per_s: (n * steps) as f64 / wall.max(1e-12),
+        bytes_per_particle: r.sys.bytes_per_particle(),
+        temperature: r.sys.p.temperature(),
+    })
+}

@@ -1,0 +1,197 @@
+//! Cell list with cells no smaller than the cutoff. Particles are sorted by cell at every
+//! rebuild (stable counting sort), so each cell is a contiguous index range and the force gather
+//! visits neighbours in an order fixed by the state alone (not by threads).
+
+use crate::simbox::SimBox;
+use crate::storage::Particles;
+
+/// Cell list over a [`SimBox`]; owns its scratch buffers so rebuilding does not allocate once
+/// it has seen the largest particle count.
+#[derive(Clone, Debug, Default)]
+pub struct CellList {
+    pub nc: [usize; 3],
+    pub cell_len: [f64; 3],
+    /// `cell_start[c]..cell_start[c + 1]` are the (sorted) particles in cell c.
+    pub cell_start: Vec<usize>,
+    /// Cell index of each particle (sorted order).
+    pub cell_of: Vec<u32>,
+    perm: Vec<usize>,
+    scratch_f: Vec<f64>,
+    scratch_u: Vec<u64>,
+    counts: Vec<usize>,
+}
+
+/// Neighbour cell with the image shift to add to the neighbour's coordinates.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NeighbourCell {
+    pub cell: u32,
+    pub shift: [f64; 3],
+}
+
+impl CellList {
+    /// Cells of edge >= `rc` (at least one per axis).
+    pub fn new(bx: &SimBox, rc: f64) -> Self {
+        let mut nc = [1usize; 3];
+        let mut cell_len = [0.0; 3];
+        for a in 0..3 {
+            nc[a] = ((bx.len[a] / rc).floor() as usize).max(1);
+            cell_len[a] = bx.len[a] / nc[a] as f64;
+        }
+        let ncell = nc[0] * nc[1] * nc[2];
+        Self {
+            nc,
+            cell_len,
+            cell_start: vec![0; ncell + 1],
+            cell_of: Vec::new(),
+            perm: Vec::new(),
+            scratch_f: Vec::new(),
+            scratch_u: Vec::new(),
+            counts: vec![0; ncell],
+        }
+    }
+
+    pub fn num_cells(&self) -> usize {
+        self.nc[0] * self.nc[1] * self.nc[2]
+    }
+
+    #[inline]
+    fn cell_coord(&self, bx: &SimBox, axis: usize, x: f64) -> usize {
+        let c = ((x - bx.lo[axis]) / self.cell_len[axis]).floor();
+        if c < 0.0 {
+            0
+        } else {
+            (c as usize).min(self.nc[axis] - 1)
+        }
+    }
+
+    #[inline]
+    pub fn cell_index(&self, c: [usize; 3]) -> usize {
+        (c[0] * self.nc[1] + c[1]) * self.nc[2] + c[2]
+    }
+
+    #[inline]
+    pub fn cell_coords(&self, idx: usize) -> [usize; 3] {
+        let cz = idx % self.nc[2];
+        let r = idx / self.nc[2];
+        [r / self.nc[1], r % self.nc[1], cz]
+    }
+
+    /// Neighbour cells (including the cell itself) of `idx`, with periodic image shifts.
+    /// Returns the number written to `out`.
+    #[inline]
+    pub fn neighbours(&self, bx: &SimBox, idx: usize, out: &mut [NeighbourCell; 27]) -> usize {
+        let c = self.cell_coords(idx);
+        let mut n = 0;
+        for dx in -1i64..=1 {
+            let Some((nx, sx)) = self.shifted(bx, 0, c[0], dx) else {
+                continue;
+            };
+            for dy in -1i64..=1 {
+                let Some((ny, sy)) = self.shifted(bx, 1, c[1], dy) else {
+                    continue;
+                };
+                for dz in -1i64..=1 {
+                    let Some((nz, sz)) = self.shifted(bx, 2, c[2], dz) else {
+                        continue;
+                    };
+                    out[n] = NeighbourCell {
+                        cell: self.cell_index([nx, ny, nz]) as u32,
+                        shift: [sx, sy, sz],
+                    };
+                    n += 1;
+                }
+            }
+        }
+        n
+    }
+
+    #[inline]
+    fn shifted(&self, bx: &SimBox, axis: usize, c: usize, d: i64) -> Option<(usize, f64)> {
+        let n = self.nc[axis] as i64;
+        let t = c as i64 + d;
+        if bx.periodic[axis] {
+            if t < 0 {
+                Some(((t + n) as usize, -bx.len[axis]))
+            } else if t >= n {
+                Some(((t - n) as usize, bx.len[axis]))
+            } else {
+                Some((t as usize, 0.0))
+            }
+        } else if t < 0 || t >= n {
+            None
+        } else {
+            Some((t as usize, 0.0))
+        }
+    }
+
+    /// Sort particles by cell (stable) and fill the cell ranges. `extra` arrays (e.g. integrator
+    /// state) are permuted along with the particle arrays.
+    pub fn rebuild(&mut self, bx: &SimBox, p: &mut Particles, extra: &mut [&mut Vec<f64>]) {
+        let n = p.len();
+        let ncell = self.num_cells();
+        self.cell_of.resize(n, 0);
+        self.perm.resize(n, 0);
+        self.counts.iter_mut().for_each(|c| *c = 0);
+        for i in 0..n {
+            let c = [
+                self.cell_coord(bx, 0, p.x[i]),
+                self.cell_coord(bx, 1, p.y[i]),
+                self.cell_coord(bx, 2, p.z[i]),
+            ];
+            let idx = self.cell_index(c);
+            self.cell_of[i] = idx as u32;
+            self.counts[idx] += 1;
+        }
+        let mut acc = 0;
+        for c in 0..ncell {
+            self.cell_start[c] = acc;
+            acc += self.counts[c];
+        }
+        self.cell_start[ncell] = acc;
+        // stable placement
+        for c in 0..ncell {
+            self.counts[c] = self.cell_start[c];
+        }
+        for i in 0..n {
+            let c = self.cell_of[i] as usize;
+            self.perm[self.counts[c]] = i;
+            self.counts[c] += 1;
+        }
+        // permute arrays
+        let perm = &self.perm;
+        let sf = &mut self.scratch_f;
+        let mut permute = |a: &mut Vec<f64>| {
+            if a.len() != n {
+                return;
+            }
+            sf.resize(n, 0.0);
+            for k in 0..n {
+                sf[k] = a[perm[k]];
+            }
+            std::mem::swap(a, sf);
+        };
+        permute(&mut p.x);
+        permute(&mut p.y);
+        permute(&mut p.z);
+        permute(&mut p.vx);
+        permute(&mut p.vy);
+        permute(&mut p.vz);
+        permute(&mut p.fx);
+        permute(&mut p.fy);
+        permute(&mut p.fz);
+        for e in extra.iter_mut() {
+            permute(e);
+        }
+        self.scratch_u.resize(n, 0);
+        for k in 0..n {
+            self.scratch_u[k] = p.tag[perm[k]];
+        }
+        std::mem::swap(&mut p.tag, &mut self.scratch_u);
+        // cell_of in sorted order
+        for c in 0..ncell {
+            for k in self.cell_start[c]..self.cell_start[c + 1] {
+                self.cell_of[k] = c as u32;
+            }
+        }
+    }
+}

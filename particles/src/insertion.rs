@@ -1,0 +1,86 @@
+//! Particle insertion and deletion at coupled boundaries from the normal flux n dt A v_n
+//! (stochastic rounding), with random positions in the near-boundary layer and Maxwellian
+//! velocities around the local boundary velocity. The particle count is kept constant: a
+//! deletion moves a particle to where an insertion is due; unmatched requests stay in a
+//! running balance per bin.
+
+use serde::{Deserialize, Serialize};
+
+/// Parameters of insertion/deletion.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InsertionParams {
+    /// Thickness of the near-boundary layer where particles are inserted or deleted.
+    pub layer: f64,
+    /// Temperature of the Maxwellian of inserted particles.
+    pub kbt: f64,
+    /// Number density n of the flux n dt A v_n.
+    pub density: f64,
+}
+
+/// Per-bin running balance of due insertions (positive) or deletions (negative).
+#[derive(Clone, Debug, Default)]
+pub struct FluxBalance {
+    /// Indexed [face slot][bin].
+    pub due: Vec<Vec<i64>>,
+    /// Net particles moved into the box per [face slot][bin] (insertions minus deletions).
+    pub net_in: Vec<Vec<i64>>,
+    /// Totals for diagnostics.
+    pub inserted: u64,
+    pub deleted: u64,
+}
+
+impl FluxBalance {
+    pub fn new(bins_per_face: &[usize]) -> Self {
+        Self {
+            due: bins_per_face.iter().map(|&n| vec![0; n]).collect(),
+            net_in: bins_per_face.iter().map(|&n| vec![0; n]).collect(),
+            inserted: 0,
+            deleted: 0,
+        }
+    }
+
+    /// Stochastic rounding of a real count: floor(q + u), u uniform in [0, 1).
+    #[inline]
+    pub fn stochastic_round(q: f64, u: f64) -> i64 {
+        (q + u).floor() as i64
+    }
+
+    /// The (face slot, bin) with the largest due insertion, if any is >= 1.
+    pub fn max_insertion(&self) -> Option<(usize, usize)> {
+        let mut best: Option<(usize, usize, i64)> = None;
+        for (f, bins) in self.due.iter().enumerate() {
+            for (b, &d) in bins.iter().enumerate() {
+                if d >= 1 && best.is_none_or(|(_, _, m)| d > m) {
+                    best = Some((f, b, d));
+                }
+            }
+        }
+        best.map(|(f, b, _)| (f, b))
+    }
+
+    /// The (face slot, bin) with the largest due deletion, if any is <= -1.
+    pub fn max_deletion(&self) -> Option<(usize, usize)> {
+        let mut best: Option<(usize, usize, i64)> = None;
+        for (f, bins) in self.due.iter().enumerate() {
+            for (b, &d) in bins.iter().enumerate() {
+                if d <= -1 && best.is_none_or(|(_, _, m)| d < m) {
+                    best = Some((f, b, d));
+                }
+            }
+        }
+        best.map(|(f, b, _)| (f, b))
+    }
+
+    /// The bin where an insertion is most due (even if < 1), for particles that left the box.
+    pub fn best_insertion(&self) -> Option<(usize, usize)> {
+        let mut best: Option<(usize, usize, i64)> = None;
+        for (f, bins) in self.due.iter().enumerate() {
+            for (b, &d) in bins.iter().enumerate() {
+                if best.is_none_or(|(_, _, m)| d > m) {
+                    best = Some((f, b, d));
+                }
+            }
+        }
+        best.map(|(f, b, _)| (f, b))
+    }
+}

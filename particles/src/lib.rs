@@ -1,0 +1,33 @@
+//! Shared particle engine for the MD and DPD regions of triple-decker: structure-of-arrays
+//! storage with persistent tags, cell lists, a deterministic parallel force gather over a
+//! [`PairForce`], the Groot–Warren integrator, counter-based pair noise, and the boundary
+//! models of Fedosov & Karniadakis (2009) §2.1.2: specular reflection (6), adaptive shear
+//! force (5), boundary pressure force (7), insertion/deletion, and bin sampling.
+
+pub mod adaptive_shear;
+pub mod body_force;
+pub mod boundary;
+pub mod cell_list;
+pub mod force;
+pub mod insertion;
+pub mod integrator;
+pub mod pressure_force;
+pub mod reflection;
+pub mod rng;
+pub mod sampling;
+pub mod simbox;
+pub mod storage;
+pub mod system;
+
+pub use adaptive_shear::{AdaptiveShear, AdaptiveShearParams};
+pub use body_force::BodyForce;
+pub use boundary::{Face, FaceBoundary, FaceKind, FaceSpec};
+pub use cell_list::CellList;
+pub use force::{GatherParams, PairForce, PairNoise, PairOut};
+pub use insertion::{FluxBalance, InsertionParams};
+pub use integrator::GrootWarren;
+pub use pressure_force::PressureTable;
+pub use sampling::{Sample, SampleGrid};
+pub use simbox::SimBox;
+pub use storage::Particles;
+pub use system::{System, SystemConfig, SystemError};

@@ -1,0 +1,528 @@
+//! A particle region: storage, box, cell list, pair force, Groot–Warren integrator, faces with
+//! their boundary models, body force and sampling.
+
+use crate::body_force::BodyForce;
+use crate::boundary::{FaceBoundary, FaceKind, FaceSpec};
+use crate::cell_list::CellList;
+use crate::force::{gather_forces, GatherParams, PairForce};
+use crate::insertion::{FluxBalance, InsertionParams};
+use crate::integrator::GrootWarren;
+use crate::reflection::reflect;
+use crate::rng::StreamRng;
+use crate::sampling::{Sample, SampleGrid};
+use crate::simbox::SimBox;
+use crate::storage::Particles;
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum SystemError {
+    #[error("axis {axis} is periodic but has a face spec ({face})")]
+    FaceOnPeriodicAxis { axis: usize, face: &'static str },
+    #[error("non-periodic axis {0} needs face specs on both sides")]
+    MissingFace(usize),
+    #[error("periodic box length {len} along axis {axis} is shorter than 2 r_c = {two_rc}")]
+    BoxTooSmall { axis: usize, len: f64, two_rc: f64 },
+    #[error("invalid parameter: {0}")]
+    Invalid(String),
+    #[error("thread pool: {0}")]
+    Pool(String),
+}
+
+/// Run-time configuration of a [`System`].
+#[derive(Clone, Debug)]
+pub struct SystemConfig {
+    pub integrator: GrootWarren,
+    pub seed: u64,
+    /// Worker threads for the force gather (0: rayon's default).
+    pub threads: usize,
+    /// Temperature (Maxwellian of initial and inserted particles).
+    pub kbt: f64,
+    /// Number density (initial fill and insertion flux).
+    pub density: f64,
+    /// Thickness of the insertion/deletion layer.
+    pub insertion_layer: f64,
+    /// Resolution of the sampling grid.
+    pub sample_res: f64,
+}
+
+impl Default for SystemConfig {
+    fn default() -> Self {
+        Self {
+            integrator: GrootWarren::default(),
+            seed: 1,
+            threads: 0,
+            kbt: 1.0,
+            density: 3.0,
+            insertion_layer: 0.5,
+            sample_res: 0.5,
+        }
+    }
+}
+
+/// A particle region advanced with a pair force `F`.
+pub struct System<F: PairForce> {
+    pub bx: SimBox,
+    pub p: Particles,
+    pub pf: F,
+    pub cells: CellList,
+    pub integ: GrootWarren,
+    pub seed: u64,
+    /// Completed time steps.
+    pub step: u64,
+    /// Per-particle virial (half of r.F of each pair).
+    pub virial: Vec<f64>,
+    pub faces: Vec<FaceBoundary>,
+    pub body: BodyForce,
+    pub grid: SampleGrid,
+    /// Accumulate the sampling grid every step.
+    pub sampling: bool,
+    pub flux: FluxBalance,
+    pub ins: InsertionParams,
+    /// Number of force evaluations (keys the pair noise).
+    force_evals: u64,
+    pool: rayon::ThreadPool,
+    pv: [Vec<f64>; 3],
+    face_slot: [[Option<usize>; 2]; 3],
+    rng: StreamRng,
+    exited: Vec<(usize, usize, usize)>,
+    forces_ready: bool,
+}
+
+impl<F: PairForce> System<F> {
+    /// Build a region. Every non-periodic axis needs a [`FaceSpec`] on both sides.
+    pub fn new(pf: F, bx: SimBox, faces: Vec<FaceSpec>, cfg: SystemConfig) -> Result<Self, SystemError> {
+        let rc = pf.cutoff();
+        if !(cfg.integrator.dt > 0.0) {
+            return Err(SystemError::Invalid(format!("dt must be > 0, got {}", cfg.integrator.dt)));
+        }
+        let mut face_slot = [[None; 2]; 3];
+        let mut fb = Vec::new();
+        for spec in faces {
+            let a = spec.face.axis();
+            if bx.periodic[a] {
+                return Err(SystemError::FaceOnPeriodicAxis {
+                    axis: a,
+                    face: spec.face.name(),
+                });
+            }
+            face_slot[a][usize::from(!spec.face.is_lo())] = Some(fb.len());
+            fb.push(FaceBoundary::new(spec, &bx, rc));
+        }
+        for a in 0..3 {
+            if bx.periodic[a] {
+                if bx.len[a] < 2.0 * rc {
+                    return Err(SystemError::BoxTooSmall {
+                        axis: a,
+                        len: bx.len[a],
+                        two_rc: 2.0 * rc,
+                    });
+                }
+            } else if face_slot[a][0].is_none() || face_slot[a][1].is_none() {
+                return Err(SystemError::MissingFace(a));
+            }
+        }
+        let mut builder = rayon::ThreadPoolBuilder::new();
+        if cfg.threads > 0 {
+            builder = builder.num_threads(cfg.threads);
+        }
+        let pool = builder.build().map_err(|e| SystemError::Pool(e.to_string()))?;
+        let bins: Vec<usize> = fb.iter().map(|f| f.nbins()).collect();
+        Ok(Self {
+            cells: CellList::new(&bx, rc),
+            grid: SampleGrid::new(&bx, cfg.sample_res),
+            bx,
+            p: Particles::default(),
+            pf,
+            integ: cfg.integrator,
+            seed: cfg.seed,
+            step: 0,
+            virial: Vec::new(),
+            faces: fb,
+            body: BodyForce::None,
+            sampling: true,
+            flux: FluxBalance::new(&bins),
+            ins: InsertionParams {
+                layer: cfg.insertion_layer,
+                kbt: cfg.kbt,
+                density: cfg.density,
+            },
+            force_evals: 0,
+            pool,
+            pv: [Vec::new(), Vec::new(), Vec::new()],
+            face_slot,
+            rng: StreamRng::new(cfg.seed, 0xb0b),
+            exited: Vec::new(),
+            forces_ready: false,
+        })
+    }
+
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// Fill the box with `n` particles at uniformly random positions and Maxwellian
+    /// velocities at `kbt` (zero total momentum).
+    pub fn fill_random(&mut self, n: usize) {
+        let mut rng = StreamRng::new(self.seed, 0xf111);
+        self.p = Particles::with_capacity(n);
+        let sd = self.ins.kbt.sqrt();
+        let mut vel = Vec::with_capacity(n);
+        for _ in 0..n {
+            let mut pos = [0.0; 3];
+            for (a, q) in pos.iter_mut().enumerate() {
+                let u = if self.bx.periodic[a] {
+                    rng.uniform()
+                } else {
+                    1e-6 + (1.0 - 2e-6) * rng.uniform()
+                };
+                *q = self.bx.lo[a] + u * self.bx.len[a];
+            }
+            let v = [sd * rng.gaussian(), sd * rng.gaussian(), sd * rng.gaussian()];
+            vel.push(v);
+            self.p.push(pos, [0.0; 3]);
+        }
+        let mut mean = [0.0; 3];
+        for v in &vel {
+            for a in 0..3 {
+                mean[a] += v[a] / n as f64;
+            }
+        }
+        for (i, v) in vel.iter().enumerate() {
+            self.p.set_vel(i, [v[0] - mean[0], v[1] - mean[1], v[2] - mean[2]]);
+        }
+        self.forces_ready = false;
+    }
+
+    /// Fill at the configured density.
+    pub fn fill_density(&mut self) {
+        let n = (self.ins.density * self.bx.volume()).round() as usize;
+        self.fill_random(n);
+    }
+
+    /// Mark forces stale (after editing particles by hand).
+    pub fn invalidate_forces(&mut self) {
+        self.forces_ready = false;
+    }
+
+    /// Pair noise key of the most recent force evaluation.
+    pub fn force_evals(&self) -> u64 {
+        self.force_evals
+    }
+
+    /// Rebuild the cell list, gather pair forces at the predicted velocities, add boundary and
+    /// body forces.
+    fn compute_forces(&mut self) {
+        let half = self.integ.is_half() || self.pv[0].len() != self.p.len();
+        {
+            let [a, b, c] = &mut self.pv;
+            let mut extra: Vec<&mut Vec<f64>> = if half { Vec::new() } else { vec![a, b, c] };
+            self.cells.rebuild(&self.bx, &mut self.p, &mut extra);
+        }
+        let gp = GatherParams {
+            seed: self.seed,
+            step: self.force_evals,
+            dt: self.integ.dt,
+        };
+        self.force_evals += 1;
+        let (pf, bx, cells, virial) = (&self.pf, &self.bx, &self.cells, &mut self.virial);
+        let p = &mut self.p;
+        let pv = &self.pv;
+        self.pool.install(|| {
+            if half {
+                let vx = std::mem::take(&mut p.vx);
+                let vy = std::mem::take(&mut p.vy);
+                let vz = std::mem::take(&mut p.vz);
+                gather_forces(pf, bx, cells, p, [&vx, &vy, &vz], virial, gp);
+                p.vx = vx;
+                p.vy = vy;
+                p.vz = vz;
+            } else {
+                gather_forces(pf, bx, cells, p, [&pv[0], &pv[1], &pv[2]], virial, gp);
+            }
+        });
+        self.add_external_forces();
+        self.forces_ready = true;
+    }
+
+    fn add_external_forces(&mut self) {
+        let rc = self.pf.cutoff();
+        let has_body = !self.body.is_none();
+        if !has_body && self.faces.is_empty() {
+            return;
+        }
+        for i in 0..self.p.len() {
+            let pos = self.p.pos(i);
+            let mut f = if has_body { self.body.at(pos) } else { [0.0; 3] };
+            for fb in &self.faces {
+                let a = fb.face().axis();
+                let h = fb.face().distance(&self.bx, pos[a]);
+                if h >= rc {
+                    continue;
+                }
+                if let Some(sh) = &fb.shear {
+                    let ft = sh.force(fb.bin_of(pos), h);
+                    for k in 0..3 {
+                        f[k] += ft[k];
+                    }
+                }
+                if let Some(tab) = &fb.pressure {
+                    f[a] += fb.face().inward() * tab.eval(h);
+                }
+            }
+            self.p.fx[i] += f[0];
+            self.p.fy[i] += f[1];
+            self.p.fz[i] += f[2];
+        }
+    }
+
+    /// Advance `n` steps.
+    pub fn run(&mut self, n: usize) {
+        for _ in 0..n {
+            self.step_once();
+        }
+    }
+
+    /// One Groot–Warren step with boundaries.
+    pub fn step_once(&mut self) {
+        if !self.forces_ready {
+            self.compute_forces();
+        }
+        let dt = self.integ.dt;
+        let lam = self.integ.lambda;
+        let half = self.integ.is_half();
+        let n = self.p.len();
+        if !half {
+            for v in self.pv.iter_mut() {
+                v.resize(n, 0.0);
+            }
+        }
+        self.exited.clear();
+        for i in 0..n {
+            let f = [self.p.fx[i], self.p.fy[i], self.p.fz[i]];
+            let v = self.p.vel(i);
+            let old = self.p.pos(i);
+            let mut new = [0.0; 3];
+            let mut vb = [0.0; 3];
+            let mut pv = [0.0; 3];
+            for a in 0..3 {
+                new[a] = old[a] + dt * v[a] + 0.5 * dt * dt * f[a];
+                vb[a] = v[a] + 0.5 * dt * f[a];
+                pv[a] = v[a] + lam * dt * f[a];
+            }
+            for a in 0..3 {
+                if self.bx.periodic[a] {
+                    new[a] = self.bx.wrap(a, new[a]);
+                    continue;
+                }
+                let side = if new[a] < self.bx.lo[a] {
+                    0
+                } else if new[a] > self.bx.hi(a) {
+                    1
+                } else {
+                    continue;
+                };
+                let Some(slot) = self.face_slot[a][side] else {
+                    continue;
+                };
+                let fb = &self.faces[slot];
+                let bin = fb.bin_of(new);
+                let xb = fb.face().position(&self.bx);
+                let vbc = fb.velocity[bin][a];
+                match reflect(old[a], new[a], vb[a], xb, vbc, dt) {
+                    Some((x, vr)) => {
+                        let dvr = vr - vb[a];
+                        new[a] = x;
+                        vb[a] = vr;
+                        pv[a] += dvr;
+                    }
+                    None => {
+                        // numerical corner case: mirror about the plane
+                        new[a] = 2.0 * xb - new[a];
+                        let vr = 2.0 * vbc - vb[a];
+                        pv[a] += vr - vb[a];
+                        vb[a] = vr;
+                    }
+                }
+                let inside = new[a] >= self.bx.lo[a] && new[a] <= self.bx.hi(a);
+                if !inside {
+                    if fb.spec.kind == FaceKind::Coupled {
+                        self.exited.push((i, slot, bin));
+                    }
+                    new[a] = new[a].clamp(self.bx.lo[a], self.bx.hi(a));
+                }
+            }
+            self.p.set_pos(i, new);
+            self.p.set_vel(i, vb);
+            if !half {
+                self.pv[0][i] = pv[0];
+                self.pv[1][i] = pv[1];
+                self.pv[2][i] = pv[2];
+            }
+        }
+        self.insert_delete();
+        self.compute_forces();
+        for i in 0..n {
+            self.p.vx[i] += 0.5 * dt * self.p.fx[i];
+            self.p.vy[i] += 0.5 * dt * self.p.fy[i];
+            self.p.vz[i] += 0.5 * dt * self.p.fz[i];
+        }
+        self.after_step();
+        self.step += 1;
+    }
+
+    fn after_step(&mut self) {
+        for fb in self.faces.iter_mut() {
+            let Some(sh) = fb.shear.as_mut() else {
+                continue;
+            };
+            let a = fb.spec.face.axis();
+            let hmax = sh.params.layer_offset + 2.0 * sh.params.layer_width;
+            for i in 0..self.p.len() {
+                let pos = [self.p.x[i], self.p.y[i], self.p.z[i]];
+                let h = fb.spec.face.distance(&self.bx, pos[a]);
+                if h < hmax {
+                    let b = {
+                        let bl = self.bx.len[fb.spec.bin_axis] / fb.spec.nbins as f64;
+                        (((pos[fb.spec.bin_axis] - self.bx.lo[fb.spec.bin_axis]) / bl).floor().max(0.0)
+                            as usize)
+                            .min(fb.spec.nbins - 1)
+                    };
+                    sh.accumulate_particle(b, h, [self.p.vx[i], self.p.vy[i], self.p.vz[i]]);
+                }
+            }
+            sh.end_step(&fb.velocity);
+        }
+        if self.sampling {
+            self.grid.accumulate(&self.p);
+        }
+    }
+
+    /// Insertion/deletion from the normal flux at coupled faces, keeping N constant.
+    fn insert_delete(&mut self) {
+        let dt = self.integ.dt;
+        let mut any = false;
+        for (s, fb) in self.faces.iter().enumerate() {
+            if fb.spec.kind != FaceKind::Coupled {
+                continue;
+            }
+            let area = fb.bin_area(&self.bx);
+            for b in 0..fb.nbins() {
+                let vin = fb.inward_velocity(b);
+                if vin == 0.0 {
+                    continue;
+                }
+                let q = self.ins.density * dt * area * vin;
+                let k = FluxBalance::stochastic_round(q, self.rng.uniform());
+                self.flux.due[s][b] += k;
+                any = true;
+            }
+        }
+        // particles that left through a coupled face: their deletion is counted in their bin
+        // and they are re-inserted where an insertion is most due.
+        let exited = std::mem::take(&mut self.exited);
+        for &(i, s, b) in &exited {
+            self.flux.due[s][b] += 1;
+            self.flux.net_in[s][b] -= 1;
+            self.flux.deleted += 1;
+            let target = self.flux.best_insertion().unwrap_or((s, b));
+            self.relocate(i, target.0, target.1);
+        }
+        self.exited = exited;
+        if !any {
+            return;
+        }
+        while let (Some(ins), Some(del)) = (self.flux.max_insertion(), self.flux.max_deletion()) {
+            let Some(i) = self.nearest_in_bin(del.0, del.1) else {
+                break;
+            };
+            self.flux.due[del.0][del.1] += 1;
+            self.flux.net_in[del.0][del.1] -= 1;
+            self.flux.deleted += 1;
+            self.relocate(i, ins.0, ins.1);
+        }
+    }
+
+    /// The particle closest to face slot `s` within bin `b` (deletion candidate).
+    fn nearest_in_bin(&self, s: usize, b: usize) -> Option<usize> {
+        let fb = &self.faces[s];
+        let a = fb.face().axis();
+        let mut best: Option<(usize, f64)> = None;
+        for i in 0..self.p.len() {
+            let pos = self.p.pos(i);
+            let h = fb.face().distance(&self.bx, pos[a]);
+            if h <= self.ins.layer && fb.bin_of(pos) == b && best.is_none_or(|(_, bh)| h < bh) {
+                best = Some((i, h));
+            }
+        }
+        best.map(|(i, _)| i)
+    }
+
+    /// Move particle i to a random position in the insertion layer of (s, b) with a
+    /// Maxwellian velocity around the bin's boundary velocity.
+    fn relocate(&mut self, i: usize, s: usize, b: usize) {
+        let fb = &self.faces[s];
+        let a = fb.face().axis();
+        let (blo, bhi) = fb.bin_range(b);
+        let mut pos = [0.0; 3];
+        for (k, q) in pos.iter_mut().enumerate() {
+            if k == a {
+                let h = self.ins.layer * self.rng.uniform();
+                *q = if fb.face().is_lo() {
+                    self.bx.lo[a] + h
+                } else {
+                    self.bx.hi(a) - h
+                };
+            } else if k == fb.spec.bin_axis {
+                *q = blo + (bhi - blo) * self.rng.uniform();
+            } else {
+                *q = self.bx.lo[k] + self.bx.len[k] * self.rng.uniform();
+            }
+        }
+        let sd = self.ins.kbt.sqrt();
+        let vb = fb.velocity[b];
+        let mut v = [0.0; 3];
+        for k in 0..3 {
+            v[k] = vb[k] + sd * self.rng.gaussian();
+        }
+        self.p.set_pos(i, pos);
+        self.p.set_vel(i, v);
+        if self.pv[0].len() == self.p.len() {
+            for k in 0..3 {
+                self.pv[k][i] = v[k];
+            }
+        }
+        self.flux.due[s][b] -= 1;
+        self.flux.net_in[s][b] += 1;
+        self.flux.inserted += 1;
+    }
+
+    /// Virial pressure P = n k_B T + sum(r.F)/(3V) at the last force evaluation.
+    pub fn pressure(&self) -> f64 {
+        let n = self.p.len() as f64;
+        let v = self.bx.volume();
+        let w: f64 = self.virial.iter().sum();
+        n * self.p.temperature() / v + w / (3.0 * v)
+    }
+
+    /// Reset the sampling window.
+    pub fn reset_window(&mut self) {
+        self.grid.reset();
+    }
+
+    /// Window statistics at points (x, y) over cells of size `cell`.
+    pub fn sample(&self, points: &[[f64; 2]], cell: [f64; 2]) -> Vec<Sample> {
+        self.grid.sample(points, cell)
+    }
+
+    /// Approximate heap bytes per particle held by the system.
+    pub fn bytes_per_particle(&self) -> f64 {
+        let n = self.p.len().max(1) as f64;
+        let f = 8.0;
+        let extra = (self.virial.capacity()
+            + self.pv.iter().map(|v| v.capacity()).sum::<usize>()
+            + self.cells.cell_of.capacity() / 2) as f64
+            * f
+            + 8.0 * 3.0 * n; // perm + scratch buffers of the cell list
+        self.p.bytes_per_particle() + extra / n
+    }
+}

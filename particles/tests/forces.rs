@@ -1,0 +1,137 @@
+//! The cell-list force gather: agrees with direct summation, is antisymmetric, conserves
+//! momentum to round-off and is bit-for-bit deterministic across thread counts.
+
+mod common;
+use common::TestDpd;
+use particles::force::{direct_force_on, gather_forces, GatherParams};
+use particles::{CellList, Face, FaceSpec, SimBox, System, SystemConfig};
+
+fn periodic_system(len: [f64; 3], threads: usize, seed: u64) -> System<TestDpd> {
+    let cfg = SystemConfig {
+        seed,
+        threads,
+        ..SystemConfig::default()
+    };
+    let mut s = System::new(TestDpd::default(), SimBox::periodic(len), vec![], cfg).unwrap();
+    s.fill_density();
+    s
+}
+
+#[test]
+fn gather_matches_direct_sum_periodic_and_walled() {
+    for (len, walls) in [([5.0, 4.0, 3.0], false), ([2.5, 6.0, 2.0], false), ([4.0, 5.0, 3.0], true)] {
+        let faces = if walls {
+            vec![FaceSpec::wall(Face::YLo, [0.0; 3]), FaceSpec::wall(Face::YHi, [0.0; 3])]
+        } else {
+            vec![]
+        };
+        let bx = SimBox::new(len, [true, !walls, true]);
+        let mut s = System::new(TestDpd::default(), bx, faces, SystemConfig::default()).unwrap();
+        s.fill_density();
+        let mut cells = CellList::new(&bx, 1.0);
+        cells.rebuild(&bx, &mut s.p, &mut []);
+        let gp = GatherParams {
+            seed: 3,
+            step: 17,
+            dt: 0.005,
+        };
+        let vx = s.p.vx.clone();
+        let vy = s.p.vy.clone();
+        let vz = s.p.vz.clone();
+        let mut vir = Vec::new();
+        gather_forces(&s.pf, &bx, &cells, &mut s.p, [&vx, &vy, &vz], &mut vir, gp);
+        let mut maxf: f64 = 0.0;
+        let mut maxerr: f64 = 0.0;
+        for i in 0..s.p.len() {
+            let d = direct_force_on(&s.pf, &bx, &s.p, [&vx, &vy, &vz], i, gp);
+            let g = [s.p.fx[i], s.p.fy[i], s.p.fz[i]];
+            for a in 0..3 {
+                maxf = maxf.max(d[a].abs());
+                maxerr = maxerr.max((d[a] - g[a]).abs());
+            }
+        }
+        assert!(maxf > 1.0, "forces should be non-trivial");
+        assert!(maxerr < 1e-9 * maxf, "gather vs direct: {maxerr} (max force {maxf}) for {len:?}");
+    }
+}
+
+#[test]
+fn pair_force_is_antisymmetric_exactly() {
+    use particles::{PairForce, PairNoise};
+    let f = TestDpd::default();
+    let dr = [0.3, -0.2, 0.45];
+    let dv = [1.1, 0.3, -0.7];
+    let r2 = dr.iter().map(|x| x * x).sum::<f64>();
+    let nij = PairNoise {
+        seed: 5,
+        step: 9,
+        tag_i: 11,
+        tag_j: 4,
+    };
+    let nji = PairNoise {
+        tag_i: 4,
+        tag_j: 11,
+        ..nij
+    };
+    let a = f.pair(r2, dr, dv, nij, 0.005);
+    let b = f.pair(r2, dr.map(|x| -x), dv.map(|x| -x), nji, 0.005);
+    for k in 0..3 {
+        assert_eq!((a.f_over_r * dr[k]).to_bits(), (-(b.f_over_r * -dr[k])).to_bits());
+    }
+}
+
+/// Newton's third law holds pair by pair (exactly), so the total force and the change of total
+/// momentum are round-off: bounded by 1e-12 of the sum of |F| (about N * 1e-16 relative).
+#[test]
+fn total_momentum_is_conserved_to_round_off() {
+    let mut s = periodic_system([6.0, 6.0, 6.0], 2, 11);
+    s.run(1);
+    let p0 = s.p.momentum();
+    let mut fabs = 0.0;
+    for _ in 0..200 {
+        s.run(1);
+        let tot: [f64; 3] = [s.p.fx.iter().sum(), s.p.fy.iter().sum(), s.p.fz.iter().sum()];
+        fabs = s.p.fx.iter().map(|x| x.abs()).sum::<f64>();
+        for t in tot {
+            assert!(t.abs() < 1e-12 * fabs, "total force {t} vs sum|F| {fabs}");
+        }
+    }
+    let p1 = s.p.momentum();
+    for a in 0..3 {
+        assert!((p1[a] - p0[a]).abs() < 1e-10, "momentum drift {} (sum|F| {fabs})", p1[a] - p0[a]);
+    }
+}
+
+fn state_bits(s: &System<TestDpd>) -> Vec<(u64, [u64; 6])> {
+    let mut v: Vec<_> = (0..s.p.len())
+        .map(|i| {
+            (
+                s.p.tag[i],
+                [
+                    s.p.x[i].to_bits(),
+                    s.p.y[i].to_bits(),
+                    s.p.z[i].to_bits(),
+                    s.p.vx[i].to_bits(),
+                    s.p.vy[i].to_bits(),
+                    s.p.vz[i].to_bits(),
+                ],
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn deterministic_for_seed_and_across_thread_counts() {
+    let run = |threads, seed| {
+        let mut s = periodic_system([5.0, 5.0, 4.0], threads, seed);
+        s.run(150);
+        state_bits(&s)
+    };
+    let a = run(1, 5);
+    assert_eq!(a, run(1, 5), "same seed, same threads");
+    assert_eq!(a, run(2, 5), "1 vs 2 threads");
+    assert_eq!(a, run(3, 5), "1 vs 3 threads");
+    assert_ne!(a, run(1, 6), "different seed must differ");
+}
