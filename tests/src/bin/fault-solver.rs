@@ -1,7 +1,7 @@
 //! A protocol-speaking stand-in solver for failure tests. Its "model" is trivial (it reports
 //! the mean of the boundary values it received); it fails on purpose as `TD_FAULT` says:
 //! `exit:N` (exit with code 3 at advance N), `error:N` (report an error), `panic:N`,
-//! `hang:N` (stop answering, still alive), `none`. `TD_FAULT_REGION` limits it to one region.
+//! `hang:N` (stop answering, still alive), `slow:MS` (sleep MS per step), `none`. `TD_FAULT_REGION` limits it to one region.
 
 use clap::Parser;
 use proto::payload::{PointValue, SampleRecord};
@@ -22,6 +22,8 @@ enum Fault {
     Error(u64),
     Panic(u64),
     Hang(u64),
+    /// Sleep this many milliseconds per step (a slow but healthy solver).
+    Slow(u64),
 }
 
 struct Mock {
@@ -80,6 +82,7 @@ impl Solver for Mock {
             Fault::Hang(n) if self.advances >= n => loop {
                 std::thread::sleep(std::time::Duration::from_secs(3600));
             },
+            Fault::Slow(ms) => std::thread::sleep(std::time::Duration::from_millis(ms)),
             _ => {}
         }
         Ok(())
@@ -103,7 +106,7 @@ impl Solver for Mock {
 
 fn parse_fault(region: &str) -> Fault {
     if let Ok(only) = std::env::var("TD_FAULT_REGION") {
-        if only != region {
+        if !only.is_empty() && only != region {
             return Fault::None;
         }
     }
@@ -115,6 +118,7 @@ fn parse_fault(region: &str) -> Fault {
         "error" => Fault::Error(n),
         "panic" => Fault::Panic(n),
         "hang" => Fault::Hang(n),
+        "slow" => Fault::Slow(n),
         _ => Fault::None,
     }
 }

@@ -1,0 +1,176 @@
+//! Load-time validation: every malformed case is rejected with its key and reason.
+
+use proto::case::{Boundary, Case};
+use proto::ProtoError;
+use std::path::Path;
+
+const GOOD: &str = r#"
+version = 1
+name = "two"
+velocity_scale = 1.0
+[schedule]
+mode = "sequential"
+order = ["a", "b"]
+[[phase]]
+name = "p"
+tau = 0.5
+max_iterations = 10
+[[region]]
+name = "a"
+solver = "ns"
+dt = 0.05
+x = [0.0, 1.0]
+y = [0.0, 0.6]
+nu = 0.01
+left = { kind = "wall" }
+right = { kind = "wall" }
+bottom = { kind = "wall" }
+top = { kind = "coupled", source = "b" }
+ns = { nx = 8, ny = 8 }
+[[region]]
+name = "b"
+solver = "ns"
+dt = 0.05
+x = [0.0, 1.0]
+y = [0.4, 1.0]
+nu = 0.01
+left = { kind = "wall" }
+right = { kind = "wall" }
+bottom = { kind = "coupled", source = "a" }
+top = { kind = "wall", velocity = [1.0, 0.0] }
+ns = { nx = 8, ny = 8 }
+[[cut]]
+name = "c"
+from = [0.5, 0.0]
+to = [0.5, 1.0]
+"#;
+
+fn load(text: &str) -> Result<Case, ProtoError> {
+    Case::from_toml(text, Path::new("test.toml"))
+}
+
+fn invalid(text: &str) -> (String, String) {
+    match load(text) {
+        Err(ProtoError::CaseInvalid { key, reason, .. }) => (key, reason),
+        Err(e) => panic!("expected CaseInvalid, got {e}"),
+        Ok(_) => panic!("case was accepted"),
+    }
+}
+
+#[test]
+fn good_case_loads() {
+    let c = load(GOOD).expect("valid");
+    assert_eq!(c.regions.len(), 2);
+    assert_eq!(
+        c.regions[1].top,
+        Boundary::Wall {
+            velocity: [1.0, 0.0]
+        }
+    );
+    assert_eq!(c.schedule.relaxation, 1.0);
+}
+
+#[test]
+fn unknown_key_is_rejected_with_its_name_and_line() {
+    let text = GOOD.replace("nu = 0.01\nleft", "nu = 0.01\nviscosity = 3\nleft");
+    match load(&text) {
+        Err(ProtoError::CaseParse { message, .. }) => {
+            assert!(message.contains("viscosity"), "{message}");
+            assert!(message.contains("line"), "{message}");
+        }
+        other => panic!("expected a parse error, got {:?}", other.map(|c| c.name)),
+    }
+}
+
+#[test]
+fn wrong_version() {
+    let (key, reason) = invalid(&GOOD.replace("version = 1", "version = 7"));
+    assert_eq!(key, "version");
+    assert!(reason.contains('7'));
+}
+
+#[test]
+fn dt_must_be_positive() {
+    let (key, _) = invalid(&GOOD.replacen("dt = 0.05", "dt = -0.05", 1));
+    assert_eq!(key, "region[0] (a).dt");
+}
+
+#[test]
+fn tau_must_be_a_multiple_of_dt() {
+    let (key, reason) = invalid(&GOOD.replacen("dt = 0.05", "dt = 0.03", 1));
+    assert_eq!(key, "phase[0] (p).tau");
+    assert!(reason.contains("integer multiple"), "{reason}");
+}
+
+#[test]
+fn coupled_source_must_exist() {
+    let (key, reason) = invalid(&GOOD.replace("source = \"b\"", "source = \"zz\""));
+    assert_eq!(key, "region[0] (a).top.source");
+    assert!(reason.contains("zz"));
+}
+
+#[test]
+fn source_interior_must_cover_the_side() {
+    // b starts above a's top: a's top (y = 0.6) is not inside b
+    let (key, reason) = invalid(&GOOD.replace("y = [0.4, 1.0]", "y = [0.7, 1.0]"));
+    assert_eq!(key, "region[0] (a).top.source");
+    assert!(reason.contains("does not cover"), "{reason}");
+}
+
+#[test]
+fn wall_inside_another_region_is_inconsistent() {
+    let (key, reason) = invalid(&GOOD.replace(
+        "bottom = { kind = \"coupled\", source = \"a\" }",
+        "bottom = { kind = \"wall\" }",
+    ));
+    assert_eq!(key, "region[1] (b).bottom");
+    assert!(reason.contains("inside region `a`"), "{reason}");
+}
+
+#[test]
+fn periodic_sides_come_in_pairs() {
+    let (key, _) = invalid(&GOOD.replacen(
+        "left = { kind = \"wall\" }",
+        "left = { kind = \"periodic\" }",
+        1,
+    ));
+    assert_eq!(key, "region[0] (a).right");
+}
+
+#[test]
+fn order_lists_every_region_once() {
+    let (key, _) = invalid(&GOOD.replace("order = [\"a\", \"b\"]", "order = [\"a\"]"));
+    assert_eq!(key, "schedule.order");
+    let (key, _) = invalid(&GOOD.replace("order = [\"a\", \"b\"]", "order = [\"a\", \"a\"]"));
+    assert_eq!(key, "schedule.order[1]");
+}
+
+#[test]
+fn ns_region_needs_grid_and_viscosity() {
+    let (key, _) = invalid(&GOOD.replacen("ns = { nx = 8, ny = 8 }", "", 1));
+    assert_eq!(key, "region[0] (a).ns");
+    let (key, _) = invalid(&GOOD.replacen("nu = 0.01\n", "", 1));
+    assert_eq!(key, "region[0] (a).nu");
+}
+
+#[test]
+fn reference_file_must_exist() {
+    let text = format!("{GOOD}reference = {{ kind = \"file\", path = \"nope.csv\", coordinate = \"y\", column = \"u\", component = \"u\" }}\n");
+    let (key, reason) = invalid(&text);
+    assert_eq!(key, "cut[0] (c).reference.path");
+    assert!(reason.contains("nope.csv"));
+}
+
+#[test]
+fn every_case_in_the_repository_is_valid() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).expect("cases dir") {
+        let p = e.expect("entry").path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            Case::load(&p).unwrap_or_else(|e| panic!("{e}"));
+            n += 1;
+        }
+    }
+    assert!(n > 0);
+}
