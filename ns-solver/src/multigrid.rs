@@ -24,7 +24,8 @@
 //! piecewise-constant Galerkin coarsening. The cycle is a symmetric V(2,2) with red–black
 //! Gauss–Seidel, exact dense Cholesky on the coarsest grid, used as a preconditioner for CG.
 
-use crate::par::{for_rows, max_rows, sum_rows};
+use crate::par::{for_rows, max_rows, sum_rows, PAR_MIN_CELLS};
+use rayon::prelude::*;
 
 /// Coarsening stops once a level has at most this many unknowns; it is solved densely.
 const COARSE_MAX: usize = 256;
@@ -147,7 +148,7 @@ impl Stencil {
         self.bx.iter().chain(self.by.iter()).all(|&b| b == 0.0)
     }
 
-    /// Diagonal for shift `c`; 1 on inactive unknowns.
+    /// Diagonal for shift `c`; 0 on inactive unknowns.
     fn diagonal(&self, c: f64) -> Vec<f64> {
         let (nx, ny) = (self.nx, self.ny);
         let mut d = vec![0.0; self.len()];
@@ -165,7 +166,7 @@ impl Stencil {
                         + self.wy[p]
                         + self.wy[js * nx + i]
                 } else {
-                    1.0
+                    0.0
                 };
             }
         }
@@ -234,7 +235,6 @@ struct Level {
     x: Vec<f64>,
     b: Vec<f64>,
     r: Vec<f64>,
-    tmp: Vec<f64>,
     /// Map of this level's x/y index to the next coarser level's (empty on the coarsest).
     ax: Vec<usize>,
     ay: Vec<usize>,
@@ -320,61 +320,84 @@ impl Dense {
     }
 }
 
-/// `y = A x` on one level.
+/// `y = A x` on one level (inactive unknowns have zero diagonal and links, so give 0).
 fn apply(st: &Stencil, diag: &[f64], x: &[f64], y: &mut [f64]) {
     let (nx, ny) = (st.nx, st.ny);
     for_rows(y, nx, |j, row| {
         let js = if j == 0 { ny - 1 } else { j - 1 };
         let jn = if j + 1 == ny { 0 } else { j + 1 };
-        let r0 = j * nx;
-        for (i, out) in row.iter_mut().enumerate() {
+        let (r0, rs, rn) = (j * nx, js * nx, jn * nx);
+        let cell = |i: usize, iw: usize, ie: usize| -> f64 {
             let p = r0 + i;
-            if !st.active[p] {
-                *out = 0.0;
-                continue;
-            }
-            let iw = r0 + if i == 0 { nx - 1 } else { i - 1 };
-            let ie = r0 + if i + 1 == nx { 0 } else { i + 1 };
-            let s = js * nx + i;
-            let n = jn * nx + i;
-            *out = diag[p] * x[p]
-                - st.wx[p] * x[ie]
-                - st.wx[iw] * x[iw]
-                - st.wy[p] * x[n]
-                - st.wy[s] * x[s];
+            diag[p] * x[p]
+                - st.wx[p] * x[r0 + ie]
+                - st.wx[r0 + iw] * x[r0 + iw]
+                - st.wy[p] * x[rn + i]
+                - st.wy[rs + i] * x[rs + i]
+        };
+        if nx == 1 {
+            row[0] = cell(0, 0, 0);
+            return;
         }
+        row[0] = cell(0, nx - 1, 1);
+        for i in 1..nx - 1 {
+            row[i] = cell(i, i - 1, i + 1);
+        }
+        row[nx - 1] = cell(nx - 1, nx - 2, 0);
     });
 }
 
-/// One red (`color = 0`) or black half-sweep of Gauss–Seidel, out of place into `out`.
-fn smooth_color(st: &Stencil, inv_diag: &[f64], x: &[f64], b: &[f64], out: &mut [f64], color: usize) {
+/// Raw pointer to the unknowns shared by the rows of one red–black half-sweep.
+#[derive(Clone, Copy)]
+struct SharedUnknowns(*mut f64);
+// SAFETY: see `smooth_color`: concurrent rows write disjoint cells and never read a cell that
+// another row writes in the same half-sweep.
+unsafe impl Send for SharedUnknowns {}
+unsafe impl Sync for SharedUnknowns {}
+
+/// One red (`color = 0`) or black half-sweep of Gauss–Seidel, in place. Inactive unknowns have
+/// `inv_diag = 0` and stay 0.
+fn smooth_color(st: &Stencil, inv_diag: &[f64], x: &mut [f64], b: &[f64], color: usize) {
     let (nx, ny) = (st.nx, st.ny);
-    for_rows(out, nx, |j, row| {
+    let n = nx * ny;
+    assert!(x.len() == n && b.len() == n && inv_diag.len() == n && st.wx.len() == n && st.wy.len() == n);
+    let ptr = SharedUnknowns(x.as_mut_ptr());
+    let row = move |j: usize| {
+        let ptr = ptr;
         let js = if j == 0 { ny - 1 } else { j - 1 };
         let jn = if j + 1 == ny { 0 } else { j + 1 };
-        let r0 = j * nx;
-        for (i, o) in row.iter_mut().enumerate() {
+        let (r0, rs, rn) = (j * nx, js * nx, jn * nx);
+        // SAFETY: all indices are < n (asserted lengths, wrapped neighbours). Row j writes only
+        // its cells of `color`; it reads cells of the other colour in rows j, j±1 (a 5-point
+        // neighbour has the other colour except across an odd periodic wrap, which is handled
+        // below: across x the wrap stays within the row; across y the sweep is sequential).
+        let get = |k: usize| unsafe { *ptr.0.add(k) };
+        let mut i = (j + color) & 1;
+        while i < nx {
             let p = r0 + i;
-            if !st.active[p] {
-                *o = 0.0;
-                continue;
-            }
-            if (i + j) & 1 != color {
-                *o = x[p];
-                continue;
-            }
-            let iw = r0 + if i == 0 { nx - 1 } else { i - 1 };
-            let ie = r0 + if i + 1 == nx { 0 } else { i + 1 };
-            let s = js * nx + i;
-            let n = jn * nx + i;
-            *o = (b[p]
-                + st.wx[p] * x[ie]
-                + st.wx[iw] * x[iw]
-                + st.wy[p] * x[n]
-                + st.wy[s] * x[s])
+            let iw = if i == 0 { nx - 1 } else { i - 1 };
+            let ie = if i + 1 == nx { 0 } else { i + 1 };
+            let v = (b[p]
+                + st.wx[p] * get(r0 + ie)
+                + st.wx[r0 + iw] * get(r0 + iw)
+                + st.wy[p] * get(rn + i)
+                + st.wy[rs + i] * get(rs + i))
                 * inv_diag[p];
+            unsafe { *ptr.0.add(p) = v };
+            i += 2;
         }
-    });
+    };
+    let race_free = !(st.periodic[1] && ny % 2 == 1 && ny > 1);
+    if n >= PAR_MIN_CELLS && race_free {
+        (0..ny).into_par_iter().for_each(row);
+    } else {
+        (0..ny).for_each(row);
+    }
+}
+
+/// 1/d, with 0 for d = 0 (inactive unknowns).
+fn inverse(d: &[f64]) -> Vec<f64> {
+    d.iter().map(|&d| if d == 0.0 { 0.0 } else { 1.0 / d }).collect()
 }
 
 fn dot(a: &[f64], b: &[f64], w: usize) -> f64 {
@@ -427,9 +450,9 @@ impl Multigrid {
             .into_iter()
             .map(|(st, ax, ay, cy)| {
                 let diag = st.diagonal(shift);
-                let inv_diag = diag.iter().map(|d| 1.0 / d).collect();
+                let inv_diag = inverse(&diag);
                 let n = st.len();
-                Level { st, diag, inv_diag, x: vec![0.0; n], b: vec![0.0; n], r: vec![0.0; n], tmp: vec![0.0; n], ax, ay, cy }
+                Level { st, diag, inv_diag, x: vec![0.0; n], b: vec![0.0; n], r: vec![0.0; n], ax, ay, cy }
             })
             .collect();
         let coarse = Self::coarse_solver(&levels[levels.len() - 1], shift, singular);
@@ -452,7 +475,7 @@ impl Multigrid {
         self.singular = shift == 0.0 && self.levels[0].st.pure_neumann();
         for l in &mut self.levels {
             l.diag = l.st.diagonal(shift);
-            l.inv_diag = l.diag.iter().map(|d| 1.0 / d).collect();
+            l.inv_diag = inverse(&l.diag);
         }
         self.coarse = Self::coarse_solver(&self.levels[self.levels.len() - 1], shift, self.singular);
     }
@@ -521,8 +544,7 @@ impl Multigrid {
                     lv.x.fill(0.0);
                     for _ in 0..DOMINANT_SWEEPS {
                         for color in [0, 1, 1, 0] {
-                            smooth_color(&lv.st, &lv.inv_diag, &lv.x, &lv.b, &mut lv.tmp, color);
-                            std::mem::swap(&mut lv.x, &mut lv.tmp);
+                            smooth_color(&lv.st, &lv.inv_diag, &mut lv.x, &lv.b, color);
                         }
                     }
                 }
@@ -534,8 +556,7 @@ impl Multigrid {
             lv.x.fill(0.0);
             for _ in 0..SWEEPS {
                 for color in [0, 1] {
-                    smooth_color(&lv.st, &lv.inv_diag, &lv.x, &lv.b, &mut lv.tmp, color);
-                    std::mem::swap(&mut lv.x, &mut lv.tmp);
+                    smooth_color(&lv.st, &lv.inv_diag, &mut lv.x, &lv.b, color);
                 }
             }
             apply(&lv.st, &lv.diag, &lv.x, &mut lv.r);
@@ -578,8 +599,7 @@ impl Multigrid {
             });
             for _ in 0..SWEEPS {
                 for color in [1, 0] {
-                    smooth_color(&f.st, &f.inv_diag, &f.x, &f.b, &mut f.tmp, color);
-                    std::mem::swap(&mut f.x, &mut f.tmp);
+                    smooth_color(&f.st, &f.inv_diag, &mut f.x, &f.b, color);
                 }
             }
         }

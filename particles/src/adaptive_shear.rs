@@ -17,6 +17,13 @@ pub struct AdaptiveShearParams {
     pub layer_width: f64,
     /// Distance of the first layer's inner edge from the face.
     pub layer_offset: f64,
+    /// Adaptive relaxation: if set to k0 > 0, update k uses alpha_k = max(alpha / (1 + k/k0),
+    /// alpha_min) (a Robbins–Monro gain that averages the estimation noise out of C);
+    /// `reset_gain` restarts the schedule. None: constant alpha (the paper's choice).
+    #[serde(default)]
+    pub gain_decay: Option<f64>,
+    #[serde(default)]
+    pub alpha_min: f64,
 }
 
 impl Default for AdaptiveShearParams {
@@ -26,6 +33,8 @@ impl Default for AdaptiveShearParams {
             m: 100,
             layer_width: 0.5,
             layer_offset: 0.0,
+            gain_decay: None,
+            alpha_min: 0.0,
         }
     }
 }
@@ -56,6 +65,8 @@ pub struct AdaptiveShear {
     pub last_vest: Vec<[f64; 3]>,
     /// Number of updates of C done so far.
     pub updates: usize,
+    /// Updates since the gain schedule was (re)started.
+    pub gain_step: usize,
     /// (C, dv_t) per bin after each update, oldest first.
     pub history: Vec<(Vec<[f64; 3]>, Vec<[f64; 3]>)>,
     sum: Vec<[[f64; 3]; 2]>,
@@ -73,6 +84,7 @@ impl AdaptiveShear {
             last_dv: vec![[0.0; 3]; nbins],
             last_vest: vec![[0.0; 3]; nbins],
             updates: 0,
+            gain_step: 0,
             history: Vec::new(),
             sum: vec![[[0.0; 3]; 2]; nbins],
             cnt: vec![[0.0; 2]; nbins],
@@ -113,6 +125,7 @@ impl AdaptiveShear {
         let w = self.params.layer_width;
         let h1 = self.params.layer_offset + 0.5 * w;
         let h2 = h1 + w;
+        let alpha = self.current_alpha();
         for b in 0..self.c.len() {
             let [n1, n2] = self.cnt[b];
             if n1 < 1.0 || n2 < 1.0 {
@@ -128,13 +141,29 @@ impl AdaptiveShear {
                 let dv = targets[b][k] - vest;
                 self.last_vest[b][k] = vest;
                 self.last_dv[b][k] = dv;
-                self.c[b][k] += self.params.alpha * dv;
+                self.c[b][k] += alpha * dv;
             }
         }
         self.updates += 1;
+        self.gain_step += 1;
         self.history.push((self.c.clone(), self.last_dv.clone()));
         self.reset_accumulators();
         true
+    }
+
+    /// Relaxation parameter of the next update.
+    pub fn current_alpha(&self) -> f64 {
+        match self.params.gain_decay {
+            Some(k0) if k0 > 0.0 => {
+                (self.params.alpha / (1.0 + self.gain_step as f64 / k0)).max(self.params.alpha_min)
+            }
+            _ => self.params.alpha,
+        }
+    }
+
+    /// Restart the adaptive gain schedule (e.g. after a large change of the target).
+    pub fn reset_gain(&mut self) {
+        self.gain_step = 0;
     }
 
     pub fn reset_accumulators(&mut self) {

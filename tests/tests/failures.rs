@@ -141,7 +141,7 @@ fn signal(pid: u32, sig: &str) {
 
 fn kill_or_stop(sig: &str, needle: &str) {
     let out = out_dir(&format!("sig-{sig}"));
-    let mut child = coupler(&out, "slow:20", "").spawn().expect("coupler runs");
+    let child = coupler(&out, "slow:20", "").spawn().expect("coupler runs");
     let pids = wait_for_pids(&out);
     std::thread::sleep(Duration::from_millis(600)); // well into the iterations
     let (_, victim) = pids
