@@ -50,6 +50,11 @@ impl Fleet {
                 .arg(run_id)
                 .arg("--out")
                 .arg(out)
+                .args(
+                    case.overrides
+                        .iter()
+                        .flat_map(|o| ["--set".to_string(), o.clone()]),
+                )
                 .stdin(Stdio::null())
                 .stdout(f)
                 .stderr(f2)

@@ -1,8 +1,8 @@
 //! `coupler`: launches the region solvers of a case and runs the Schwarz exchanges.
 //!
 //! ```text
-//! coupler run [CASE.toml] [--out DIR] [--region NAME.binary=PATH]...
-//! coupler check CASE.toml
+//! coupler run [CASE.toml] [--out DIR] [--region NAME.binary=PATH]... [--set KEY=VALUE]...
+//! coupler check CASE.toml [--set KEY=VALUE]...
 //! coupler bench exchange [--iterations N]
 //! ```
 
@@ -51,6 +51,10 @@ enum Cmd {
         /// Replace a region's solver binary: NAME.binary=PATH (repeatable).
         #[arg(long = "region", value_name = "NAME.binary=PATH")]
         regions: Vec<String>,
+        /// Override a case key: KEY=VALUE, e.g. schedule.mode=concurrent or
+        /// region.middle.dt=0.01 (repeatable; lists are addressed by element name).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -59,6 +63,9 @@ enum Cmd {
     Check {
         /// Case file.
         case: PathBuf,
+        /// Override a case key: KEY=VALUE (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// Replace a region's solver binary: NAME.binary=PATH (repeatable).
         #[arg(long = "region", value_name = "NAME.binary=PATH")]
         regions: Vec<String>,
@@ -121,9 +128,9 @@ fn tracing_init() {}
 
 fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
     match cli.cmd {
-        Cmd::Check { case, regions } => {
+        Cmd::Check { case, set, regions } => {
             let overrides = parse_overrides(&regions)?;
-            let c = proto::Case::load(&case)?;
+            let c = proto::Case::load_with(&case, &set)?;
             let plan = plan::Plan::new(&c, &overrides)?;
             print!("{}", plan.describe(&c));
             println!("ok: {} is valid", case.display());
@@ -133,11 +140,12 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             case,
             out,
             regions,
+            set,
             quiet,
         } => {
             let overrides = parse_overrides(&regions)?;
             let path = case.unwrap_or_else(default_case);
-            let c = proto::Case::load(&path)?;
+            let c = proto::Case::load_with(&path, &set)?;
             let flag = Arc::new(AtomicBool::new(false));
             {
                 let f = flag.clone();

@@ -114,6 +114,8 @@ struct Session<'a> {
     latest: Vec<Vec<Option<SampleMessage>>>,
     /// current boundary values per exchange (case units, [u, v] per point)
     bc: Vec<Option<Vec<[f64; 2]>>>,
+    /// sampled values of the previous iteration per region and probe set (case units)
+    previous: Vec<Vec<Option<Vec<[f64; 2]>>>>,
     last_heard: Vec<Instant>,
     regions: Vec<RegionReport>,
     timeout: Duration,
@@ -171,6 +173,11 @@ impl<'a> Session<'a> {
                 .map(|p| vec![None; p.probe_sets.len()])
                 .collect(),
             bc: vec![None; plan.exchanges.len()],
+            previous: plan
+                .regions
+                .iter()
+                .map(|p| vec![None; p.probe_sets.len()])
+                .collect(),
             last_heard: vec![Instant::now(); n],
             regions: case
                 .regions
@@ -236,6 +243,7 @@ impl<'a> Session<'a> {
             .map(|ri| self.links[ri].command(CommandKind::Sample, 0, 0, 0, 0.0))
             .collect::<proto::Result<_>>()?;
         self.wait_for(&all, StatusKind::Done, &seqs, self.timeout)?;
+        let _ = self.change_since_last(); // the initial state is the first reference point
         // 3. phases
         let mut iteration: u64 = 0;
         let mut exchange_s = 0.0;
@@ -314,10 +322,11 @@ impl<'a> Session<'a> {
     }
 
     /// One Schwarz iteration; returns (residual, noise, compute seconds on the critical path).
+    /// The residual is the largest change, since the previous iteration, of any sampled value
+    /// (exchanged boundary values and cut probes) relative to the velocity scale; the noise is
+    /// the largest standard error of a sampled mean on the same scale.
     fn iterate(&mut self, phase: usize, iteration: u64, flags: u32) -> Result<(f64, f64, f64)> {
         let case = self.case;
-        let mut residual: f64 = 0.0;
-        let mut noise: f64 = 0.0;
         let order: Vec<usize> = case
             .schedule
             .order
@@ -328,18 +337,14 @@ impl<'a> Session<'a> {
         match case.schedule.mode {
             Mode::Sequential => {
                 for &r in &order {
-                    let (res, nz) = self.send_boundaries(r, iteration)?;
-                    residual = residual.max(res);
-                    noise = noise.max(nz);
+                    self.send_boundaries(r, iteration)?;
                     let seq = self.advance(r, phase, iteration, flags)?;
                     self.wait_for(&[r], StatusKind::Done, &[seq], self.timeout)?;
                 }
             }
             Mode::Concurrent => {
                 for &r in &order {
-                    let (res, nz) = self.send_boundaries(r, iteration)?;
-                    residual = residual.max(res);
-                    noise = noise.max(nz);
+                    self.send_boundaries(r, iteration)?;
                 }
                 let mut seqs = Vec::new();
                 for &r in &order {
@@ -358,7 +363,40 @@ impl<'a> Session<'a> {
             Mode::Sequential => deltas.iter().sum(),
             Mode::Concurrent => deltas.iter().cloned().fold(0.0, f64::max),
         };
+        let (residual, noise) = self.change_since_last();
         Ok((residual, noise, compute))
+    }
+
+    /// Largest change of any sampled value since the last call, and the largest standard error,
+    /// both relative to the velocity scale.
+    fn change_since_last(&mut self) -> (f64, f64) {
+        let u_scale = self.case.velocity_scale;
+        let mut residual: f64 = 0.0;
+        let mut noise: f64 = 0.0;
+        for (r, sets) in self.latest.iter().enumerate() {
+            let vel = self.plan.regions[r].map.velocity;
+            for (k, msg) in sets.iter().enumerate() {
+                let Some(msg) = msg else { continue };
+                let now: Vec<[f64; 2]> =
+                    msg.records.iter().map(|s| [s.u / vel, s.v / vel]).collect();
+                for s in &msg.records {
+                    if s.count > 0.0 {
+                        noise = noise.max(((s.var_u + s.var_v) / s.count).sqrt() / vel / u_scale);
+                    }
+                }
+                match &self.previous[r][k] {
+                    Some(old) if old.len() == now.len() => {
+                        for (o, n) in old.iter().zip(&now) {
+                            residual = residual
+                                .max((n[0] - o[0]).abs().max((n[1] - o[1]).abs()) / u_scale);
+                        }
+                    }
+                    _ => residual = f64::INFINITY,
+                }
+                self.previous[r][k] = Some(now);
+            }
+        }
+        (residual, noise)
     }
 
     fn advance(&mut self, r: usize, phase: usize, iteration: u64, flags: u32) -> Result<u64> {
@@ -368,15 +406,11 @@ impl<'a> Session<'a> {
         Ok(self.links[r].command(CommandKind::Advance, flags, iteration, steps, tau)?)
     }
 
-    /// Map the latest source samples onto region `r`'s coupled sides (units, relaxation, mass
-    /// flux) and send them. Returns the largest change relative to the velocity scale and the
-    /// statistical noise of the sampled values on the same scale.
-    fn send_boundaries(&mut self, r: usize, iteration: u64) -> Result<(f64, f64)> {
+    /// Map the latest source samples onto region `r`'s coupled sides (units, relaxation,
+    /// mass flux) and send them.
+    fn send_boundaries(&mut self, r: usize, iteration: u64) -> Result<()> {
         let case = self.case;
-        let u_scale = case.velocity_scale;
         let omega = case.schedule.relaxation;
-        let mut residual: f64 = 0.0;
-        let mut noise: f64 = 0.0;
         let ex: Vec<usize> = (0..self.plan.exchanges.len())
             .filter(|&e| self.plan.exchanges[e].receiver == r)
             .collect();
@@ -406,28 +440,16 @@ impl<'a> Session<'a> {
                 .iter()
                 .map(|s| [s.u / src_map.velocity, s.v / src_map.velocity])
                 .collect();
-            for s in &msg.records {
-                if s.count > 0.0 {
-                    let se = ((s.var_u + s.var_v) / s.count).sqrt() / src_map.velocity;
-                    noise = noise.max(se / u_scale);
-                }
-            }
             let new: Vec<[f64; 2]> = match &self.bc[e] {
-                None => {
-                    residual = f64::INFINITY;
-                    sampled
-                }
+                None => sampled,
                 Some(old) => old
                     .iter()
                     .zip(&sampled)
                     .map(|(o, s)| {
-                        let n = [
+                        [
                             (1.0 - omega) * o[0] + omega * s[0],
                             (1.0 - omega) * o[1] + omega * s[1],
-                        ];
-                        residual =
-                            residual.max(((n[0] - o[0]).abs().max((n[1] - o[1]).abs())) / u_scale);
-                        n
+                        ]
                     })
                     .collect(),
             };
@@ -459,7 +481,7 @@ impl<'a> Session<'a> {
                 &recs,
             )?;
         }
-        Ok((residual, noise))
+        Ok(())
     }
 
     /// Wait until every region in `who` reports `kind` for its `seqs` entry (0 = any), while

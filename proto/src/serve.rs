@@ -1,5 +1,5 @@
 //! The serve loop every solver binary runs in a coupled run:
-//! `<solver> --case CASE.toml --region NAME --run-id ID [--out DIR]`.
+//! `<solver> --case CASE.toml --region NAME --run-id ID [--out DIR] [--set KEY=VALUE]...`.
 //!
 //! It opens the region's channels, builds the solver, reports `Ready`, then applies boundary
 //! values and probe definitions and executes commands until `Finish` or `Shutdown`. During long
@@ -37,6 +37,9 @@ pub struct SolverArgs {
     /// Run folder for output files.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Case overrides KEY=VALUE, exactly as given to the coupler (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 /// Exit code when the solver itself failed.
@@ -52,7 +55,7 @@ where
     S: Solver,
     F: FnOnce(&SolverContext) -> Result<S, S::Error>,
 {
-    let case = match Case::load(&args.case) {
+    let case = match Case::load_with(&args.case, &args.set) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("error: {e}");

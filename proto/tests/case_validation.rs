@@ -174,3 +174,35 @@ fn every_case_in_the_repository_is_valid() {
     }
     assert!(n > 0);
 }
+
+#[test]
+fn overrides_set_keys_and_are_validated() {
+    let dir = std::env::temp_dir().join(format!("td-ovr-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let p = dir.join("c.toml");
+    std::fs::write(&p, GOOD).expect("write");
+    let c = Case::load_with(
+        &p,
+        &[
+            "schedule.mode=concurrent".into(),
+            "region.b.dt=0.025".into(),
+            "phase.p.max_iterations=3".into(),
+        ],
+    )
+    .expect("valid");
+    assert_eq!(c.schedule.mode, proto::case::Mode::Concurrent);
+    assert_eq!(c.regions[1].dt, 0.025);
+    assert_eq!(c.phases[0].max_iterations, 3);
+    assert_eq!(c.overrides.len(), 3);
+    match Case::load_with(&p, &["region.zz.dt=1".into()]) {
+        Err(ProtoError::CaseInvalid { reason, .. }) => {
+            assert!(reason.contains("no region named `zz`"), "{reason}")
+        }
+        _ => panic!("unknown region accepted"),
+    }
+    match Case::load_with(&p, &["region.b.dt=0.07".into()]) {
+        Err(ProtoError::CaseInvalid { key, .. }) => assert_eq!(key, "phase[0] (p).tau"),
+        _ => panic!("override not validated"),
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

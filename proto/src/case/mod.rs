@@ -5,6 +5,7 @@
 //! Coordinates and velocities in the file are in the case's common units (DESIGN §4.6); a
 //! region may state its own units, in which case [`crate::units::UnitMap`] converts.
 
+mod overrides;
 mod schema;
 mod validate;
 
@@ -24,6 +25,30 @@ impl Case {
             source,
         })?;
         Case::from_toml(&text, path)
+    }
+
+    /// Read a case file and apply `KEY=VALUE` overrides (see `--set`) before validating.
+    pub fn load_with(path: &Path, overrides: &[String]) -> Result<Case> {
+        let text = std::fs::read_to_string(path).map_err(|source| ProtoError::CaseRead {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        if overrides.is_empty() {
+            return Case::from_toml(&text, path);
+        }
+        let mut doc: toml::Value = toml::from_str(&text).map_err(|e| ProtoError::CaseParse {
+            path: path.to_path_buf(),
+            message: format!("{e}").trim_end().to_string(),
+        })?;
+        overrides::apply(&mut doc, overrides, path)?;
+        let text = toml::to_string(&doc).map_err(|e| ProtoError::CaseParse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        Case::from_toml(&text, path).map(|mut c| {
+            c.overrides = overrides.to_vec();
+            c
+        })
     }
 
     /// Parse and validate case text; `path` is used for messages and to resolve relative paths.

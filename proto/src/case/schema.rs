@@ -34,6 +34,10 @@ pub struct Case {
     /// Where the case was read from (not part of the file).
     #[serde(skip)]
     pub source_path: PathBuf,
+    /// `KEY=VALUE` overrides applied on top of the file (not part of the file); solvers get
+    /// the same overrides so that every process sees the same case.
+    #[serde(skip)]
+    pub overrides: Vec<String>,
 }
 
 /// Characteristic length L and kinematic viscosity ν of a unit system (Eq. 13).
