@@ -126,6 +126,48 @@ fn main() -> ExitCode {
 
 fn tracing_init() {}
 
+/// Under `cargo run`, build the solver binaries of the workspace first (they are separate
+/// packages, so `cargo run` alone builds only the coupler) so that the coupler never launches a
+/// missing or stale solver.
+fn build_solvers_under_cargo() -> Result<(), CouplerError> {
+    let (Ok(cargo), Ok(manifest)) = (std::env::var("CARGO"), std::env::var("CARGO_MANIFEST_DIR"))
+    else {
+        return Ok(());
+    };
+    let release = std::env::current_exe()
+        .ok()
+        .and_then(|p| p.parent().map(|d| d.ends_with("release")))
+        .unwrap_or(false);
+    let mut c = std::process::Command::new(cargo);
+    c.args([
+        "build",
+        "--quiet",
+        "-p",
+        "ns-solver",
+        "-p",
+        "dpd-solver",
+        "-p",
+        "md-solver",
+    ])
+    .current_dir(PathBuf::from(manifest).join(".."));
+    if release {
+        c.arg("--release");
+    }
+    eprintln!(
+        "building the solver binaries (cargo build{} -p ns-solver -p dpd-solver -p md-solver)",
+        if release { " --release" } else { "" }
+    );
+    let st = c
+        .status()
+        .map_err(|e| CouplerError::Usage(format!("cannot run cargo to build the solvers: {e}")))?;
+    if !st.success() {
+        return Err(CouplerError::Usage(
+            "building the solver binaries failed (see above)".into(),
+        ));
+    }
+    Ok(())
+}
+
 fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
     match cli.cmd {
         Cmd::Check { case, set, regions } => {
@@ -146,6 +188,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             let overrides = parse_overrides(&regions)?;
             let path = case.unwrap_or_else(default_case);
             let c = proto::Case::load_with(&path, &set)?;
+            build_solvers_under_cargo()?;
             let flag = Arc::new(AtomicBool::new(false));
             {
                 let f = flag.clone();

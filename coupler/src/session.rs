@@ -244,7 +244,7 @@ impl<'a> Session<'a> {
             .collect::<proto::Result<_>>()?;
         self.wait_for(&all, StatusKind::Done, &seqs, self.timeout)?;
         let _ = self.change_since_last(); // the initial state is the first reference point
-        // 3. phases
+                                          // 3. phases
         let mut iteration: u64 = 0;
         let mut exchange_s = 0.0;
         let t_run = Instant::now();
