@@ -122,7 +122,7 @@ pub fn run(args: BenchArgs) -> Result<ExitCode> {
             // per iteration: 2 regions × (bc message + command → samples + status)
             let round_trips = 2.0;
             let compute: f64 =
-                r.regions.iter().map(|x| x.wall_s).sum::<f64>() / r.iterations as f64;
+                r.regions.iter().map(|x| x.compute_s).sum::<f64>() / r.iterations as f64;
             let v = serde_json::json!({
                 "iterations": r.iterations,
                 "points_per_boundary": points,

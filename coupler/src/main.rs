@@ -207,12 +207,8 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             for c in &r.cuts {
                 if let Some(e) = &c.errors {
                     println!(
-                        "  {:<16} vs {}: L∞ {:.3e} = {:.3}% of U, L2 {:.3}% of U",
-                        c.name,
-                        e.reference,
-                        e.linf,
-                        100.0 * e.linf_rel,
-                        100.0 * e.l2_rel
+                        "  {:<16} vs {}: L∞ {:.3e} = {:.3e} U, L2 {:.3e} U",
+                        c.name, e.reference, e.linf, e.linf_rel, e.l2_rel
                     );
                 }
             }

@@ -11,6 +11,7 @@ pub struct BenchResult {
     pub box_len: [f64; 3],
     pub particles: usize,
     pub steps: usize,
+    pub warmup_steps: usize,
     pub threads: usize,
     pub wall_s: f64,
     pub particle_steps_per_s: f64,
@@ -18,11 +19,13 @@ pub struct BenchResult {
     pub temperature: f64,
 }
 
-/// Run `steps` steps of a periodic box at the fluid's density (after 20 warm-up steps).
+/// Run `steps` timed steps of a periodic box at the fluid's density after `warmup` untimed
+/// steps (a random start has more close pairs than the equilibrium fluid, so warm up ~200).
 pub fn bench(
     fluid: DpdFluid,
     box_len: [f64; 3],
     steps: usize,
+    warmup: usize,
     threads: usize,
     seed: u64,
     dt: f64,
@@ -33,7 +36,7 @@ pub fn bench(
     spec.threads = threads;
     let mut r = DpdRegion::new(spec)?;
     r.sys.sampling = false;
-    r.step(20);
+    r.step(warmup);
     let t0 = Instant::now();
     r.step(steps);
     let wall = t0.elapsed().as_secs_f64();
@@ -43,6 +46,7 @@ pub fn bench(
         box_len,
         particles: n,
         steps,
+        warmup_steps: warmup,
         threads: r.sys.threads(),
         wall_s: wall,
         particle_steps_per_s: (n * steps) as f64 / wall.max(1e-12),

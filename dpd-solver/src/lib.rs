@@ -2,6 +2,8 @@
 //! weight exponent k, the fluid presets of Tables 1 and 2, the DPD region model with its
 //! boundaries, and calibration runs (viscosity, pressure-force table, benchmark).
 
+#![allow(clippy::needless_range_loop)] // index loops over x/y/z components read best here
+
 pub mod bench;
 pub mod fluid;
 pub mod region;

@@ -8,7 +8,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
-#[command(name = "dpd-solver", version, about = "DPD region of the triple-decker MD-DPD-NS simulator")]
+#[command(
+    name = "dpd-solver",
+    version,
+    about = "DPD region of the triple-decker MD-DPD-NS simulator"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Option<Cmd>,
@@ -55,6 +59,9 @@ enum Cmd {
         box_len: [f64; 3],
         #[arg(long, default_value_t = 2000)]
         steps: usize,
+        /// Untimed warm-up steps (equilibrates the random start).
+        #[arg(long, default_value_t = 200)]
+        warmup: usize,
     },
 }
 
@@ -106,7 +113,7 @@ fn parse_box(s: &str) -> Result<[f64; 3], String> {
             .trim()
             .parse::<f64>()
             .map_err(|e| format!("bad box edge '{t}': {e}"))?;
-        if !(*o > 0.0) {
+        if o.is_nan() || *o <= 0.0 {
             return Err(format!("box edges must be > 0, got {o}"));
         }
     }
@@ -143,7 +150,7 @@ impl Common {
             f.name = format!("{}-custom", f.name);
         }
         f.validate()?;
-        if !(self.dt > 0.0 && self.dt < 0.1) {
+        if self.dt.is_nan() || self.dt <= 0.0 || self.dt >= 0.1 {
             return Err(format!("--dt must be in (0, 0.1), got {}", self.dt));
         }
         Ok(f)
@@ -180,6 +187,13 @@ fn run(cmd: Cmd) -> Result<(), String> {
                 ..ViscosityParams::default()
             };
             let r = measure_viscosity(fluid, &vp).map_err(|e| e.to_string())?;
+            if r.block_time < 2.0 * r.relax_time {
+                eprintln!(
+                    "dpd-solver: warning: blocks of {:.1} time units are shorter than twice the flow \
+                     relaxation time {:.1}: nu_err is underestimated (use more --steps or fewer --blocks)",
+                    r.block_time, r.relax_time
+                );
+            }
             if common.json {
                 print_json(&r);
             } else {
@@ -245,10 +259,19 @@ fn run(cmd: Cmd) -> Result<(), String> {
             common,
             box_len,
             steps,
+            warmup,
         } => {
             let fluid = common.fluid()?;
-            let r = bench(fluid, box_len, steps, common.threads, common.seed, common.dt)
-                .map_err(|e| e.to_string())?;
+            let r = bench(
+                fluid,
+                box_len,
+                steps,
+                warmup,
+                common.threads,
+                common.seed,
+                common.dt,
+            )
+            .map_err(|e| e.to_string())?;
             if common.json {
                 print_json(&r);
             } else {

@@ -170,7 +170,11 @@ impl DpdRegion {
     }
 
     /// Set the target boundary velocity of every bin of a face.
-    pub fn set_face_bins(&mut self, face: Face, velocities: &[[f64; 3]]) -> Result<(), RegionError> {
+    pub fn set_face_bins(
+        &mut self,
+        face: Face,
+        velocities: &[[f64; 3]],
+    ) -> Result<(), RegionError> {
         let s = self.slot(face)?;
         let fb = &mut self.sys.faces[s];
         if velocities.len() != fb.nbins() {

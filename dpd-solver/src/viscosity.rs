@@ -61,6 +61,11 @@ pub struct ViscosityResult {
     pub equil_steps: usize,
     pub steps: usize,
     pub u_max: f64,
+    /// Length of one averaging block (time units).
+    pub block_time: f64,
+    /// Decay time (L_y / 2 pi)^2 / nu of the slowest flow mode; blocks shorter than ~2 of these
+    /// are correlated and `nu_err` is then an underestimate.
+    pub relax_time: f64,
     pub wall_s: f64,
     /// Bin centres and mean u of the whole-run profile.
     pub profile_y: Vec<f64>,
@@ -86,7 +91,8 @@ pub fn fit_curvature(y: &[f64], u: &[f64]) -> f64 {
     }
     // Cramer's rule for the t^2 coefficient
     let det3 = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
             + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
     };
     let d = det3(s);
@@ -135,11 +141,17 @@ fn nu_from_profile(yc: &[f64], u: &[f64], ly: f64, g: f64) -> [f64; 2] {
             uu.push(v);
         }
     }
-    [-g / (2.0 * fit_curvature(&yl, &ul)), g / (2.0 * fit_curvature(&yu, &uu))]
+    [
+        -g / (2.0 * fit_curvature(&yl, &ul)),
+        g / (2.0 * fit_curvature(&yu, &uu)),
+    ]
 }
 
 /// Run the reverse-Poiseuille measurement.
-pub fn measure_viscosity(fluid: DpdFluid, vp: &ViscosityParams) -> Result<ViscosityResult, RegionError> {
+pub fn measure_viscosity(
+    fluid: DpdFluid,
+    vp: &ViscosityParams,
+) -> Result<ViscosityResult, RegionError> {
     let t0 = Instant::now();
     let mut spec = DpdRegionSpec::new(fluid.clone(), vp.box_len);
     spec.seed = vp.seed;
@@ -234,6 +246,8 @@ pub fn measure_viscosity(fluid: DpdFluid, vp: &ViscosityParams) -> Result<Viscos
         equil_steps: vp.equil_steps,
         steps: per_block * blocks,
         u_max: mean_u.iter().fold(0.0f64, |m, v| m.max(v.abs())),
+        block_time: per_block as f64 * vp.dt,
+        relax_time: (ly / std::f64::consts::TAU).powi(2) / nu,
         wall_s: t0.elapsed().as_secs_f64(),
         profile_y: yc,
         profile_u: mean_u,

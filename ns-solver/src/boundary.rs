@@ -87,7 +87,14 @@ impl Boundary {
         };
         let tan = Side::ALL.map(|s| vec![0.0; len(s).0]);
         let nrm = Side::ALL.map(|s| vec![0.0; len(s).1]);
-        Self { kinds, tan, nrm_corr: nrm.clone(), nrm, correction: 0.0, net_inflow: 0.0 }
+        Self {
+            kinds,
+            tan,
+            nrm_corr: nrm.clone(),
+            nrm,
+            correction: 0.0,
+            net_inflow: 0.0,
+        }
     }
 
     /// Kind of each side.
@@ -136,11 +143,21 @@ impl Boundary {
     /// Dirichlet data from point samples `[x, y, u, v]` lying on the side (within 1e-6 of the
     /// domain size), interpolated linearly in the along-side coordinate, constant beyond the end
     /// samples.
-    pub fn set_samples(&mut self, grid: &Grid, side: Side, samples: &[[f64; 4]]) -> Result<(), NsError> {
+    pub fn set_samples(
+        &mut self,
+        grid: &Grid,
+        side: Side,
+        samples: &[[f64; 4]],
+    ) -> Result<(), NsError> {
         self.check_dirichlet(side)?;
-        let bad = |reason: String| NsError::InvalidBoundary { side: side.to_string(), reason };
+        let bad = |reason: String| NsError::InvalidBoundary {
+            side: side.to_string(),
+            reason,
+        };
         if samples.is_empty() {
-            return Err(bad("no samples given; pass at least one [x, y, u, v] point on the side".into()));
+            return Err(bad(
+                "no samples given; pass at least one [x, y, u, v] point on the side".into(),
+            ));
         }
         let (lx, ly) = (grid.hx * grid.nx as f64, grid.hy * grid.ny as f64);
         let tol = 1e-6 * lx.max(ly);
@@ -153,9 +170,15 @@ impl Boundary {
         let mut pts: Vec<(f64, f64, f64)> = Vec::with_capacity(samples.len());
         for (k, s) in samples.iter().enumerate() {
             if s.iter().any(|c| !c.is_finite()) {
-                return Err(bad(format!("sample {k} = {s:?} is not finite; drop or fix it")));
+                return Err(bad(format!(
+                    "sample {k} = {s:?} is not finite; drop or fix it"
+                )));
             }
-            let (normal, along) = if side.is_x() { (s[0], s[1]) } else { (s[1], s[0]) };
+            let (normal, along) = if side.is_x() {
+                (s[0], s[1])
+            } else {
+                (s[1], s[0])
+            };
             if (normal - side_coord).abs() > tol {
                 let axis = if side.is_x() { "x" } else { "y" };
                 return Err(bad(format!(
@@ -163,7 +186,11 @@ impl Boundary {
                      {axis} = {side_coord} (tolerance {tol:.1e}); pass samples on this side"
                 )));
             }
-            let (t, n) = if side.is_x() { (s[3], s[2]) } else { (s[2], s[3]) };
+            let (t, n) = if side.is_x() {
+                (s[3], s[2])
+            } else {
+                (s[2], s[3])
+            };
             pts.push((along, t, n));
         }
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -185,16 +212,20 @@ impl Boundary {
             }
         };
         let si = side as usize;
-        let (tan_at, nrm_at): (Box<dyn Fn(usize) -> f64>, Box<dyn Fn(usize) -> f64>) = if side.is_x() {
-            (Box::new(|j| grid.yf(j as isize)), Box::new(|j| grid.yc(j as isize)))
-        } else {
-            (Box::new(|i| grid.xf(i as isize)), Box::new(|i| grid.xc(i as isize)))
+        // Along-side positions of the tangential (grid lines) and normal (cell centres) points.
+        let at = |k: usize, tangential: bool| -> f64 {
+            match (side.is_x(), tangential) {
+                (true, true) => grid.yf(k as isize),
+                (true, false) => grid.yc(k as isize),
+                (false, true) => grid.xf(k as isize),
+                (false, false) => grid.xc(k as isize),
+            }
         };
         for k in 0..self.tan[si].len() {
-            self.tan[si][k] = interp(tan_at(k), |p| p.1);
+            self.tan[si][k] = interp(at(k, true), |p| p.1);
         }
         for k in 0..self.nrm[si].len() {
-            self.nrm[si][k] = interp(nrm_at(k), |p| p.2);
+            self.nrm[si][k] = interp(at(k, false), |p| p.2);
         }
         Ok(())
     }
@@ -204,31 +235,155 @@ impl Boundary {
     /// correction is skipped when the net inflow is at round-off level of the gross flux.
     pub fn correct_flux(&mut self, grid: &Grid) {
         let ds = |s: Side| if s.is_x() { grid.hy } else { grid.hx };
+        // Boundary faces next to an inactive (masked) cell carry no flux.
+        let open = |s: Side, k: usize| -> bool {
+            let (nx, ny) = (grid.nx as isize, grid.ny as isize);
+            let k = k as isize;
+            match s {
+                Side::Left => grid.cell_active(0, k),
+                Side::Right => grid.cell_active(nx - 1, k),
+                Side::Bottom => grid.cell_active(k, 0),
+                Side::Top => grid.cell_active(k, ny - 1),
+            }
+        };
         let (mut q, mut gross) = (0.0, 0.0);
         for s in Side::ALL {
             if self.kinds[s as usize] == SideKind::Periodic {
                 continue;
             }
-            for &n in &self.nrm[s as usize] {
-                q -= s.outward() * n * ds(s);
-                gross += (n * ds(s)).abs();
+            for (k, &n) in self.nrm[s as usize].iter().enumerate() {
+                if open(s, k) {
+                    q -= s.outward() * n * ds(s);
+                    gross += (n * ds(s)).abs();
+                }
             }
         }
         self.net_inflow = q;
         let any_coupled = self.kinds.contains(&SideKind::Coupled);
-        let corrected = |k: SideKind| if any_coupled { k == SideKind::Coupled } else { k != SideKind::Periodic };
+        let corrected = |k: SideKind| {
+            if any_coupled {
+                k == SideKind::Coupled
+            } else {
+                k != SideKind::Periodic
+            }
+        };
         let length: f64 = Side::ALL
             .iter()
             .filter(|s| corrected(self.kinds[**s as usize]))
-            .map(|&s| ds(s) * self.nrm[s as usize].len() as f64)
+            .map(|&s| {
+                ds(s)
+                    * (0..self.nrm[s as usize].len())
+                        .filter(|&k| open(s, k))
+                        .count() as f64
+            })
             .sum();
-        let delta = if q.abs() <= 64.0 * f64::EPSILON * gross || length == 0.0 { 0.0 } else { q / length };
+        let delta = if q.abs() <= 64.0 * f64::EPSILON * gross || length == 0.0 {
+            0.0
+        } else {
+            q / length
+        };
         self.correction = delta;
         for s in Side::ALL {
             let si = s as usize;
-            let add = if corrected(self.kinds[si]) { s.outward() * delta } else { 0.0 };
-            for (c, n) in self.nrm_corr[si].iter_mut().zip(&self.nrm[si]) {
-                *c = n + add;
+            let add = if corrected(self.kinds[si]) {
+                s.outward() * delta
+            } else {
+                0.0
+            };
+            for (k, (c, n)) in self.nrm_corr[si].iter_mut().zip(&self.nrm[si]).enumerate() {
+                *c = if open(s, k) { n + add } else { 0.0 };
+            }
+        }
+    }
+
+    /// Mask walls (velocity 0): faces with one inactive neighbour cell are 0; faces inside the
+    /// mask next to an unknown face across the wall hold the ghost `−u_inside` (masks must be
+    /// at least two cells thick so each such face has one unknown neighbour).
+    fn fill_mask(grid: &Grid, u: &mut Array2, v: &mut Array2) {
+        let (nx, ny) = (grid.nx as isize, grid.ny as isize);
+        let unknown_u = |i: isize, j: isize| {
+            let i = if grid.periodic[0] {
+                i.rem_euclid(nx)
+            } else {
+                i
+            };
+            let j = if grid.periodic[1] {
+                j.rem_euclid(ny)
+            } else {
+                j
+            };
+            (0..nx).contains(&i) && (0..ny).contains(&j) && grid.u_unknown(i as usize, j as usize)
+        };
+        let unknown_v = |i: isize, j: isize| {
+            let i = if grid.periodic[0] {
+                i.rem_euclid(nx)
+            } else {
+                i
+            };
+            let j = if grid.periodic[1] {
+                j.rem_euclid(ny)
+            } else {
+                j
+            };
+            (0..nx).contains(&i) && (0..ny).contains(&j) && grid.v_unknown(i as usize, j as usize)
+        };
+        for j in 0..ny {
+            for i in 0..nx {
+                if grid.cell_active(i, j)
+                    && (grid.periodic[0] || i > 0)
+                    && !grid.cell_active(i - 1, j)
+                {
+                    u.set(i, j, 0.0);
+                }
+                if !grid.cell_active(i, j)
+                    && (grid.periodic[0] || i > 0)
+                    && grid.cell_active(i - 1, j)
+                {
+                    u.set(i, j, 0.0);
+                }
+                if grid.cell_active(i, j) != grid.cell_active(i, j - 1)
+                    && (grid.periodic[1] || j > 0)
+                {
+                    v.set(i, j, 0.0);
+                }
+                // Inside the mask: ghosts.
+                if !grid.cell_active(i, j)
+                    && !grid.cell_active(i - 1, j)
+                    && (grid.periodic[0] || i > 0)
+                {
+                    let g = if unknown_u(i, j - 1) {
+                        -u.at(i, j - 1)
+                    } else if unknown_u(i, j + 1) {
+                        -u.at(i, j + 1)
+                    } else {
+                        0.0
+                    };
+                    u.set(i, j, g);
+                }
+                if !grid.cell_active(i, j)
+                    && !grid.cell_active(i, j - 1)
+                    && (grid.periodic[1] || j > 0)
+                {
+                    let g = if unknown_v(i - 1, j) {
+                        -v.at(i - 1, j)
+                    } else if unknown_v(i + 1, j) {
+                        -v.at(i + 1, j)
+                    } else {
+                        0.0
+                    };
+                    v.set(i, j, g);
+                }
+            }
+        }
+        // Periodic images of the faces just set.
+        if grid.periodic[0] {
+            for j in 0..ny {
+                u.set(nx, j, u.at(0, j));
+            }
+        }
+        if grid.periodic[1] {
+            for i in 0..nx {
+                v.set(i, ny, v.at(i, 0));
             }
         }
     }
@@ -236,6 +391,15 @@ impl Boundary {
     /// Writes the (corrected) normal boundary values into the boundary faces and fills all
     /// ghosts of `u` and `v` (periodic images or `2 u_wall − u_inside`).
     pub fn fill(&self, grid: &Grid, u: &mut Array2, v: &mut Array2) {
+        self.fill_outer(grid, u, v);
+        if grid.active.iter().any(|a| !a) {
+            Self::fill_mask(grid, u, v);
+            // Periodic images and wall ghosts again, now from the masked values.
+            self.fill_outer(grid, u, v);
+        }
+    }
+
+    fn fill_outer(&self, grid: &Grid, u: &mut Array2, v: &mut Array2) {
         let (nx, ny) = (grid.nx as isize, grid.ny as isize);
         let [l, r, b, t] = [Side::Left, Side::Right, Side::Bottom, Side::Top].map(|s| s as usize);
         // u along x.

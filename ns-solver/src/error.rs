@@ -25,6 +25,12 @@ pub enum NsError {
         /// What is wrong and how to fix it.
         reason: String,
     },
+    /// A mask of inactive cells cannot be used.
+    #[error("invalid mask of inactive cells: {reason}")]
+    InvalidMask {
+        /// What is wrong and how to fix it.
+        reason: String,
+    },
     /// The velocity or pressure became NaN or infinite.
     #[error(
         "the flow field became non-finite at step {step} (t = {time}): {what}; \

@@ -5,8 +5,9 @@
 //! (`i = 0..=nx`), the y-velocity `v` at horizontal faces `(x-centre i, y0 + j hy)`
 //! (`j = 0..=ny`). Each velocity array carries one layer of ghost values around the faces so the
 //! stencils need no special cases; ghosts are filled from the boundary data or periodic images.
-//! Each cell has an active flag (all active on a rectangle); operators are written over active
-//! cells so a masked domain only changes flags.
+//! Each cell has an active flag (all active on a rectangle, masks set by
+//! [`crate::NsSolver::set_inactive`]); operators are written over active cells and faces so a
+//! masked domain only changes flags.
 
 /// Geometry of the MAC grid.
 #[derive(Clone, Debug)]
@@ -155,7 +156,13 @@ pub struct Array2 {
 impl Array2 {
     /// Zero array covering `i ∈ [-ox, w-ox)`, `j ∈ [-oy, h-oy)`.
     pub fn zeros(w: usize, h: usize, ox: usize, oy: usize) -> Self {
-        Self { w, h, ox, oy, d: vec![0.0; w * h] }
+        Self {
+            w,
+            h,
+            ox,
+            oy,
+            d: vec![0.0; w * h],
+        }
     }
 
     /// Flat index of `(i, j)`.

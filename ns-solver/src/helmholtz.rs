@@ -28,8 +28,16 @@ pub fn stencil(grid: &Grid, nu: f64, comp: Component) -> Stencil {
     let (nx, ny) = (grid.nx, grid.ny);
     let mut st = Stencil::empty(nx, ny, grid.periodic, [grid.hx, grid.hy]);
     let unknown = |i: isize, j: isize| -> bool {
-        let wi = if grid.periodic[0] { i.rem_euclid(nx as isize) } else { i };
-        let wj = if grid.periodic[1] { j.rem_euclid(ny as isize) } else { j };
+        let wi = if grid.periodic[0] {
+            i.rem_euclid(nx as isize)
+        } else {
+            i
+        };
+        let wj = if grid.periodic[1] {
+            j.rem_euclid(ny as isize)
+        } else {
+            j
+        };
         if wi < 0 || wj < 0 || wi >= nx as isize || wj >= ny as isize {
             return false;
         }
@@ -82,7 +90,15 @@ pub fn stencil(grid: &Grid, nu: f64, comp: Component) -> Stencil {
 }
 
 /// Residual `r = b − (c a − ν ∇²a)` at the unknowns of component array `a` (ghosts filled).
-pub fn residual(grid: &Grid, nu: f64, c: f64, comp: Component, a: &Array2, b: &[f64], r: &mut [f64]) {
+pub fn residual(
+    grid: &Grid,
+    nu: f64,
+    c: f64,
+    comp: Component,
+    a: &Array2,
+    b: &[f64],
+    r: &mut [f64],
+) {
     let (nx, hx, hy) = (grid.nx, grid.hx, grid.hy);
     let (ax, ay) = (nu / (hx * hx), nu / (hy * hy));
     for_rows(r, nx, |j, row| {

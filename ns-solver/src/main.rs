@@ -1,4 +1,28 @@
-fn main() {
-    eprintln!("ns-solver: not implemented yet");
-    std::process::exit(2);
+//! `ns-solver`: the Navier–Stokes region of a coupled run.
+//!
+//! ```text
+//! ns-solver --case CASE.toml --region NAME --run-id ID [--out DIR] [--set KEY=VALUE]...
+//! ```
+//! (started by the coupler). For standalone cavity runs see
+//! `cargo run --release -p ns-solver --example cavity -- --help`.
+
+use clap::Parser;
+use ns_solver::coupled::NsRegion;
+use proto::SolverArgs;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "ns-solver",
+    version,
+    about = "2D incompressible Navier–Stokes region of triple-decker (started by the coupler)"
+)]
+struct Cli {
+    #[command(flatten)]
+    args: SolverArgs,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    proto::serve(&cli.args, NsRegion::new)
 }

@@ -102,10 +102,18 @@ impl Stencil {
                 let jn = if j + 1 == ny { 0 } else { j + 1 };
                 let e = j * nx + ie;
                 let n = jn * nx + i;
-                if nx == 1 || (i + 1 == nx && !self.periodic[0]) || !self.active[p] || !self.active[e] {
+                if nx == 1
+                    || (i + 1 == nx && !self.periodic[0])
+                    || !self.active[p]
+                    || !self.active[e]
+                {
                     self.wx[p] = 0.0;
                 }
-                if ny == 1 || (j + 1 == ny && !self.periodic[1]) || !self.active[p] || !self.active[n] {
+                if ny == 1
+                    || (j + 1 == ny && !self.periodic[1])
+                    || !self.active[p]
+                    || !self.active[n]
+                {
                     self.wy[p] = 0.0;
                 }
                 if !self.active[p] {
@@ -271,7 +279,10 @@ impl Dense {
                 }
             }
         }
-        let dmax = (0..n).map(|k| a[k * n + k]).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+        let dmax = (0..n)
+            .map(|k| a[k * n + k])
+            .fold(0.0, f64::max)
+            .max(f64::MIN_POSITIVE);
         if regularise && n > 0 {
             // A + ε 1 1ᵀ: for a consistent b (Σ b = 0) the solution is the zero-mean one.
             let eps = dmax / n as f64;
@@ -283,7 +294,11 @@ impl Dense {
             for m in 0..k {
                 d -= a[k * n + m] * a[k * n + m];
             }
-            let d = if d > 1e-14 * dmax { d.sqrt() } else { (1e-14 * dmax).sqrt() };
+            let d = if d > 1e-14 * dmax {
+                d.sqrt()
+            } else {
+                (1e-14 * dmax).sqrt()
+            };
             a[k * n + k] = d;
             for r in (k + 1)..n {
                 let mut s = a[r * n + k];
@@ -300,18 +315,13 @@ impl Dense {
         let n = self.n;
         let mut y: Vec<f64> = self.idx.iter().map(|&p| b[p]).collect();
         for k in 0..n {
-            let mut s = y[k];
-            for m in 0..k {
-                s -= self.l[k * n + m] * y[m];
-            }
-            y[k] = s / self.l[k * n + k];
+            let row = &self.l[k * n..k * n + k];
+            let s: f64 = row.iter().zip(&y[..k]).map(|(l, y)| l * y).sum();
+            y[k] = (y[k] - s) / self.l[k * n + k];
         }
         for k in (0..n).rev() {
-            let mut s = y[k];
-            for m in (k + 1)..n {
-                s -= self.l[m * n + k] * y[m];
-            }
-            y[k] = s / self.l[k * n + k];
+            let s: f64 = ((k + 1)..n).map(|m| self.l[m * n + k] * y[m]).sum();
+            y[k] = (y[k] - s) / self.l[k * n + k];
         }
         x.fill(0.0);
         for (k, &p) in self.idx.iter().enumerate() {
@@ -340,8 +350,8 @@ fn apply(st: &Stencil, diag: &[f64], x: &[f64], y: &mut [f64]) {
             return;
         }
         row[0] = cell(0, nx - 1, 1);
-        for i in 1..nx - 1 {
-            row[i] = cell(i, i - 1, i + 1);
+        for (i, out) in row.iter_mut().enumerate().take(nx - 1).skip(1) {
+            *out = cell(i, i - 1, i + 1);
         }
         row[nx - 1] = cell(nx - 1, nx - 2, 0);
     });
@@ -360,7 +370,9 @@ unsafe impl Sync for SharedUnknowns {}
 fn smooth_color(st: &Stencil, inv_diag: &[f64], x: &mut [f64], b: &[f64], color: usize) {
     let (nx, ny) = (st.nx, st.ny);
     let n = nx * ny;
-    assert!(x.len() == n && b.len() == n && inv_diag.len() == n && st.wx.len() == n && st.wy.len() == n);
+    assert!(
+        x.len() == n && b.len() == n && inv_diag.len() == n && st.wx.len() == n && st.wy.len() == n
+    );
     let ptr = SharedUnknowns(x.as_mut_ptr());
     let row = move |j: usize| {
         let ptr = ptr;
@@ -397,7 +409,9 @@ fn smooth_color(st: &Stencil, inv_diag: &[f64], x: &mut [f64], b: &[f64], color:
 
 /// 1/d, with 0 for d = 0 (inactive unknowns).
 fn inverse(d: &[f64]) -> Vec<f64> {
-    d.iter().map(|&d| if d == 0.0 { 0.0 } else { 1.0 / d }).collect()
+    d.iter()
+        .map(|&d| if d == 0.0 { 0.0 } else { 1.0 / d })
+        .collect()
 }
 
 fn dot(a: &[f64], b: &[f64], w: usize) -> f64 {
@@ -452,11 +466,30 @@ impl Multigrid {
                 let diag = st.diagonal(shift);
                 let inv_diag = inverse(&diag);
                 let n = st.len();
-                Level { st, diag, inv_diag, x: vec![0.0; n], b: vec![0.0; n], r: vec![0.0; n], ax, ay, cy }
+                Level {
+                    st,
+                    diag,
+                    inv_diag,
+                    x: vec![0.0; n],
+                    b: vec![0.0; n],
+                    r: vec![0.0; n],
+                    ax,
+                    ay,
+                    cy,
+                }
             })
             .collect();
         let coarse = Self::coarse_solver(&levels[levels.len() - 1], shift, singular);
-        Self { levels, coarse, shift, singular, r: vec![0.0; n0], z: vec![0.0; n0], p: vec![0.0; n0], q: vec![0.0; n0] }
+        Self {
+            levels,
+            coarse,
+            shift,
+            singular,
+            r: vec![0.0; n0],
+            z: vec![0.0; n0],
+            p: vec![0.0; n0],
+            q: vec![0.0; n0],
+        }
     }
 
     /// Changes the shift `c` (e.g. when the time step or the BDF order changes).
@@ -477,7 +510,8 @@ impl Multigrid {
             l.diag = l.st.diagonal(shift);
             l.inv_diag = inverse(&l.diag);
         }
-        self.coarse = Self::coarse_solver(&self.levels[self.levels.len() - 1], shift, self.singular);
+        self.coarse =
+            Self::coarse_solver(&self.levels[self.levels.len() - 1], shift, self.singular);
     }
 
     fn coarse_solver(last: &Level, shift: f64, singular: bool) -> Option<Dense> {
@@ -615,8 +649,16 @@ impl Multigrid {
 
     /// Solves `A x = b` by multigrid-preconditioned CG from the initial guess in `x`, to
     /// `‖b − A x‖₂ ≤ max(rtol ‖b‖₂, atol)` (b projected onto the range if the operator is
-    /// singular).
-    pub fn solve(&mut self, x: &mut [f64], b: &[f64], rtol: f64, atol: f64, max_iter: usize) -> SolveStats {
+    /// singular). `x` and `b` have one entry per unknown (`nx * ny`, row-major); inactive
+    /// entries of `x` are set to 0.
+    pub fn solve(
+        &mut self,
+        x: &mut [f64],
+        b: &[f64],
+        rtol: f64,
+        atol: f64,
+        max_iter: usize,
+    ) -> SolveStats {
         let w = self.levels[0].st.nx;
         let mut r = std::mem::take(&mut self.r);
         let mut z = std::mem::take(&mut self.z);
@@ -625,7 +667,11 @@ impl Multigrid {
         r.copy_from_slice(b);
         self.project(&mut r);
         let bn = dot(&r, &r, w).sqrt();
-        let mut stats = SolveStats { iterations: 0, rel_residual: 0.0, converged: true };
+        let mut stats = SolveStats {
+            iterations: 0,
+            rel_residual: 0.0,
+            converged: true,
+        };
         if bn == 0.0 || !bn.is_finite() {
             x.fill(0.0);
             stats.converged = bn == 0.0;
@@ -691,7 +737,9 @@ impl Multigrid {
         self.apply(x, &mut y);
         let nx = st.nx;
         max_rows(st.ny, st.len(), |j| {
-            (0..nx).map(|i| (b[j * nx + i] - y[j * nx + i]).abs()).fold(0.0, f64::max)
+            (0..nx)
+                .map(|i| (b[j * nx + i] - y[j * nx + i]).abs())
+                .fold(0.0, f64::max)
         })
     }
 }
@@ -709,7 +757,9 @@ mod tests {
 
     fn random_rhs(st: &Stencil, seed: u64) -> Vec<f64> {
         let mut s = seed;
-        (0..st.len()).map(|p| if st.active[p] { rng(&mut s) } else { 0.0 }).collect()
+        (0..st.len())
+            .map(|p| if st.active[p] { rng(&mut s) } else { 0.0 })
+            .collect()
     }
 
     /// The V-cycle alone must reduce the error by a mesh-independent factor, and PCG must reach
@@ -726,6 +776,7 @@ mod tests {
             let mut x = vec![0.0; n * n];
             let s = mg.solve(&mut x, &b, 1e-10, 0.0, 100);
             assert!(s.converged, "{s:?}");
+            println!("poisson {n}^2: {} levels, {s:?}", mg.levels());
             iters.push(s.iterations);
             // residual of the projected right-hand side
             let mut bp = b.clone();
@@ -734,7 +785,10 @@ mod tests {
             assert!(mg.residual_max(&x, &bp) < 1e-8 * bmax * (n as f64));
         }
         assert!(iters.iter().all(|&k| k <= 20), "iterations {iters:?}");
-        assert!(iters[2] <= iters[0] + 6, "iterations grow with the mesh: {iters:?}");
+        assert!(
+            iters[2] <= iters[0] + 6,
+            "iterations grow with the mesh: {iters:?}"
+        );
     }
 
     /// For a singular (pure Neumann / periodic) operator the constant is in the null space: the
@@ -749,7 +803,10 @@ mod tests {
             let ones = vec![1.0; nx * ny];
             let mut y = vec![0.0; nx * ny];
             mg.apply(&ones, &mut y);
-            assert!(y.iter().all(|v| v.abs() < 1e-9), "A·1 != 0 for {periodic:?}");
+            assert!(
+                y.iter().all(|v| v.abs() < 1e-9),
+                "A·1 != 0 for {periodic:?}"
+            );
             let b = random_rhs(mg.stencil(), 3);
             let b2: Vec<f64> = b.iter().map(|v| v + 5.0).collect();
             let (mut x1, mut x2) = (vec![0.0; nx * ny], vec![0.0; nx * ny]);
@@ -757,7 +814,10 @@ mod tests {
             assert!(mg.solve(&mut x2, &b2, 1e-11, 0.0, 100).converged);
             let mean: f64 = x1.iter().sum::<f64>() / (nx * ny) as f64;
             assert!(mean.abs() < 1e-12);
-            let d = x1.iter().zip(&x2).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            let d = x1
+                .iter()
+                .zip(&x2)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
             let xm = x1.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             assert!(d < 1e-8 * xm, "shifted rhs changed the solution by {d}");
         }
@@ -809,8 +869,12 @@ mod tests {
             mg.apply(&xe, &mut b);
             let mut x = vec![0.0; nx * ny];
             let s = mg.solve(&mut x, &b, 1e-12, 0.0, 200);
+            println!("helmholtz shift {shift}: {} levels, {s:?}", mg.levels());
             assert!(s.converged && s.iterations <= 30, "shift {shift}: {s:?}");
-            let e = x.iter().zip(&xe).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            let e = x
+                .iter()
+                .zip(&xe)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
             assert!(e < 1e-8, "shift {shift}: error {e}");
         }
     }

@@ -45,7 +45,13 @@ pub fn max_rows<F>(rows: usize, cells: usize, f: F) -> f64
 where
     F: Fn(usize) -> f64 + Sync + Send,
 {
-    let fold = |a: f64, b: f64| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) };
+    let fold = |a: f64, b: f64| {
+        if a.is_nan() || b.is_nan() {
+            f64::NAN
+        } else {
+            a.max(b)
+        }
+    };
     if cells >= PAR_MIN_CELLS {
         let parts: Vec<f64> = (0..rows).into_par_iter().map(&f).collect();
         parts.iter().copied().fold(0.0, fold)

@@ -46,7 +46,8 @@ pub fn max_divergence(grid: &Grid, u: &Array2, v: &Array2) -> f64 {
             .filter(|&i| grid.active[j * nx + i])
             .map(|i| {
                 let ii = i as isize;
-                ((u.at(ii + 1, jj) - u.at(ii, jj)) / hx + (v.at(ii, jj + 1) - v.at(ii, jj)) / hy).abs()
+                ((u.at(ii + 1, jj) - u.at(ii, jj)) / hx + (v.at(ii, jj + 1) - v.at(ii, jj)) / hy)
+                    .abs()
             })
             .fold(0.0, f64::max)
     })

@@ -21,7 +21,7 @@ use crate::multigrid::{Multigrid, SolveStats};
 use crate::poisson;
 
 /// Relative tolerance of the velocity Helmholtz solves.
-const HELMHOLTZ_RTOL: f64 = 1e-9;
+const HELMHOLTZ_RTOL: f64 = 1e-6;
 /// Relative tolerance of the pressure Poisson solve.
 const POISSON_RTOL: f64 = 1e-10;
 /// Iteration cap of the CG solves.
@@ -52,7 +52,11 @@ impl NsConfig {
     /// Checks every field; the error names the field and the reason.
     pub fn validate(&self) -> Result<(), NsError> {
         let bad = |field: &'static str, value: String, reason: &str| {
-            Err(NsError::InvalidConfig { field, value, reason: reason.into() })
+            Err(NsError::InvalidConfig {
+                field,
+                value,
+                reason: reason.into(),
+            })
         };
         if self.nx < 2 {
             return bad("nx", self.nx.to_string(), "need at least 2 cells in x");
@@ -61,24 +65,44 @@ impl NsConfig {
             return bad("ny", self.ny.to_string(), "need at least 2 cells in y");
         }
         if self.nx.checked_mul(self.ny).is_none_or(|n| n > 1 << 28) {
-            return bad("nx", format!("{} (with ny = {})", self.nx, self.ny), "nx * ny exceeds 2^28 cells");
+            return bad(
+                "nx",
+                format!("{} (with ny = {})", self.nx, self.ny),
+                "nx * ny exceeds 2^28 cells",
+            );
         }
         for (field, e) in [("x", self.x), ("y", self.y)] {
             if !e[0].is_finite() || !e[1].is_finite() {
                 return bad(field, format!("{e:?}"), "extent must be finite");
             }
             if e[1] <= e[0] {
-                return bad(field, format!("{e:?}"), "extent must be increasing: [min, max] with max > min");
+                return bad(
+                    field,
+                    format!("{e:?}"),
+                    "extent must be increasing: [min, max] with max > min",
+                );
             }
         }
         if !(self.nu.is_finite() && self.nu > 0.0) {
-            return bad("nu", self.nu.to_string(), "kinematic viscosity must be finite and > 0");
+            return bad(
+                "nu",
+                self.nu.to_string(),
+                "kinematic viscosity must be finite and > 0",
+            );
         }
         if !(self.dt.is_finite() && self.dt > 0.0) {
-            return bad("dt", self.dt.to_string(), "time step must be finite and > 0");
+            return bad(
+                "dt",
+                self.dt.to_string(),
+                "time step must be finite and > 0",
+            );
         }
         if self.body_force.iter().any(|f| !f.is_finite()) {
-            return bad("body_force", format!("{:?}", self.body_force), "components must be finite");
+            return bad(
+                "body_force",
+                format!("{:?}", self.body_force),
+                "components must be finite",
+            );
         }
         for (a, b) in [(Side::Left, Side::Right), (Side::Bottom, Side::Top)] {
             let (ka, kb) = (self.sides[a as usize], self.sides[b as usize]);
@@ -127,6 +151,8 @@ pub struct NsSolver {
     steps: u64,
     time: f64,
     stats: [SolveStats; 3],
+    /// Cumulative wall time of [explicit part, Helmholtz solves, projection] in seconds.
+    timing: [f64; 3],
 }
 
 impl NsSolver {
@@ -134,7 +160,10 @@ impl NsSolver {
     /// zero and all Dirichlet sides are at rest until set.
     pub fn new(cfg: NsConfig) -> Result<Self, NsError> {
         cfg.validate()?;
-        let periodic = [cfg.sides[Side::Left as usize] == SideKind::Periodic, cfg.sides[Side::Bottom as usize] == SideKind::Periodic];
+        let periodic = [
+            cfg.sides[Side::Left as usize] == SideKind::Periodic,
+            cfg.sides[Side::Bottom as usize] == SideKind::Periodic,
+        ];
         let grid = Grid::new(cfg.nx, cfg.ny, cfg.x, cfg.y, periodic);
         let bnd = Boundary::new(&grid, cfg.sides);
         let (nx, ny) = (cfg.nx, cfg.ny);
@@ -145,7 +174,11 @@ impl NsSolver {
         let mg_u = Multigrid::new(helmholtz::stencil(&grid, cfg.nu, Component::U), c);
         let mg_v = Multigrid::new(helmholtz::stencil(&grid, cfg.nu, Component::V), c);
         let mg_p = Multigrid::new(poisson::stencil(&grid), 0.0);
-        let zero = SolveStats { iterations: 0, rel_residual: 0.0, converged: true };
+        let zero = SolveStats {
+            iterations: 0,
+            rel_residual: 0.0,
+            converged: true,
+        };
         let mut s = Self {
             cfg,
             grid,
@@ -174,6 +207,7 @@ impl NsSolver {
             steps: 0,
             time: 0.0,
             stats: [zero; 3],
+            timing: [0.0; 3],
         };
         s.apply_boundary();
         Ok(s)
@@ -208,15 +242,93 @@ impl NsSolver {
         for j in 0..g.ny {
             for i in 0..g.nx {
                 if g.u_unknown(i, j) {
-                    self.u.set(i as isize, j as isize, f(g.xf(i as isize), g.yc(j as isize))[0]);
+                    self.u.set(
+                        i as isize,
+                        j as isize,
+                        f(g.xf(i as isize), g.yc(j as isize))[0],
+                    );
                 }
                 if g.v_unknown(i, j) {
-                    self.v.set(i as isize, j as isize, f(g.xc(i as isize), g.yf(j as isize))[1]);
+                    self.v.set(
+                        i as isize,
+                        j as isize,
+                        f(g.xc(i as isize), g.yf(j as isize))[1],
+                    );
                 }
             }
         }
         self.have_prev = false;
         self.apply_boundary();
+    }
+
+    /// Makes the cells whose centre `(x, y)` satisfies `inactive(x, y)` solid (e.g. an L-shaped
+    /// cavity: a rectangle minus a corner square). Their edges become no-slip walls at rest;
+    /// boundary faces next to them carry no flux. Masks must be at least two cells thick in
+    /// each direction; at least one cell must stay active. Restarts the BDF2 history.
+    pub fn set_inactive(&mut self, inactive: impl Fn(f64, f64) -> bool) -> Result<(), NsError> {
+        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        let mut active = vec![true; nx * ny];
+        for j in 0..ny {
+            for i in 0..nx {
+                active[j * nx + i] = !inactive(self.grid.xc(i as isize), self.grid.yc(j as isize));
+            }
+        }
+        if !active.iter().any(|&a| a) {
+            return Err(NsError::InvalidMask {
+                reason: "every cell is inactive; keep at least one cell active".into(),
+            });
+        }
+        let old = std::mem::replace(&mut self.grid.active, active);
+        for j in 0..ny as isize {
+            for i in 0..nx as isize {
+                if self.grid.cell_active(i, j) {
+                    continue;
+                }
+                let thin_x = self.grid.cell_active(i - 1, j) && self.grid.cell_active(i + 1, j);
+                let thin_y = self.grid.cell_active(i, j - 1) && self.grid.cell_active(i, j + 1);
+                if thin_x || thin_y {
+                    self.grid.active = old;
+                    let (x, y) = (self.grid.xc(i), self.grid.yc(j));
+                    return Err(NsError::InvalidMask {
+                        reason: format!(
+                            "the mask is one cell thick at cell ({i}, {j}) centred at ({x}, {y}); make \
+                             masks at least two cells thick in x and y (refine the grid)"
+                        ),
+                    });
+                }
+            }
+        }
+        self.grid.refresh_masks();
+        let c = 1.0 / self.cfg.dt;
+        self.mg_u = Multigrid::new(helmholtz::stencil(&self.grid, self.cfg.nu, Component::U), c);
+        self.mg_v = Multigrid::new(helmholtz::stencil(&self.grid, self.cfg.nu, Component::V), c);
+        self.mg_p = Multigrid::new(poisson::stencil(&self.grid), 0.0);
+        for (k, &a) in self.grid.active.iter().enumerate() {
+            if !a {
+                self.p[k] = 0.0;
+                self.phi[k] = 0.0;
+            }
+        }
+        let g = &self.grid;
+        for j in 0..ny {
+            for i in 0..nx {
+                let (ii, jj) = (i as isize, j as isize);
+                if !g.u_unknown(i, j) && (g.periodic[0] || i > 0) {
+                    self.u.set(ii, jj, 0.0);
+                }
+                if !g.v_unknown(i, j) && (g.periodic[1] || j > 0) {
+                    self.v.set(ii, jj, 0.0);
+                }
+            }
+        }
+        self.have_prev = false;
+        self.apply_boundary();
+        Ok(())
+    }
+
+    /// Number of active cells.
+    pub fn active_cells(&self) -> usize {
+        self.grid.active.iter().filter(|&&a| a).count()
     }
 
     /// Advective CFL number `dt · (max|u|/hx + max|v|/hy)` of the current field.
@@ -226,8 +338,11 @@ impl NsSolver {
         self.cfg.dt * (mu / self.grid.hx + mv / self.grid.hy)
     }
 
-    /// Advances one time step.
+    /// Advances one time step. Errors: [`NsError::NonFinite`] if the field blew up (the message
+    /// gives step, time, CFL and a smaller dt), [`NsError::NotConverged`] if a linear solve
+    /// failed; after an error the field is not usable (build a new solver).
     pub fn step(&mut self) -> Result<(), NsError> {
+        let clock = std::time::Instant::now();
         let cfl_before = self.cfl();
         self.apply_boundary();
         let (dt, nu) = (self.cfg.dt, self.cfg.nu);
@@ -248,7 +363,10 @@ impl NsSolver {
                 self.bu[k] = if g.u_unknown(i, j) {
                     let (un, up) = (self.u.at(ii, jj), self.u_prev.at(ii, jj));
                     let (time, adv) = if bdf2 {
-                        ((4.0 * un - up) / (2.0 * dt), 2.0 * self.nu_cur[k] - self.nu_prev[k])
+                        (
+                            (4.0 * un - up) / (2.0 * dt),
+                            2.0 * self.nu_cur[k] - self.nu_prev[k],
+                        )
                     } else {
                         (un / dt, self.nu_cur[k])
                     };
@@ -259,7 +377,10 @@ impl NsSolver {
                 self.bv[k] = if g.v_unknown(i, j) {
                     let (vn, vp) = (self.v.at(ii, jj), self.v_prev.at(ii, jj));
                     let (time, adv) = if bdf2 {
-                        ((4.0 * vn - vp) / (2.0 * dt), 2.0 * self.nv_cur[k] - self.nv_prev[k])
+                        (
+                            (4.0 * vn - vp) / (2.0 * dt),
+                            2.0 * self.nv_cur[k] - self.nv_prev[k],
+                        )
                     } else {
                         (vn / dt, self.nv_cur[k])
                     };
@@ -274,18 +395,27 @@ impl NsSolver {
         std::mem::swap(&mut self.nu_prev, &mut self.nu_cur);
         std::mem::swap(&mut self.nv_prev, &mut self.nv_cur);
         self.have_prev = true;
+        let t_explicit = clock.elapsed().as_secs_f64();
         // Implicit viscous step for the correction from uⁿ (with the new boundary values).
         helmholtz::residual(g, nu, c, Component::U, &self.u, &self.bu, &mut self.ru);
         helmholtz::residual(g, nu, c, Component::V, &self.v, &self.bv, &mut self.rv);
         let bnorm = |b: &[f64]| b.iter().map(|x| x * x).sum::<f64>().sqrt();
-        self.du.fill(0.0);
-        self.dv.fill(0.0);
+        // Initial guess for the corrections: those of the previous step (du, dv keep them),
+        // a good predictor of ũ − uⁿ ≈ dt ∂u/∂t; zero after a restart.
+        if !bdf2 {
+            self.du.fill(0.0);
+            self.dv.fill(0.0);
+        }
         // Converged when the correction's residual dropped by HELMHOLTZ_RTOL or the residual is
         // 1e-12 of the full right-hand side (velocity error 1e-12 relative).
         let atol_u = 1e-12 * bnorm(&self.bu);
         let atol_v = 1e-12 * bnorm(&self.bv);
-        self.stats[0] = self.mg_u.solve(&mut self.du, &self.ru, HELMHOLTZ_RTOL, atol_u, MAX_ITER);
-        self.stats[1] = self.mg_v.solve(&mut self.dv, &self.rv, HELMHOLTZ_RTOL, atol_v, MAX_ITER);
+        self.stats[0] = self
+            .mg_u
+            .solve(&mut self.du, &self.ru, HELMHOLTZ_RTOL, atol_u, MAX_ITER);
+        self.stats[1] = self
+            .mg_v
+            .solve(&mut self.dv, &self.rv, HELMHOLTZ_RTOL, atol_v, MAX_ITER);
         for (s, what) in [(0, "u Helmholtz"), (1, "v Helmholtz")] {
             if !self.stats[s].converged {
                 return Err(self.not_converged(what, s, HELMHOLTZ_RTOL));
@@ -306,13 +436,22 @@ impl NsSolver {
             }
         }
         self.bnd.fill(g, &mut self.u, &mut self.v);
+        let t_helmholtz = clock.elapsed().as_secs_f64();
         // Projection.
         poisson::divergence(g, &self.u, &self.v, &mut self.div);
         let rhs: Vec<f64> = self.div.iter().map(|d| -c * d).collect();
-        let umax = self.u.d.iter().chain(self.v.d.iter()).fold(0.0f64, |m, x| m.max(x.abs()));
+        let umax = self
+            .u
+            .d
+            .iter()
+            .chain(self.v.d.iter())
+            .fold(0.0f64, |m, x| m.max(x.abs()));
         // Floor: a divergence of 1e-13 of the velocity scale over a cell is round-off.
-        let atol_p = c * 1e-13 * umax.max(f64::MIN_POSITIVE) / g.hx.min(g.hy) * (g.cells() as f64).sqrt();
-        self.stats[2] = self.mg_p.solve(&mut self.phi, &rhs, POISSON_RTOL, atol_p, MAX_ITER);
+        let atol_p =
+            c * 1e-13 * umax.max(f64::MIN_POSITIVE) / g.hx.min(g.hy) * (g.cells() as f64).sqrt();
+        self.stats[2] = self
+            .mg_p
+            .solve(&mut self.phi, &rhs, POISSON_RTOL, atol_p, MAX_ITER);
         if !self.stats[2].converged {
             return Err(self.not_converged("pressure Poisson", 2, POISSON_RTOL));
         }
@@ -321,14 +460,34 @@ impl NsSolver {
             *p += phi - nu * d;
         }
         self.bnd.fill(&self.grid, &mut self.u, &mut self.v);
+        let t_all = clock.elapsed().as_secs_f64();
+        self.timing[0] += t_explicit;
+        self.timing[1] += t_helmholtz - t_explicit;
+        self.timing[2] += t_all - t_helmholtz;
         self.steps += 1;
         self.time = self.steps as f64 * dt;
-        let finite_u = self.u.d.iter().chain(self.v.d.iter()).all(|x| x.is_finite());
+        let finite_u = self
+            .u
+            .d
+            .iter()
+            .chain(self.v.d.iter())
+            .all(|x| x.is_finite());
         let finite_p = self.p.iter().all(|x| x.is_finite());
         if !finite_u || !finite_p {
             let what = if finite_u { "pressure" } else { "velocity" };
-            let suggested_dt = if cfl_before > 0.0 { 0.4 * dt / cfl_before } else { 0.5 * dt };
-            return Err(NsError::NonFinite { step: self.steps, time: self.time, what, dt, cfl: cfl_before, suggested_dt });
+            let suggested_dt = if cfl_before > 0.0 {
+                0.4 * dt / cfl_before
+            } else {
+                0.5 * dt
+            };
+            return Err(NsError::NonFinite {
+                step: self.steps,
+                time: self.time,
+                what,
+                dt,
+                cfl: cfl_before,
+                suggested_dt,
+            });
         }
         Ok(())
     }
@@ -376,6 +535,24 @@ impl NsSolver {
         self.stats
     }
 
+    /// Cumulative wall time in seconds spent in the explicit part (advection, right-hand
+    /// sides), the two velocity Helmholtz solves, and the projection (pressure Poisson solve
+    /// and correction), over all steps so far.
+    pub fn timings(&self) -> [f64; 3] {
+        self.timing
+    }
+
+    /// Largest dt for an advective CFL number of 0.5 with the current field (∞ at rest); the
+    /// scheme was found stable up to CFL ≈ 0.8 in the cavity.
+    pub fn cfl_dt(&self) -> f64 {
+        let c = self.cfl() / self.cfg.dt;
+        if c > 0.0 {
+            0.5 / c
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// Number of multigrid levels of the pressure solver.
     pub fn pressure_levels(&self) -> usize {
         self.mg_p.levels()
@@ -399,17 +576,22 @@ impl NsSolver {
         };
         let tx = norm(x, g.x0, lx, g.periodic[0]) * g.nx as f64;
         let ty = norm(y, g.y0, ly, g.periodic[1]) * g.ny as f64;
+        let cell = |t: f64, n: usize| (t.floor() as isize).clamp(0, n as isize - 1);
+        if !g.cell_active(cell(tx, g.nx), cell(ty, g.ny)) {
+            return [0.0, 0.0];
+        }
         // (X, Y) in index units of the array; lo/hi the admissible base index range.
-        let interp = |a: &Array2, xi: f64, yi: f64, xr: (isize, isize), yr: (isize, isize)| -> f64 {
-            let fi = (xi.floor() as isize).clamp(xr.0, xr.1);
-            let fj = (yi.floor() as isize).clamp(yr.0, yr.1);
-            let s = (xi - fi as f64).clamp(0.0, 1.0);
-            let t = (yi - fj as f64).clamp(0.0, 1.0);
-            (1.0 - s) * (1.0 - t) * a.at(fi, fj)
-                + s * (1.0 - t) * a.at(fi + 1, fj)
-                + (1.0 - s) * t * a.at(fi, fj + 1)
-                + s * t * a.at(fi + 1, fj + 1)
-        };
+        let interp =
+            |a: &Array2, xi: f64, yi: f64, xr: (isize, isize), yr: (isize, isize)| -> f64 {
+                let fi = (xi.floor() as isize).clamp(xr.0, xr.1);
+                let fj = (yi.floor() as isize).clamp(yr.0, yr.1);
+                let s = (xi - fi as f64).clamp(0.0, 1.0);
+                let t = (yi - fj as f64).clamp(0.0, 1.0);
+                (1.0 - s) * (1.0 - t) * a.at(fi, fj)
+                    + s * (1.0 - t) * a.at(fi + 1, fj)
+                    + (1.0 - s) * t * a.at(fi, fj + 1)
+                    + s * t * a.at(fi + 1, fj + 1)
+            };
         let (nx, ny) = (g.nx as isize, g.ny as isize);
         let u = interp(&self.u, tx, ty - 0.5, (0, nx - 1), (-1, ny - 1));
         let v = interp(&self.v, tx - 0.5, ty, (-1, nx - 1), (0, ny - 1));
@@ -435,24 +617,34 @@ impl NsSolver {
     }
 
     /// Cell-centred fields `(u, v, p, ω)`, each `j * nx + i`; ω = ∂v/∂x − ∂u/∂y averaged from the
-    /// four cell corners, p the kinematic pressure with zero mean.
+    /// four cell corners, p the kinematic pressure with zero mean; all 0 on inactive cells.
     pub fn cell_fields(&self) -> [Vec<f64>; 4] {
         let g = &self.grid;
         let (nx, ny) = (g.nx, g.ny);
         let n = nx * ny;
-        let (mut uc, mut vc, mut pc, mut wc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        let mean = self.p.iter().sum::<f64>() / n as f64;
+        let (mut uc, mut vc, mut pc, mut wc) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let n_active = g.active.iter().filter(|&&a| a).count().max(1);
+        let mean = self.p.iter().sum::<f64>() / n_active as f64;
         let corner = |i: isize, j: isize| -> f64 {
-            (self.v.at(i, j) - self.v.at(i - 1, j)) / g.hx - (self.u.at(i, j) - self.u.at(i, j - 1)) / g.hy
+            (self.v.at(i, j) - self.v.at(i - 1, j)) / g.hx
+                - (self.u.at(i, j) - self.u.at(i, j - 1)) / g.hy
         };
         for j in 0..ny {
             for i in 0..nx {
                 let k = j * nx + i;
+                if !g.active[k] {
+                    continue;
+                }
                 let (ii, jj) = (i as isize, j as isize);
                 uc[k] = 0.5 * (self.u.at(ii, jj) + self.u.at(ii + 1, jj));
                 vc[k] = 0.5 * (self.v.at(ii, jj) + self.v.at(ii, jj + 1));
                 pc[k] = self.p[k] - mean;
-                wc[k] = 0.25 * (corner(ii, jj) + corner(ii + 1, jj) + corner(ii, jj + 1) + corner(ii + 1, jj + 1));
+                wc[k] = 0.25
+                    * (corner(ii, jj)
+                        + corner(ii + 1, jj)
+                        + corner(ii, jj + 1)
+                        + corner(ii + 1, jj + 1));
             }
         }
         [uc, vc, pc, wc]

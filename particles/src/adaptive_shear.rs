@@ -51,6 +51,9 @@ pub fn weight(h: f64, rc: f64) -> f64 {
     }
 }
 
+/// (C, dv_t) of every bin after one update.
+pub type ShearRecord = (Vec<[f64; 3]>, Vec<[f64; 3]>);
+
 /// Per-face state of the adaptive shear force.
 #[derive(Clone, Debug)]
 pub struct AdaptiveShear {
@@ -68,7 +71,7 @@ pub struct AdaptiveShear {
     /// Updates since the gain schedule was (re)started.
     pub gain_step: usize,
     /// (C, dv_t) per bin after each update, oldest first.
-    pub history: Vec<(Vec<[f64; 3]>, Vec<[f64; 3]>)>,
+    pub history: Vec<ShearRecord>,
     sum: Vec<[[f64; 3]; 2]>,
     cnt: Vec<[f64; 2]>,
     steps: usize,

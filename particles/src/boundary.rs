@@ -163,9 +163,7 @@ pub struct FaceBoundary {
 impl FaceBoundary {
     pub fn new(spec: FaceSpec, bx: &SimBox, rc: f64) -> Self {
         let nb = spec.nbins.max(1);
-        let shear = spec
-            .shear
-            .map(|p| AdaptiveShear::new(p, spec.face, nb, rc));
+        let shear = spec.shear.map(|p| AdaptiveShear::new(p, spec.face, nb, rc));
         Self {
             velocity: vec![spec.velocity; nb],
             shear,

@@ -4,6 +4,8 @@
 //! models of Fedosov & Karniadakis (2009) §2.1.2: specular reflection (6), adaptive shear
 //! force (5), boundary pressure force (7), insertion/deletion, and bin sampling.
 
+#![allow(clippy::needless_range_loop)] // index loops over x/y/z components read best here
+
 pub mod adaptive_shear;
 pub mod body_force;
 pub mod boundary;

@@ -128,7 +128,9 @@ impl PressureTable {
                 let (mut fb, mut fa) = (0.0, 0.0);
                 let nn = cells.neighbours(&bx, cells.cell_of[i] as usize, &mut nbc);
                 for c in &nbc[..nn] {
-                    for j in cells.cell_start[c.cell as usize]..cells.cell_start[c.cell as usize + 1] {
+                    for j in
+                        cells.cell_start[c.cell as usize]..cells.cell_start[c.cell as usize + 1]
+                    {
                         let dx = p.x[i] - (p.x[j] + c.shift[0]);
                         let dy = p.y[i] - (p.y[j] + c.shift[1]);
                         let dz = p.z[i] - (p.z[j] + c.shift[2]);
@@ -168,7 +170,9 @@ impl PressureTable {
             }
             samples += 1;
         }
-        let f: Vec<f64> = (0..nb).map(|b| if cnt[b] > 0.0 { sum[b] / cnt[b] } else { 0.0 }).collect();
+        let f: Vec<f64> = (0..nb)
+            .map(|b| if cnt[b] > 0.0 { sum[b] / cnt[b] } else { 0.0 })
+            .collect();
         let err: Vec<f64> = (0..nb)
             .map(|b| {
                 if s_n[b] > 1.0 {
@@ -225,13 +229,17 @@ impl PressureTable {
                 }
             }
         }
-        let t = make()?;
+        let made = make()?;
+        // Use the table exactly as it will be read back from the cache (JSON text), so a
+        // fresh and a cached run are bit-identical.
+        let text =
+            serde_json::to_string_pretty(&made).map_err(|e| SystemError::Invalid(e.to_string()))?;
+        let t: PressureTable =
+            serde_json::from_str(&text).map_err(|e| SystemError::Invalid(e.to_string()))?;
         if std::fs::create_dir_all(dir).is_ok() {
             let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-            if let Ok(text) = serde_json::to_string_pretty(&t) {
-                if std::fs::write(&tmp, text).is_ok() {
-                    let _ = std::fs::rename(&tmp, &path);
-                }
+            if std::fs::write(&tmp, &text).is_ok() {
+                let _ = std::fs::rename(&tmp, &path);
             }
         }
         Ok((t, false))

@@ -8,7 +8,14 @@
 /// (0 <= t' <= dt, t' = (x_old - x_bc)/(v_bc - u) with u the drift velocity), returns
 /// `Some((x, v'))` with v' = 2 v_bc - v (6a) and x = x_old + t' u + (dt - t') (2 v_bc - u) (6b).
 #[inline]
-pub fn reflect(x_old: f64, x_new: f64, v: f64, x_bc: f64, v_bc: f64, dt: f64) -> Option<(f64, f64)> {
+pub fn reflect(
+    x_old: f64,
+    x_new: f64,
+    v: f64,
+    x_bc: f64,
+    v_bc: f64,
+    dt: f64,
+) -> Option<(f64, f64)> {
     let u = (x_new - x_old) / dt;
     let denom = v_bc - u;
     if denom == 0.0 {

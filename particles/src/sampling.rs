@@ -110,7 +110,12 @@ impl SampleGrid {
                 let (u, v, vu, vv) = if c > 0.0 {
                     let u = acc[0] / c;
                     let v = acc[1] / c;
-                    (u, v, (acc[2] / c - u * u).max(0.0), (acc[3] / c - v * v).max(0.0))
+                    (
+                        u,
+                        v,
+                        (acc[2] / c - u * u).max(0.0),
+                        (acc[3] / c - v * v).max(0.0),
+                    )
                 } else {
                     (0.0, 0.0, 0.0, 0.0)
                 };

@@ -90,10 +90,18 @@ pub struct System<F: PairForce> {
 
 impl<F: PairForce> System<F> {
     /// Build a region. Every non-periodic axis needs a [`FaceSpec`] on both sides.
-    pub fn new(pf: F, bx: SimBox, faces: Vec<FaceSpec>, cfg: SystemConfig) -> Result<Self, SystemError> {
+    pub fn new(
+        pf: F,
+        bx: SimBox,
+        faces: Vec<FaceSpec>,
+        cfg: SystemConfig,
+    ) -> Result<Self, SystemError> {
         let rc = pf.cutoff();
-        if !(cfg.integrator.dt > 0.0) {
-            return Err(SystemError::Invalid(format!("dt must be > 0, got {}", cfg.integrator.dt)));
+        if cfg.integrator.dt.is_nan() || cfg.integrator.dt <= 0.0 {
+            return Err(SystemError::Invalid(format!(
+                "dt must be > 0, got {}",
+                cfg.integrator.dt
+            )));
         }
         let mut face_slot = [[None; 2]; 3];
         let mut fb = Vec::new();
@@ -125,7 +133,9 @@ impl<F: PairForce> System<F> {
         if cfg.threads > 0 {
             builder = builder.num_threads(cfg.threads);
         }
-        let pool = builder.build().map_err(|e| SystemError::Pool(e.to_string()))?;
+        let pool = builder
+            .build()
+            .map_err(|e| SystemError::Pool(e.to_string()))?;
         let bins: Vec<usize> = fb.iter().map(|f| f.nbins()).collect();
         Ok(Self {
             cells: CellList::new(&bx, rc),
@@ -177,7 +187,11 @@ impl<F: PairForce> System<F> {
                 };
                 *q = self.bx.lo[a] + u * self.bx.len[a];
             }
-            let v = [sd * rng.gaussian(), sd * rng.gaussian(), sd * rng.gaussian()];
+            let v = [
+                sd * rng.gaussian(),
+                sd * rng.gaussian(),
+                sd * rng.gaussian(),
+            ];
             vel.push(v);
             self.p.push(pos, [0.0; 3]);
         }
@@ -188,7 +202,8 @@ impl<F: PairForce> System<F> {
             }
         }
         for (i, v) in vel.iter().enumerate() {
-            self.p.set_vel(i, [v[0] - mean[0], v[1] - mean[1], v[2] - mean[2]]);
+            self.p
+                .set_vel(i, [v[0] - mean[0], v[1] - mean[1], v[2] - mean[2]]);
         }
         self.forces_ready = false;
     }
@@ -252,7 +267,11 @@ impl<F: PairForce> System<F> {
         }
         for i in 0..self.p.len() {
             let pos = self.p.pos(i);
-            let mut f = if has_body { self.body.at(pos) } else { [0.0; 3] };
+            let mut f = if has_body {
+                self.body.at(pos)
+            } else {
+                [0.0; 3]
+            };
             for fb in &self.faces {
                 let a = fb.face().axis();
                 let h = fb.face().distance(&self.bx, pos[a]);
@@ -383,8 +402,9 @@ impl<F: PairForce> System<F> {
                 if h < hmax {
                     let b = {
                         let bl = self.bx.len[fb.spec.bin_axis] / fb.spec.nbins as f64;
-                        (((pos[fb.spec.bin_axis] - self.bx.lo[fb.spec.bin_axis]) / bl).floor().max(0.0)
-                            as usize)
+                        (((pos[fb.spec.bin_axis] - self.bx.lo[fb.spec.bin_axis]) / bl)
+                            .floor()
+                            .max(0.0) as usize)
                             .min(fb.spec.nbins - 1)
                     };
                     sh.accumulate_particle(b, h, [self.p.vx[i], self.p.vy[i], self.p.vz[i]]);

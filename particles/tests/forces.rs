@@ -19,9 +19,16 @@ fn periodic_system(len: [f64; 3], threads: usize, seed: u64) -> System<TestDpd> 
 
 #[test]
 fn gather_matches_direct_sum_periodic_and_walled() {
-    for (len, walls) in [([5.0, 4.0, 3.0], false), ([2.5, 6.0, 2.0], false), ([4.0, 5.0, 3.0], true)] {
+    for (len, walls) in [
+        ([5.0, 4.0, 3.0], false),
+        ([2.5, 6.0, 2.0], false),
+        ([4.0, 5.0, 3.0], true),
+    ] {
         let faces = if walls {
-            vec![FaceSpec::wall(Face::YLo, [0.0; 3]), FaceSpec::wall(Face::YHi, [0.0; 3])]
+            vec![
+                FaceSpec::wall(Face::YLo, [0.0; 3]),
+                FaceSpec::wall(Face::YHi, [0.0; 3]),
+            ]
         } else {
             vec![]
         };
@@ -51,7 +58,10 @@ fn gather_matches_direct_sum_periodic_and_walled() {
             }
         }
         assert!(maxf > 1.0, "forces should be non-trivial");
-        assert!(maxerr < 1e-9 * maxf, "gather vs direct: {maxerr} (max force {maxf}) for {len:?}");
+        assert!(
+            maxerr < 1e-9 * maxf,
+            "gather vs direct: {maxerr} (max force {maxf}) for {len:?}"
+        );
     }
 }
 
@@ -75,8 +85,8 @@ fn pair_force_is_antisymmetric_exactly() {
     };
     let a = f.pair(r2, dr, dv, nij, 0.005);
     let b = f.pair(r2, dr.map(|x| -x), dv.map(|x| -x), nji, 0.005);
-    for k in 0..3 {
-        assert_eq!((a.f_over_r * dr[k]).to_bits(), (-(b.f_over_r * -dr[k])).to_bits());
+    for d in dr {
+        assert_eq!((a.f_over_r * d).to_bits(), (-(b.f_over_r * -d)).to_bits());
     }
 }
 
@@ -90,7 +100,11 @@ fn total_momentum_is_conserved_to_round_off() {
     let mut fabs = 0.0;
     for _ in 0..200 {
         s.run(1);
-        let tot: [f64; 3] = [s.p.fx.iter().sum(), s.p.fy.iter().sum(), s.p.fz.iter().sum()];
+        let tot: [f64; 3] = [
+            s.p.fx.iter().sum(),
+            s.p.fy.iter().sum(),
+            s.p.fz.iter().sum(),
+        ];
         fabs = s.p.fx.iter().map(|x| x.abs()).sum::<f64>();
         for t in tot {
             assert!(t.abs() < 1e-12 * fabs, "total force {t} vs sum|F| {fabs}");
@@ -98,7 +112,11 @@ fn total_momentum_is_conserved_to_round_off() {
     }
     let p1 = s.p.momentum();
     for a in 0..3 {
-        assert!((p1[a] - p0[a]).abs() < 1e-10, "momentum drift {} (sum|F| {fabs})", p1[a] - p0[a]);
+        assert!(
+            (p1[a] - p0[a]).abs() < 1e-10,
+            "momentum drift {} (sum|F| {fabs})",
+            p1[a] - p0[a]
+        );
     }
 }
 
@@ -130,8 +148,45 @@ fn deterministic_for_seed_and_across_thread_counts() {
         state_bits(&s)
     };
     let a = run(1, 5);
-    assert_eq!(a, run(1, 5), "same seed, same threads");
-    assert_eq!(a, run(2, 5), "1 vs 2 threads");
-    assert_eq!(a, run(3, 5), "1 vs 3 threads");
-    assert_ne!(a, run(1, 6), "different seed must differ");
+    assert!(a == run(1, 5), "same seed, same threads");
+    assert!(a == run(2, 5), "1 vs 2 threads");
+    assert!(a == run(3, 5), "1 vs 3 threads");
+    assert!(a != run(1, 6), "different seed must differ");
+}
+
+/// Groot–Warren with lambda != 1/2 uses separate predicted velocities (permuted with the
+/// particles by the cell list): momentum is still conserved to round-off, results are still
+/// thread-count independent, and lambda changes the trajectory.
+#[test]
+fn groot_warren_lambda_is_configurable() {
+    let run = |threads, lambda| {
+        let cfg = SystemConfig {
+            seed: 2,
+            threads,
+            integrator: particles::GrootWarren::new(0.01).with_lambda(lambda),
+            ..SystemConfig::default()
+        };
+        let mut s = System::new(
+            TestDpd::default(),
+            SimBox::periodic([5.0, 5.0, 5.0]),
+            vec![],
+            cfg,
+        )
+        .unwrap();
+        s.fill_density();
+        let p0 = s.p.momentum();
+        s.run(100);
+        let p1 = s.p.momentum();
+        for a in 0..3 {
+            assert!(
+                (p1[a] - p0[a]).abs() < 1e-10,
+                "lambda {lambda}: momentum drift {}",
+                p1[a] - p0[a]
+            );
+        }
+        state_bits(&s)
+    };
+    let a = run(1, 0.65);
+    assert!(a == run(2, 0.65), "lambda 0.65: 1 vs 2 threads");
+    assert!(a != run(1, 0.5), "lambda must matter");
 }

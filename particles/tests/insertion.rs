@@ -22,7 +22,13 @@ fn insertion_and_deletion_keep_n_and_match_flux() {
         f.shear = None;
     }
     assert_eq!(lo.kind, FaceKind::Coupled);
-    let mut s = System::new(TestDpd::default(), bx, vec![lo, hi], SystemConfig::default()).unwrap();
+    let mut s = System::new(
+        TestDpd::default(),
+        bx,
+        vec![lo, hi],
+        SystemConfig::default(),
+    )
+    .unwrap();
     s.fill_density();
     // start the fluid moving with the boundary
     for v in s.p.vy.iter_mut() {
@@ -41,12 +47,22 @@ fn insertion_and_deletion_keep_n_and_match_flux() {
     let mu = 3.0 * 16.0 * 0.5 * steps as f64 * 0.005;
     let net_lo: i64 = s.flux.net_in[0].iter().sum();
     let net_hi: i64 = s.flux.net_in[1].iter().sum();
-    assert!((net_lo as f64 - mu).abs() < 5.0 * mu.sqrt(), "net in at y-lo {net_lo}, expected {mu}");
-    assert!((net_hi as f64 + mu).abs() < 5.0 * mu.sqrt(), "net in at y-hi {net_hi}, expected -{mu}");
+    assert!(
+        (net_lo as f64 - mu).abs() < 5.0 * mu.sqrt(),
+        "net in at y-lo {net_lo}, expected {mu}"
+    );
+    assert!(
+        (net_hi as f64 + mu).abs() < 5.0 * mu.sqrt(),
+        "net in at y-hi {net_hi}, expected -{mu}"
+    );
     assert_eq!(net_lo + net_hi, 0);
     assert_eq!(s.flux.inserted, s.flux.deleted);
     // churn stays of the order of the flux
-    assert!((s.flux.inserted as f64) < 4.0 * mu, "inserted {}", s.flux.inserted);
+    assert!(
+        (s.flux.inserted as f64) < 4.0 * mu,
+        "inserted {}",
+        s.flux.inserted
+    );
     // tags stay unique
     let mut t = s.p.tag.clone();
     t.sort();

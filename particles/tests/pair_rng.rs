@@ -7,7 +7,10 @@ fn xi_is_symmetric_in_the_pair() {
     for seed in [1u64, 7, 12345] {
         for step in [0u64, 1, 999_999] {
             for (i, j) in [(0u64, 1u64), (5, 3), (1 << 40, 17), (2, 2_000_000)] {
-                assert_eq!(pair_xi(seed, step, i, j).to_bits(), pair_xi(seed, step, j, i).to_bits());
+                assert_eq!(
+                    pair_xi(seed, step, i, j).to_bits(),
+                    pair_xi(seed, step, j, i).to_bits()
+                );
                 assert_eq!(
                     pair_gaussian(seed, step, i, j).to_bits(),
                     pair_gaussian(seed, step, j, i).to_bits()

@@ -46,6 +46,9 @@ fn pressure_table_interpolates_and_vanishes_at_rc() {
     assert!((t.eval(0.5) - 1.5).abs() < 1e-12);
     assert!((t.eval(0.875) - 0.5).abs() < 1e-12);
     assert_eq!(t.eval(1.0), 0.0);
-    assert!((t.eval(0.1) - 2.3).abs() < 1e-12, "linear extrapolation below the first centre");
+    assert!(
+        (t.eval(0.1) - 2.3).abs() < 1e-12,
+        "linear extrapolation below the first centre"
+    );
     assert_eq!(particles::adaptive_shear::weight(0.5, 1.0), 0.0625);
 }

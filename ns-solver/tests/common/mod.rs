@@ -7,7 +7,9 @@ use std::path::PathBuf;
 
 /// `/work/shared/reference/...` located relative to this crate (`../../shared/reference`).
 pub fn reference_path(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference").join(rel)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/reference")
+        .join(rel)
 }
 
 /// Reads the named columns of a reference CSV (`# source:` comment lines, then a header row).
@@ -15,17 +17,32 @@ pub fn read_columns(rel: &str, cols: &[&str]) -> Vec<Vec<f64>> {
     let path = reference_path(rel);
     let text = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("cannot read reference table {}: {e}", path.display()));
-    let mut lines = text.lines().filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty());
-    let header: Vec<&str> = lines.next().expect("header row").split(',').map(str::trim).collect();
+    let mut lines = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty());
+    let header: Vec<&str> = lines
+        .next()
+        .expect("header row")
+        .split(',')
+        .map(str::trim)
+        .collect();
     let idx: Vec<usize> = cols
         .iter()
-        .map(|c| header.iter().position(|h| h == c).unwrap_or_else(|| panic!("column {c} not in {}", path.display())))
+        .map(|c| {
+            header
+                .iter()
+                .position(|h| h == c)
+                .unwrap_or_else(|| panic!("column {c} not in {}", path.display()))
+        })
         .collect();
     let mut out = vec![Vec::new(); cols.len()];
     for l in lines {
         let f: Vec<&str> = l.split(',').map(str::trim).collect();
         for (o, &k) in out.iter_mut().zip(&idx) {
-            o.push(f[k].parse::<f64>().unwrap_or_else(|e| panic!("bad number {:?} in {}: {e}", f[k], path.display())));
+            o.push(
+                f[k].parse::<f64>()
+                    .unwrap_or_else(|e| panic!("bad number {:?} in {}: {e}", f[k], path.display())),
+            );
         }
     }
     out
@@ -44,7 +61,8 @@ pub fn cavity(n: usize, re: f64, dt: f64) -> NsSolver {
         sides: [SideKind::Wall; 4],
     };
     let mut s = NsSolver::new(cfg).expect("valid cavity config");
-    s.set_side_uniform(Side::Top, 1.0, 0.0).expect("top is a wall");
+    s.set_side_uniform(Side::Top, 1.0, 0.0)
+        .expect("top is a wall");
     s
 }
 
@@ -57,7 +75,12 @@ pub fn run_to_steady(s: &mut NsSolver, rate: f64, window: f64, t_max: f64) -> f6
         s.advance(k).expect("cavity step");
         let now = s.cell_fields();
         let change = (0..2)
-            .map(|c| now[c].iter().zip(&last[c]).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())))
+            .map(|c| {
+                now[c]
+                    .iter()
+                    .zip(&last[c])
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+            })
             .fold(0.0, f64::max);
         let r = change / (k as f64 * s.config().dt);
         last = now;
@@ -68,8 +91,22 @@ pub fn run_to_steady(s: &mut NsSolver, rate: f64, window: f64, t_max: f64) -> f6
 }
 
 /// Max |u − u_ref| along x = 0.5 and max |v − v_ref| along y = 0.5.
-pub fn centreline_errors(s: &NsSolver, ys: &[f64], us: &[f64], xs: &[f64], vs: &[f64]) -> (f64, f64) {
-    let eu = ys.iter().zip(us).map(|(&y, &u)| (s.velocity_at(0.5, y)[0] - u).abs()).fold(0.0, f64::max);
-    let ev = xs.iter().zip(vs).map(|(&x, &v)| (s.velocity_at(x, 0.5)[1] - v).abs()).fold(0.0, f64::max);
+pub fn centreline_errors(
+    s: &NsSolver,
+    ys: &[f64],
+    us: &[f64],
+    xs: &[f64],
+    vs: &[f64],
+) -> (f64, f64) {
+    let eu = ys
+        .iter()
+        .zip(us)
+        .map(|(&y, &u)| (s.velocity_at(0.5, y)[0] - u).abs())
+        .fold(0.0, f64::max);
+    let ev = xs
+        .iter()
+        .zip(vs)
+        .map(|(&x, &v)| (s.velocity_at(x, 0.5)[1] - v).abs())
+        .fold(0.0, f64::max);
     (eu, ev)
 }

@@ -1,0 +1,95 @@
+//! Fluctuation–dissipation: the DPD thermostat holds k_BT = 1 within 1% at dt = 0.005 and 0.01
+//! (Groot–Warren, lambda = 0.5), for both weight exponents. Also force-law checks.
+
+use dpd_solver::{DpdFluid, DpdRegion, DpdRegionSpec};
+use particles::{PairForce, PairNoise};
+
+/// Mean kinetic temperature over `steps` steps (after 400 equilibration steps) and its
+/// standard error from 10 blocks.
+fn temperature(fluid: DpdFluid, dt: f64, steps: usize, seed: u64) -> (f64, f64) {
+    let mut spec = DpdRegionSpec::new(fluid, [8.0, 8.0, 8.0]);
+    spec.dt = dt;
+    spec.seed = seed;
+    spec.threads = 2;
+    let mut r = DpdRegion::new(spec).unwrap();
+    r.sys.sampling = false;
+    r.step(400);
+    let blocks = 10;
+    let mut bm = Vec::new();
+    for _ in 0..blocks {
+        let mut s = 0.0;
+        for _ in 0..steps / blocks {
+            r.step(1);
+            s += r.sys.p.temperature();
+        }
+        bm.push(s / (steps / blocks) as f64);
+    }
+    let m = bm.iter().sum::<f64>() / blocks as f64;
+    let var = bm.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (blocks as f64 - 1.0);
+    (m, (var / blocks as f64).sqrt())
+}
+
+/// 1536 particles: per-step sd of T is sqrt(2/(3N)) = 0.021 and the kinetic-energy
+/// correlation time is ~0.05, so 2500 steps give a standard error of ~0.002: 1% is >= 4 standard
+/// errors. The test also asserts that the measured standard error is below 0.25%.
+#[test]
+fn temperature_within_one_percent_at_dt_0005_and_001() {
+    for (fluid, dt, steps) in [
+        (DpdFluid::table1(), 0.005, 2500),
+        (DpdFluid::table1(), 0.01, 1500),
+        (DpdFluid::table2(), 0.01, 1500),
+    ] {
+        let name = fluid.name.clone();
+        let (t, se) = temperature(fluid, dt, steps, 7);
+        eprintln!("{name} dt {dt}: kBT = {t:.5} +- {se:.5}");
+        assert!(
+            se < 0.0025,
+            "{name} dt {dt}: standard error {se} too large for a 1% test"
+        );
+        assert!((t - 1.0).abs() < 0.01, "{name} dt {dt}: kBT = {t} +- {se}");
+    }
+}
+
+#[test]
+fn dpd_force_law_matches_equations_8_to_11() {
+    let f = DpdFluid::table1().force();
+    let dt = 0.005;
+    let r = 0.6f64;
+    let dr = [r, 0.0, 0.0];
+    let dv = [-0.4, 0.7, 0.0];
+    let noise = PairNoise {
+        seed: 1,
+        step: 2,
+        tag_i: 3,
+        tag_j: 4,
+    };
+    let out = f.pair(r * r, dr, dv, noise, dt);
+    let s: f64 = 1.0 - r;
+    let wr = s.powf(0.221);
+    let expect = 25.0 * s - 4.5 * wr * wr * (-0.4) + 3.0 * wr * noise.xi() / dt.sqrt();
+    assert!((out.f_over_r * r - expect).abs() < 1e-11 * expect.abs().max(1.0));
+    assert!((out.virial - 25.0 * s * r).abs() < 1e-12);
+    // Table 2 uses the k = 1/4 fast path: same value as powf
+    let f2 = DpdFluid::table2().force();
+    assert!((f2.omega_r(0.3) - 0.3f64.powf(0.25)).abs() < 1e-15);
+    assert!((f.omega_r(0.3) - 0.3f64.powf(0.221)).abs() < 1e-14);
+    // the polynomial pow used for k = 0.221 over the whole range of s
+    for i in 1..=100_000 {
+        let s = i as f64 / 100_000.0;
+        for k in [0.221, 0.1, 0.5, 1.7] {
+            let a = dpd_solver::fluid::pow_unit(s, k);
+            let b = s.powf(k);
+            assert!(
+                (a - b).abs() <= 1e-12 * b,
+                "pow_unit({s}, {k}) = {a} vs {b}"
+            );
+        }
+    }
+    assert!(dpd_solver::fluid::pow_unit(1e-300, 0.221) > 0.0);
+    assert_eq!(dpd_solver::fluid::pow_unit(1.0, 0.221), 1.0);
+    // fluctuation–dissipation is enforced on the parameters
+    let mut bad = DpdFluid::table1();
+    bad.sigma = 2.0;
+    assert!(bad.validate().is_err());
+    assert!(DpdFluid::table1().validate().is_ok());
+}

@@ -1,0 +1,52 @@
+//! Viscosity of both DPD fluids by the periodic reverse-Poiseuille method.
+//!
+//! The paper states nu = 0.576 (k = 0.221, Table 1) and 0.54 (k = 0.25, Table 2). The
+//! tolerance is 4 block-averaging standard errors of this (short) run; the run must also be
+//! precise enough that the test means something (standard error < 3% of nu). g = 0.2 (maximum
+//! shear rate ~1) doubles the signal over the CLI default; at g = 0.3 the long runs give the
+//! same nu as at g = 0.1 within their errors, so the response is still linear.
+
+use dpd_solver::{measure_viscosity, DpdFluid, ViscosityParams};
+
+#[test]
+fn viscosity_of_table1_and_table2_fluids() {
+    for (fluid, paper) in [(DpdFluid::table1(), 0.576), (DpdFluid::table2(), 0.54)] {
+        let vp = ViscosityParams {
+            box_len: [8.0, 12.0, 5.0],
+            g: 0.2,
+            equil_steps: 2000,
+            // 6 blocks of 10 time units, ~1.5 x the slowest-mode decay time (L_y/2 pi)^2/nu
+            // = 6.4, so the blocks are close to independent
+            steps: 12000,
+            blocks: 6,
+            seed: 21,
+            threads: 2,
+            ..ViscosityParams::default()
+        };
+        let r = measure_viscosity(fluid, &vp).unwrap();
+        eprintln!(
+            "{}: nu = {:.4} +- {:.4} (halves {:.4} {:.4}), kBT {:.4}, P {:.3}, paper {paper}",
+            r.fluid, r.nu, r.nu_err, r.nu_halves[0], r.nu_halves[1], r.temperature, r.pressure
+        );
+        assert!(
+            r.nu_err < 0.03 * r.nu,
+            "{}: nu_err {} too large",
+            r.fluid,
+            r.nu_err
+        );
+        assert!(
+            (r.nu - paper).abs() < 4.0 * r.nu_err,
+            "{}: nu {} +- {} vs paper {paper}",
+            r.fluid,
+            r.nu,
+            r.nu_err
+        );
+        // the flow must not heat the fluid: 1% on k_BT (peculiar velocities)
+        assert!(
+            (r.temperature - 1.0).abs() < 0.01,
+            "{}: kBT {}",
+            r.fluid,
+            r.temperature
+        );
+    }
+}

@@ -1,0 +1,140 @@
+//! The NS region in a coupled run: [`NsSolver`] behind the [`proto::Solver`] trait.
+
+use crate::boundary::{Side, SideKind};
+use crate::error::NsError;
+use crate::solver::{NsConfig, NsSolver};
+use proto::case::Boundary;
+use proto::payload::{PointValue, SampleRecord};
+use proto::{Solver, SolverContext};
+use std::collections::HashMap;
+use std::path::Path;
+
+const SIDES: [Side; 4] = [Side::Left, Side::Right, Side::Bottom, Side::Top];
+
+/// An NS region: the solver, its probe sets and its name.
+pub struct NsRegion {
+    ns: NsSolver,
+    name: String,
+    probes: HashMap<u32, Vec<[f64; 2]>>,
+}
+
+impl NsRegion {
+    /// Build the region from its case section. Lengths and velocities of the case are mapped to
+    /// the region's units (Eq. 13); the region's `nu` is in its own units.
+    pub fn new(ctx: &SolverContext) -> Result<Self, NsError> {
+        let r = ctx.region;
+        let m = ctx.units;
+        let ns = r.ns.as_ref().ok_or_else(|| NsError::InvalidConfig {
+            field: "ns",
+            value: "missing".into(),
+            reason: format!("region {} has no [region.ns] section", r.name),
+        })?;
+        let kinds: Vec<SideKind> = (0..4)
+            .map(|i| match r.side(i) {
+                Boundary::Periodic => SideKind::Periodic,
+                Boundary::Wall { .. } => SideKind::Wall,
+                Boundary::Coupled { .. } => SideKind::Coupled,
+            })
+            .collect();
+        // body force is an acceleration: velocity per time
+        let acc = m.velocity / m.time();
+        let cfg = NsConfig {
+            nx: ns.nx,
+            ny: ns.ny,
+            x: [r.x[0] * m.length, r.x[1] * m.length],
+            y: [r.y[0] * m.length, r.y[1] * m.length],
+            nu: r.nu.unwrap_or(0.0),
+            dt: r.dt,
+            body_force: [r.body_force[0] * acc, r.body_force[1] * acc],
+            sides: [kinds[0], kinds[1], kinds[2], kinds[3]],
+        };
+        let mut solver = NsSolver::new(cfg)?;
+        for (i, side) in SIDES.iter().enumerate() {
+            if let Boundary::Wall { velocity } = r.side(i) {
+                solver.set_side_uniform(
+                    *side,
+                    velocity[0] * m.velocity,
+                    velocity[1] * m.velocity,
+                )?;
+            }
+        }
+        Ok(NsRegion {
+            ns: solver,
+            name: r.name.clone(),
+            probes: HashMap::new(),
+        })
+    }
+
+    /// The wrapped solver.
+    pub fn solver(&self) -> &NsSolver {
+        &self.ns
+    }
+}
+
+impl Solver for NsRegion {
+    type Error = NsError;
+
+    fn describe(&self) -> String {
+        let c = self.ns.config();
+        format!(
+            "ns-solver: MAC projection {}×{}, ν = {}, dt = {}",
+            c.nx, c.ny, c.nu, c.dt
+        )
+    }
+    fn dt(&self) -> f64 {
+        self.ns.config().dt
+    }
+    fn time(&self) -> f64 {
+        self.ns.time()
+    }
+    fn set_boundary(&mut self, side: usize, values: &[PointValue]) -> Result<(), NsError> {
+        let s = *SIDES.get(side).ok_or_else(|| NsError::InvalidBoundary {
+            side: side.to_string(),
+            reason:
+                "boundary index does not exist on a rectangle (0 left, 1 right, 2 bottom, 3 top)"
+                    .into(),
+        })?;
+        let samples: Vec<[f64; 4]> = values.iter().map(|p| [p.x, p.y, p.u, p.v]).collect();
+        self.ns.set_side_samples(s, &samples)
+    }
+    fn define_probes(&mut self, set: u32, points: &[[f64; 2]]) -> Result<(), NsError> {
+        self.probes.insert(set, points.to_vec());
+        Ok(())
+    }
+    fn step(&mut self) -> Result<(), NsError> {
+        self.ns.step()
+    }
+    fn sample(&mut self, set: u32, out: &mut Vec<SampleRecord>) -> Result<(), NsError> {
+        out.clear();
+        let pts = self
+            .probes
+            .get(&set)
+            .ok_or_else(|| NsError::InvalidConfig {
+                field: "probe set",
+                value: set.to_string(),
+                reason: "the coupler asked for a probe set it never defined".into(),
+            })?;
+        out.extend(pts.iter().map(|p| {
+            let [u, v] = self.ns.velocity_at(p[0], p[1]);
+            SampleRecord {
+                x: p[0],
+                y: p[1],
+                u,
+                v,
+                ..Default::default()
+            }
+        }));
+        Ok(())
+    }
+    fn flux_correction(&self) -> f64 {
+        self.ns.last_flux_correction()
+    }
+    fn write_output(&mut self, dir: &Path) -> Result<(), NsError> {
+        let p = dir.join(format!("{}.vtk", self.name));
+        self.ns.write_vtk(&p).map_err(|e| NsError::InvalidConfig {
+            field: "output",
+            value: p.display().to_string(),
+            reason: format!("cannot write the VTK file: {e}"),
+        })
+    }
+}
