@@ -163,6 +163,8 @@ pub struct RunReport {
     pub status: String,
     /// Failure reason.
     pub error: Option<String>,
+    /// When the failure was detected (unix seconds).
+    pub failed_at_unix: Option<f64>,
     /// Run id (channel scope).
     pub run_id: String,
     /// Schwarz iterations in all phases.
@@ -192,6 +194,7 @@ impl RunReport {
             case: case.name.clone(),
             status: "failed".into(),
             error: None,
+            failed_at_unix: None,
             run_id: String::new(),
             iterations: 0,
             wall_s: 0.0,
@@ -222,6 +225,7 @@ impl RunReport {
             "case": self.case,
             "status": self.status,
             "error": self.error,
+            "failed_at_unix": self.failed_at_unix,
             "run_id": self.run_id,
             "iterations": self.iterations,
             "wall_s": self.wall_s,

@@ -36,6 +36,13 @@ pub struct RunOutcome {
     pub out_dir: PathBuf,
 }
 
+fn unix_now() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
+
 /// A fresh run id: time and pid, short enough for iceoryx2 file names.
 pub fn new_run_id() -> String {
     let t = std::time::SystemTime::now()
@@ -72,6 +79,7 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunOutcome> {
     let run_id = new_run_id();
     let t0 = Instant::now();
     let result = Session::run(case, &plan, &run_id, &out, opts);
+    let failure_time = unix_now();
     // cleanup whatever happened: dead nodes first, then any file of the run
     let cleaned = proto::cleanup::remove_dead_nodes(&run_id).unwrap_or(0);
     let removed = proto::cleanup::remove_leftovers(&run_id);
@@ -93,9 +101,11 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunOutcome> {
         }
         Err(failure) => {
             let (e, partial) = *failure;
+            let failed_at = failure_time;
             let mut report = partial.unwrap_or_else(|| RunReport::empty(case));
             report.status = "failed".into();
             report.error = Some(e.to_string());
+            report.failed_at_unix = report.failed_at_unix.or(Some(failed_at));
             report.wall_s = wall;
             report.run_id = run_id;
             let _ = output::write_summary(&out, &report);
@@ -197,6 +207,7 @@ impl<'a> Session<'a> {
                 Ok(report)
             }
             Err(e) => {
+                report.failed_at_unix = Some(unix_now());
                 // stop everybody, politely first
                 for l in s.links.iter_mut() {
                     let _ = l.command(CommandKind::Shutdown, 0, 0, 0, 0.0);

@@ -5,6 +5,7 @@
 #![allow(clippy::needless_range_loop)] // index loops over x/y/z components read best here
 
 pub mod bench;
+pub mod coupled;
 pub mod fluid;
 pub mod region;
 pub mod viscosity;

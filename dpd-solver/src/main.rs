@@ -1,4 +1,5 @@
-//! `dpd-solver`: standalone DPD calibration and benchmark runs.
+//! `dpd-solver`: the DPD region of a coupled run (`--case CASE --region NAME --run-id ID`,
+//! started by the coupler), and standalone DPD calibration and benchmark runs.
 
 use clap::{Args, Parser, Subcommand};
 use dpd_solver::{bench, measure_viscosity, pressure_table, DpdFluid, ViscosityParams};
@@ -291,7 +292,19 @@ fn run(cmd: Cmd) -> Result<(), String> {
     Ok(())
 }
 
+/// Coupled mode: started by the coupler with `--case`.
+#[derive(Parser, Debug)]
+#[command(name = "dpd-solver")]
+struct CoupledCli {
+    #[command(flatten)]
+    args: proto::SolverArgs,
+}
+
 fn main() -> ExitCode {
+    if std::env::args().any(|a| a == "--case") {
+        let cli = CoupledCli::parse();
+        return proto::serve(&cli.args, dpd_solver::coupled::build);
+    }
     let cli = Cli::parse();
     let Some(cmd) = cli.cmd else {
         use clap::CommandFactory;

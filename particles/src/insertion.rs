@@ -4,7 +4,29 @@
 //! deletion moves a particle to where an insertion is due; unmatched requests stay in a
 //! running balance per bin.
 
+use crate::boundary::FaceBoundary;
+use crate::rng::StreamRng;
+use crate::simbox::SimBox;
+use crate::storage::Particles;
 use serde::{Deserialize, Serialize};
+
+/// Where a particle is to be inserted: bin `bin` of `face`, within `layer` of the face plane.
+/// `moving` is the index of the particle being moved there (exclude it from any energy).
+pub struct InsertionSite<'a> {
+    pub bx: &'a SimBox,
+    pub p: &'a Particles,
+    pub face: &'a FaceBoundary,
+    pub bin: usize,
+    pub layer: f64,
+    pub moving: usize,
+}
+
+/// A region's own choice of insertion positions (e.g. USHER in MD) instead of the built-in
+/// uniform random position in the layer. `None` means no acceptable position was found: the
+/// insertion stays due and the particle is not moved.
+pub trait InsertionPlacer: Send {
+    fn place(&mut self, site: &InsertionSite<'_>, rng: &mut StreamRng) -> Option<[f64; 3]>;
+}
 
 /// Parameters of insertion/deletion.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

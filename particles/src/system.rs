@@ -5,7 +5,7 @@ use crate::body_force::BodyForce;
 use crate::boundary::{FaceBoundary, FaceKind, FaceSpec};
 use crate::cell_list::CellList;
 use crate::force::{gather_forces, GatherParams, PairForce};
-use crate::insertion::{FluxBalance, InsertionParams};
+use crate::insertion::{FluxBalance, InsertionParams, InsertionPlacer, InsertionSite};
 use crate::integrator::GrootWarren;
 use crate::reflection::reflect;
 use crate::rng::StreamRng;
@@ -78,6 +78,8 @@ pub struct System<F: PairForce> {
     pub sampling: bool,
     pub flux: FluxBalance,
     pub ins: InsertionParams,
+    /// Region-chosen insertion positions (None: uniform random in the layer).
+    pub placer: Option<Box<dyn InsertionPlacer>>,
     /// Number of force evaluations (keys the pair noise).
     force_evals: u64,
     pool: rayon::ThreadPool,
@@ -156,6 +158,7 @@ impl<F: PairForce> System<F> {
                 kbt: cfg.kbt,
                 density: cfg.density,
             },
+            placer: None,
             force_evals: 0,
             pool,
             pv: [Vec::new(), Vec::new(), Vec::new()],
@@ -445,7 +448,12 @@ impl<F: PairForce> System<F> {
             self.flux.net_in[s][b] -= 1;
             self.flux.deleted += 1;
             let target = self.flux.best_insertion().unwrap_or((s, b));
-            self.relocate(i, target.0, target.1);
+            if !self.relocate(i, target.0, target.1) {
+                // no acceptable position: the particle stays (reflected) and is not deleted
+                self.flux.due[s][b] -= 1;
+                self.flux.net_in[s][b] += 1;
+                self.flux.deleted -= 1;
+            }
         }
         self.exited = exited;
         if !any {
@@ -458,7 +466,12 @@ impl<F: PairForce> System<F> {
             self.flux.due[del.0][del.1] += 1;
             self.flux.net_in[del.0][del.1] -= 1;
             self.flux.deleted += 1;
-            self.relocate(i, ins.0, ins.1);
+            if !self.relocate(i, ins.0, ins.1) {
+                self.flux.due[del.0][del.1] -= 1;
+                self.flux.net_in[del.0][del.1] += 1;
+                self.flux.deleted -= 1;
+                break;
+            }
         }
     }
 
@@ -478,24 +491,41 @@ impl<F: PairForce> System<F> {
     }
 
     /// Move particle i to a random position in the insertion layer of (s, b) with a
-    /// Maxwellian velocity around the bin's boundary velocity.
-    fn relocate(&mut self, i: usize, s: usize, b: usize) {
+    /// Maxwellian velocity around the bin's boundary velocity. With a [`InsertionPlacer`] the
+    /// position is the placer's; returns false (particle untouched) if it finds none.
+    fn relocate(&mut self, i: usize, s: usize, b: usize) -> bool {
         let fb = &self.faces[s];
         let a = fb.face().axis();
         let (blo, bhi) = fb.bin_range(b);
         let mut pos = [0.0; 3];
-        for (k, q) in pos.iter_mut().enumerate() {
-            if k == a {
-                let h = self.ins.layer * self.rng.uniform();
-                *q = if fb.face().is_lo() {
-                    self.bx.lo[a] + h
+        if let Some(placer) = self.placer.as_mut() {
+            let site = InsertionSite {
+                bx: &self.bx,
+                p: &self.p,
+                face: fb,
+                bin: b,
+                layer: self.ins.layer,
+                moving: i,
+            };
+            match placer.place(&site, &mut self.rng) {
+                Some(q) => pos = q,
+                None => return false,
+            }
+        }
+        if self.placer.is_none() {
+            for (k, q) in pos.iter_mut().enumerate() {
+                if k == a {
+                    let h = self.ins.layer * self.rng.uniform();
+                    *q = if fb.face().is_lo() {
+                        self.bx.lo[a] + h
+                    } else {
+                        self.bx.hi(a) - h
+                    };
+                } else if k == fb.spec.bin_axis {
+                    *q = blo + (bhi - blo) * self.rng.uniform();
                 } else {
-                    self.bx.hi(a) - h
-                };
-            } else if k == fb.spec.bin_axis {
-                *q = blo + (bhi - blo) * self.rng.uniform();
-            } else {
-                *q = self.bx.lo[k] + self.bx.len[k] * self.rng.uniform();
+                    *q = self.bx.lo[k] + self.bx.len[k] * self.rng.uniform();
+                }
             }
         }
         let sd = self.ins.kbt.sqrt();
@@ -514,6 +544,7 @@ impl<F: PairForce> System<F> {
         self.flux.due[s][b] -= 1;
         self.flux.net_in[s][b] += 1;
         self.flux.inserted += 1;
+        true
     }
 
     /// Virial pressure P = n k_B T + sum(r.F)/(3V) at the last force evaluation.

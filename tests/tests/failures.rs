@@ -74,11 +74,32 @@ fn assert_clean(out: &Path) {
     assert!(left.is_empty(), "files of run {id} left behind: {left:?}");
 }
 
+/// The failure tests run one at a time: each spawns a coupler and three solvers, and on a
+/// loaded 2-core machine running them together only measures the scheduler.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Seconds from the moment the fault-solver failed (it notes the time in the run folder) to
+/// the moment the coupler detected it (summary.json `failed_at_unix`).
+fn detection_delay(out: &Path, region: &str) -> Duration {
+    let fault: f64 = std::fs::read_to_string(out.join(format!("fault-{region}.time")))
+        .expect("fault-solver noted the time of the fault")
+        .trim()
+        .parse()
+        .expect("a number");
+    let detected = summary(out)["failed_at_unix"]
+        .as_f64()
+        .expect("failed_at_unix");
+    Duration::from_secs_f64((detected - fault).max(0.0))
+}
+
 fn expect_failure(fault: &str, region: &str, needle: &str) -> (String, Duration, PathBuf) {
+    let _guard = serial();
     let out = out_dir(&format!("fail-{}", fault.replace(':', "-")));
-    let t0 = Instant::now();
     let o = coupler(&out, fault, region).output().expect("coupler runs");
-    let took = t0.elapsed();
     let text = show(&o);
     assert!(!o.status.success(), "coupler must exit non-zero:\n{text}");
     assert!(
@@ -90,6 +111,7 @@ fn expect_failure(fault: &str, region: &str, needle: &str) -> (String, Duration,
     assert_eq!(s["status"], "failed");
     assert!(s["error"].as_str().unwrap_or_default().contains(region));
     assert_clean(&out);
+    let took = detection_delay(&out, region);
     (text, took, out)
 }
 
@@ -112,7 +134,7 @@ fn solver_panic_is_reported() {
 #[test]
 fn solver_stuck_in_a_step_is_detected_by_the_deadline() {
     let (_, took, _) = expect_failure("hang:2", "middle", "hung or stopped");
-    assert!(took < DETECT + Duration::from_secs(1), "took {took:?}");
+    assert!(took < DETECT, "detected after {took:?}");
 }
 
 fn wait_for_pids(out: &Path) -> Vec<(String, u32)> {
@@ -140,6 +162,7 @@ fn signal(pid: u32, sig: &str) {
 }
 
 fn kill_or_stop(sig: &str, needle: &str) {
+    let _guard = serial();
     let out = out_dir(&format!("sig-{sig}"));
     let child = coupler(&out, "slow:20", "").spawn().expect("coupler runs");
     let pids = wait_for_pids(&out);
@@ -149,10 +172,12 @@ fn kill_or_stop(sig: &str, needle: &str) {
         .find(|(r, _)| r == "middle")
         .cloned()
         .expect("middle");
-    let t0 = Instant::now();
+    let signalled = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .expect("clock")
+        .as_secs_f64();
     signal(victim, sig);
     let o = child.wait_with_output().expect("coupler finishes");
-    let took = t0.elapsed();
     let text = show(&o);
     if sig == "STOP" {
         // a stopped process is still reaped by the coupler's SIGKILL
@@ -164,10 +189,11 @@ fn kill_or_stop(sig: &str, needle: &str) {
     assert!(!o.status.success(), "{text}");
     assert!(text.contains("region `middle` failed"), "{text}");
     assert!(text.contains(needle), "{text}");
-    assert!(
-        took < DETECT + Duration::from_secs(1),
-        "detected after {took:?}"
-    );
+    let detected = summary(&out)["failed_at_unix"]
+        .as_f64()
+        .expect("failed_at_unix");
+    let took = Duration::from_secs_f64((detected - signalled).max(0.0));
+    assert!(took < DETECT, "detected after {took:?}");
     assert_clean(&out);
 }
 
@@ -224,6 +250,7 @@ fn unknown_region_override_is_rejected() {
 
 #[test]
 fn two_runs_at_once_do_not_interfere() {
+    let _guard = serial();
     let a = out_dir("twin-a");
     let b = out_dir("twin-b");
     let ca = coupler(&a, "slow:2", "").spawn().expect("a");

@@ -319,13 +319,13 @@ pub struct NsParams {
     pub ny: usize,
 }
 
-/// Particle-region parameters (filled in by the DPD and MD solvers).
+/// Particle-region parameters (DPD and MD).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ParticleParams {
-    /// Fluid preset (`table1`, `table2`) or a name the solver understands.
+    /// Fluid preset of the paper: `table1` or `table2` (Tables 1 and 2).
     pub fluid: String,
-    /// Box depth in z (periodic).
+    /// Box depth in z (periodic), region units.
     #[serde(default = "default_depth")]
     pub depth: f64,
     /// Random seed.
@@ -334,6 +334,51 @@ pub struct ParticleParams {
     /// Worker threads (0 = all cores).
     #[serde(default)]
     pub threads: usize,
+    /// Width of the bins a coupled or wall face is split into (each bin has its own target
+    /// velocity and adaptive force), region units.
+    #[serde(default = "one")]
+    pub bin_width: f64,
+    /// Size (along x, along y) of the cells velocities are averaged over around each probe
+    /// point (the full depth in z), region units. The paper's Couette uses 10 × 0.5.
+    #[serde(default = "default_cell")]
+    pub sample_cell: [f64; 2],
+    /// Apply the boundary pressure force (7) on walls and coupled faces.
+    #[serde(default = "yes")]
+    pub pressure_force: bool,
+    /// Adaptive shear force (5) settings.
+    #[serde(default)]
+    pub shear: Option<ShearParams>,
+    /// Velocity autocorrelation time τ_v of the fluid (for the statistical error of Eq. 2).
+    #[serde(default)]
+    pub autocorrelation_time: Option<f64>,
+}
+
+/// Adaptive shear force (Eq. 5) settings: C_{k+1} = C_k + α_k Δv_t every m steps.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShearParams {
+    /// Relaxation α (paper: 1).
+    #[serde(default = "one")]
+    pub alpha: f64,
+    /// Steps averaged per update.
+    #[serde(default = "default_m")]
+    pub m: usize,
+    /// Decaying gain α_k = max(α / (1 + k/k0), α_min) with k0 = this; absent: constant α.
+    #[serde(default)]
+    pub gain_decay: Option<f64>,
+    /// Floor of the decaying gain.
+    #[serde(default)]
+    pub alpha_min: f64,
+}
+
+fn default_m() -> usize {
+    100
+}
+fn yes() -> bool {
+    true
+}
+fn default_cell() -> [f64; 2] {
+    [1.0, 1.0]
 }
 
 fn default_depth() -> f64 {

@@ -108,6 +108,30 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                     ));
                 };
                 positive(case, &key("particles.depth"), p.depth)?;
+                if !["table1", "table2"].contains(&p.fluid.as_str()) {
+                    return Err(case.invalid(
+                        key("particles.fluid"),
+                        format!(
+                            "unknown fluid `{}`: use table1 or table2 (the paper's Tables 1 and 2)",
+                            p.fluid
+                        ),
+                    ));
+                }
+                positive(case, &key("particles.bin_width"), p.bin_width)?;
+                positive(case, &key("particles.sample_cell[0]"), p.sample_cell[0])?;
+                positive(case, &key("particles.sample_cell[1]"), p.sample_cell[1])?;
+                if let Some(t) = p.autocorrelation_time {
+                    positive(case, &key("particles.autocorrelation_time"), t)?;
+                }
+                if let Some(sh) = &p.shear {
+                    positive(case, &key("particles.shear.alpha"), sh.alpha)?;
+                    if sh.m == 0 {
+                        return Err(case.invalid(key("particles.shear.m"), "must be at least 1"));
+                    }
+                    if let Some(k0) = sh.gain_decay {
+                        positive(case, &key("particles.shear.gain_decay"), k0)?;
+                    }
+                }
                 if r.ns.is_some() {
                     return Err(case.invalid(key("ns"), "only ns regions take [region.ns]"));
                 }

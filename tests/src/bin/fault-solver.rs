@@ -34,6 +34,15 @@ struct Mock {
     fault: Fault,
     mean: [f64; 2],
     probes: HashMap<u32, Vec<[f64; 2]>>,
+    /// Where to note the moment of the fault (`<out>/fault-<region>.time`, unix seconds).
+    stamp: Option<std::path::PathBuf>,
+}
+
+fn unix_now() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
 }
 
 #[derive(Debug)]
@@ -73,6 +82,17 @@ impl Solver for Mock {
     fn step(&mut self) -> Result<(), MockError> {
         self.steps += 1;
         self.t += self.dt;
+        let due = match self.fault {
+            Fault::Exit(n) | Fault::Error(n) | Fault::Panic(n) | Fault::Hang(n) => {
+                self.advances >= n
+            }
+            _ => false,
+        };
+        if due {
+            if let Some(p) = &self.stamp {
+                let _ = std::fs::write(p, format!("{}", unix_now()));
+            }
+        }
         match self.fault {
             Fault::Exit(n) if self.advances >= n => std::process::exit(3),
             Fault::Error(n) if self.advances >= n => {
@@ -135,6 +155,10 @@ fn main() -> ExitCode {
             fault,
             mean: [0.0, 0.0],
             probes: HashMap::new(),
+            stamp: ctx
+                .out_dir
+                .as_ref()
+                .map(|d| d.join(format!("fault-{}.time", ctx.region.name))),
         })
     })
 }

@@ -1,0 +1,45 @@
+//! The DPD region in a coupled run: `dpd-solver --case CASE --region NAME --run-id ID`.
+
+use crate::fluid::{DpdFluid, DpdForce};
+use crate::region::{DpdRegion, DpdRegionSpec};
+use particles::coupled::{box_and_faces, CoupledError, CoupledParticles};
+use particles::BodyForce;
+use proto::SolverContext;
+
+/// Build the DPD region of a case: the fluid preset, the box and faces from the region's sides,
+/// a uniform body force (case acceleration mapped to region units).
+pub fn build(ctx: &SolverContext) -> Result<CoupledParticles<DpdForce>, CoupledError> {
+    let r = ctx.region;
+    let setup = |reason: String| CoupledError::Setup {
+        region: r.name.clone(),
+        reason,
+    };
+    let p = r
+        .particles
+        .as_ref()
+        .ok_or_else(|| setup("no [region.particles] section".into()))?;
+    let fluid = DpdFluid::preset(&p.fluid).ok_or_else(|| {
+        setup(format!(
+            "particles.fluid = `{}` is not a DPD preset (table1, table2)",
+            p.fluid
+        ))
+    })?;
+    let (box_len, faces) = box_and_faces(ctx)?;
+    let mut spec = DpdRegionSpec::new(fluid.clone(), box_len);
+    spec.faces = faces;
+    spec.seed = p.seed;
+    spec.dt = r.dt;
+    spec.threads = p.threads;
+    spec.sample_cell = p.sample_cell;
+    let mut region = DpdRegion::new(spec).map_err(|e| setup(e.to_string()))?;
+    let acc = ctx.units.velocity / ctx.units.time();
+    if r.body_force != [0.0, 0.0] {
+        region.set_body_force(BodyForce::Uniform([
+            r.body_force[0] * acc,
+            r.body_force[1] * acc,
+            0.0,
+        ]));
+    }
+    let model = format!("dpd-solver {} (k = {})", fluid.name, fluid.k);
+    CoupledParticles::new(ctx, region.sys, model)
+}

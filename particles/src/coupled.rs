@@ -1,0 +1,247 @@
+//! A particle region in a coupled run: a [`System`] behind the [`proto::Solver`] trait, shared
+//! by the DPD and MD solvers.
+//!
+//! The region's box is [0, Lx] × [0, Ly] × [0, depth] locally; the case places it at
+//! (x0, y0) (in the region's units), so positions arriving from the coupler are shifted by the
+//! origin. Sides map to faces: left → XLo, right → XHi, bottom → YLo, top → YHi; periodic sides
+//! have no face; z is periodic. Coupled sides are split into bins of `bin_width`; the values the
+//! coupler sends at points along a side are interpolated linearly to the bin centres and become
+//! the bins' target velocities (adaptive shear force, Eq. 5, and insertion/deletion by normal
+//! flux).
+
+use crate::adaptive_shear::AdaptiveShearParams;
+use crate::boundary::{Face, FaceSpec};
+use crate::force::PairForce;
+use crate::system::System;
+use proto::case::{Boundary, ParticleParams, Region};
+use proto::payload::{PointValue, SampleRecord};
+use proto::{Solver, SolverContext};
+use std::collections::HashMap;
+
+/// Faces of the case's sides: (side index, face).
+const SIDE_FACES: [Face; 4] = [Face::XLo, Face::XHi, Face::YLo, Face::YHi];
+
+/// Error of a coupled particle region.
+#[derive(Debug, thiserror::Error)]
+pub enum CoupledError {
+    /// The case section cannot be turned into a region.
+    #[error("region `{region}`: {reason}")]
+    Setup { region: String, reason: String },
+    /// The coupler sent something the region cannot use.
+    #[error("region `{region}`: {reason}")]
+    Exchange { region: String, reason: String },
+}
+
+/// Box size (region units) and face specs of a particle region from its case section.
+pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), CoupledError> {
+    let r = ctx.region;
+    let p = params(r)?;
+    let l = ctx.units.length;
+    let v = ctx.units.velocity;
+    let box_len = [(r.x[1] - r.x[0]) * l, (r.y[1] - r.y[0]) * l, p.depth];
+    let shear = p.shear.as_ref().map(|s| AdaptiveShearParams {
+        alpha: s.alpha,
+        m: s.m,
+        gain_decay: s.gain_decay,
+        alpha_min: s.alpha_min,
+        ..AdaptiveShearParams::default()
+    });
+    let mut faces = Vec::new();
+    for (side, &face) in SIDE_FACES.iter().enumerate() {
+        let along = box_len[face.default_bin_axis()];
+        let mut spec = match r.side(side) {
+            Boundary::Periodic => continue,
+            Boundary::Wall { velocity } => {
+                FaceSpec::wall(face, [velocity[0] * v, velocity[1] * v, 0.0])
+            }
+            Boundary::Coupled { .. } => {
+                let nb = ((along / p.bin_width).round() as usize).max(1);
+                FaceSpec::coupled(face, nb)
+            }
+        };
+        if matches!(r.side(side), Boundary::Wall { velocity } if velocity[if side < 2 { 0 } else { 1 }] != 0.0)
+        {
+            return Err(CoupledError::Setup {
+                region: r.name.clone(),
+                reason: format!(
+                    "{}: a particle wall cannot move in its normal direction",
+                    proto::case::SIDES[side]
+                ),
+            });
+        }
+        if let Some(sh) = shear {
+            spec.shear = Some(sh);
+        }
+        spec.pressure = p.pressure_force;
+        faces.push(spec);
+    }
+    Ok((box_len, faces))
+}
+
+fn params(r: &Region) -> Result<&ParticleParams, CoupledError> {
+    r.particles.as_ref().ok_or_else(|| CoupledError::Setup {
+        region: r.name.clone(),
+        reason: "no [region.particles] section".into(),
+    })
+}
+
+/// A particle region serving the coupler.
+pub struct CoupledParticles<F: PairForce> {
+    sys: System<F>,
+    name: String,
+    model: String,
+    origin: [f64; 2],
+    sample_cell: [f64; 2],
+    probes: HashMap<u32, Vec<[f64; 2]>>,
+    window_steps: u64,
+}
+
+impl<F: PairForce> CoupledParticles<F> {
+    /// Wrap a built system; `model` describes the fluid for `describe`.
+    pub fn new(ctx: &SolverContext, sys: System<F>, model: String) -> Result<Self, CoupledError> {
+        let r = ctx.region;
+        let p = params(r)?;
+        let l = ctx.units.length;
+        Ok(CoupledParticles {
+            sys,
+            name: r.name.clone(),
+            model,
+            origin: [r.x[0] * l, r.y[0] * l],
+            sample_cell: p.sample_cell,
+            probes: HashMap::new(),
+            window_steps: 0,
+        })
+    }
+
+    /// The wrapped system.
+    pub fn system(&self) -> &System<F> {
+        &self.sys
+    }
+}
+
+/// Linear interpolation of (s, value) pairs sorted by s, constant beyond the ends.
+fn interp(pts: &[(f64, [f64; 2])], s: f64) -> [f64; 2] {
+    if s <= pts[0].0 {
+        return pts[0].1;
+    }
+    let last = pts.len() - 1;
+    if s >= pts[last].0 {
+        return pts[last].1;
+    }
+    let k = pts.partition_point(|p| p.0 < s).clamp(1, last);
+    let (s0, a) = pts[k - 1];
+    let (s1, b) = pts[k];
+    let t = if s1 > s0 { (s - s0) / (s1 - s0) } else { 0.0 };
+    [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+}
+
+impl<F: PairForce> Solver for CoupledParticles<F> {
+    type Error = CoupledError;
+
+    fn describe(&self) -> String {
+        format!(
+            "{}: {} particles in {:.3}×{:.3}×{:.3}, dt {}",
+            self.model,
+            self.sys.p.len(),
+            self.sys.bx.len[0],
+            self.sys.bx.len[1],
+            self.sys.bx.len[2],
+            self.sys.integ.dt
+        )
+    }
+    fn dt(&self) -> f64 {
+        self.sys.integ.dt
+    }
+    fn time(&self) -> f64 {
+        self.sys.step as f64 * self.sys.integ.dt
+    }
+    fn particles(&self) -> u64 {
+        self.sys.p.len() as u64
+    }
+    fn set_boundary(&mut self, side: usize, values: &[PointValue]) -> Result<(), CoupledError> {
+        let face = *SIDE_FACES.get(side).ok_or_else(|| CoupledError::Exchange {
+            region: self.name.clone(),
+            reason: format!(
+                "boundary index {side} does not exist (0 left, 1 right, 2 bottom, 3 top)"
+            ),
+        })?;
+        let slot = self
+            .sys
+            .faces
+            .iter()
+            .position(|f| f.face() == face)
+            .ok_or_else(|| CoupledError::Exchange {
+                region: self.name.clone(),
+                reason: format!(
+                    "{} is not a boundary face of this region",
+                    proto::case::SIDES[side]
+                ),
+            })?;
+        if values.is_empty() {
+            return Err(CoupledError::Exchange {
+                region: self.name.clone(),
+                reason: "empty boundary data".into(),
+            });
+        }
+        let along = face.default_bin_axis();
+        let mut pts: Vec<(f64, [f64; 2])> = values
+            .iter()
+            .map(|p| {
+                (
+                    [p.x - self.origin[0], p.y - self.origin[1]][along],
+                    [p.u, p.v],
+                )
+            })
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let fb = &mut self.sys.faces[slot];
+        for b in 0..fb.nbins() {
+            let (lo, hi) = fb.bin_range(b);
+            let uv = interp(&pts, 0.5 * (lo + hi));
+            fb.velocity[b] = [uv[0], uv[1], 0.0];
+        }
+        Ok(())
+    }
+    fn define_probes(&mut self, set: u32, points: &[[f64; 2]]) -> Result<(), CoupledError> {
+        self.probes.insert(set, points.to_vec());
+        Ok(())
+    }
+    fn begin_window(&mut self) {
+        self.sys.reset_window();
+        self.window_steps = 0;
+    }
+    fn step(&mut self) -> Result<(), CoupledError> {
+        self.sys.step_once();
+        self.window_steps += 1;
+        Ok(())
+    }
+    fn sample(&mut self, set: u32, out: &mut Vec<SampleRecord>) -> Result<(), CoupledError> {
+        out.clear();
+        let pts = self
+            .probes
+            .get(&set)
+            .ok_or_else(|| CoupledError::Exchange {
+                region: self.name.clone(),
+                reason: format!("probe set {set} was never defined"),
+            })?;
+        let local: Vec<[f64; 2]> = pts
+            .iter()
+            .map(|p| [p[0] - self.origin[0], p[1] - self.origin[1]])
+            .collect();
+        let s = self.sys.sample(&local, self.sample_cell);
+        out.extend(s.iter().zip(pts).map(|(s, p)| SampleRecord {
+            x: p[0],
+            y: p[1],
+            u: s.u,
+            v: s.v,
+            var_u: s.var_u,
+            var_v: s.var_v,
+            count: s.count as f64,
+            density: s.density,
+        }));
+        Ok(())
+    }
+    fn window_steps(&self) -> u64 {
+        self.window_steps
+    }
+}
