@@ -16,6 +16,7 @@ mod plot;
 mod reference;
 mod reference_run;
 mod session;
+mod statistics;
 mod steady;
 
 use clap::{Parser, Subcommand};

@@ -88,6 +88,12 @@ pub struct CutErrors {
     pub linf_rel: f64,
     /// Values compared.
     pub compared: usize,
+    /// Largest expected standard error (Eqs. 1–2) of a particle-sampled point / U.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise_rel: Option<f64>,
+    /// Largest deviation of the particle number density from its mean along the cut, relative.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density_dev: Option<f64>,
 }
 
 /// Result along one cut.
@@ -103,6 +109,8 @@ pub struct CutResult {
     pub v: Vec<f64>,
     /// Particle number density where sampled from particles.
     pub density: Vec<Option<f64>>,
+    /// Expected standard error of particle-sampled values (case units).
+    pub se: Vec<Option<f64>>,
     /// Region the value came from.
     pub region: Vec<usize>,
     /// Errors (None without reference).
@@ -119,6 +127,7 @@ impl CutResult {
             u: vec![0.0; n],
             v: vec![0.0; n],
             density: vec![None; n],
+            se: vec![None; n],
             region: vec![0; n],
             errors: None,
         }
@@ -142,6 +151,19 @@ impl CutResult {
                 }
             }
         }
+        let noise = self
+            .se
+            .iter()
+            .flatten()
+            .cloned()
+            .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.max(b))));
+        let dens: Vec<f64> = self.density.iter().flatten().cloned().collect();
+        let density_dev = (!dens.is_empty()).then(|| {
+            let mean = dens.iter().sum::<f64>() / dens.len() as f64;
+            dens.iter()
+                .map(|d| (d / mean - 1.0).abs())
+                .fold(0.0, f64::max)
+        });
         if n > 0 {
             self.errors = Some(CutErrors {
                 reference: self.st.label.clone(),
@@ -149,6 +171,8 @@ impl CutResult {
                 linf,
                 linf_rel: linf / u_scale,
                 compared: n,
+                noise_rel: noise.map(|x| x / u_scale),
+                density_dev,
             });
         }
     }
@@ -184,6 +208,8 @@ pub struct RunReport {
     pub cuts: Vec<CutResult>,
     /// (iteration, phase, residual, noise).
     pub residuals: Vec<(u64, usize, f64, f64)>,
+    /// Per particle-sourced boundary: expected and measured statistical error.
+    pub statistical_error: serde_json::Map<String, serde_json::Value>,
     region_names: Vec<String>,
 }
 
@@ -204,6 +230,7 @@ impl RunReport {
             phases: Vec::new(),
             cuts: Vec::new(),
             residuals: Vec::new(),
+            statistical_error: serde_json::Map::new(),
             region_names: case.regions.iter().map(|r| r.name.clone()).collect(),
         }
     }
@@ -235,7 +262,7 @@ impl RunReport {
             "phases": self.phases,
             "regions": regions,
             "errors": errors,
-            "statistical_error": serde_json::Map::new(),
+            "statistical_error": self.statistical_error,
         })
     }
 }

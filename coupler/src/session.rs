@@ -130,6 +130,7 @@ struct Session<'a> {
     regions: Vec<RegionReport>,
     timeout: Duration,
     interrupted: Option<Arc<AtomicBool>>,
+    stats: crate::statistics::Tracker,
 }
 
 type Failure = Box<(CouplerError, Option<RunReport>)>;
@@ -197,6 +198,7 @@ impl<'a> Session<'a> {
                 .collect(),
             timeout: Duration::from_secs_f64(case.schedule.timeout_s),
             interrupted: opts.interrupted.clone(),
+            stats: crate::statistics::Tracker::new(plan),
         };
         let mut report = RunReport::empty(case);
         let r = s.drive(&mut report, opts);
@@ -277,6 +279,8 @@ impl<'a> Session<'a> {
                 let wall = t_it.elapsed().as_secs_f64();
                 exchange_s += (wall - compute).max(0.0);
                 residual_log.push((iteration, pi, residual, noise));
+                self.stats
+                    .record(case, self.plan, &self.latest, flags & FLAG_ACCUMULATE != 0);
                 let done = steady.push(residual, noise);
                 if let Some(b) = &bar {
                     b.set_position(k + 1);
@@ -319,6 +323,7 @@ impl<'a> Session<'a> {
         report.residuals = residual_log;
         // 4. cuts
         report.cuts = self.collect_cuts()?;
+        report.statistical_error = self.stats.report(case, self.plan);
         // 5. output by the solvers, then they exit
         let seqs: Vec<u64> = (0..all.len())
             .map(|ri| self.links[ri].command(CommandKind::Finish, 0, iteration, 0, 0.0))
@@ -390,9 +395,10 @@ impl<'a> Session<'a> {
                 let Some(msg) = msg else { continue };
                 let now: Vec<[f64; 2]> =
                     msg.records.iter().map(|s| [s.u / vel, s.v / vel]).collect();
+                let f = crate::statistics::correlation_factor(self.case, r);
                 for s in &msg.records {
-                    if s.count > 0.0 {
-                        noise = noise.max(((s.var_u + s.var_v) / s.count).sqrt() / vel / u_scale);
+                    if let Some(se) = crate::statistics::standard_error(s, f) {
+                        noise = noise.max(se[0].max(se[1]) / vel / u_scale);
                     }
                 }
                 match &self.previous[r][k] {
@@ -616,6 +622,11 @@ impl<'a> Session<'a> {
                     })?;
                 res.u[k] = s.u / map.velocity;
                 res.v[k] = s.v / map.velocity;
+                res.se[k] = crate::statistics::standard_error(
+                    s,
+                    crate::statistics::correlation_factor(self.case, r),
+                )
+                .map(|e| e[0].max(e[1]) / map.velocity);
                 res.density[k] = if s.count > 0.0 {
                     Some(s.density * map.length.powi(3))
                 } else {

@@ -244,4 +244,28 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
     fn window_steps(&self) -> u64 {
         self.window_steps
     }
+    fn write_output(&mut self, dir: &std::path::Path) -> Result<(), CoupledError> {
+        let faces: Vec<serde_json::Value> = self
+            .sys
+            .faces
+            .iter()
+            .map(|f| {
+                serde_json::json!({
+                    "face": f.face().name(),
+                    "target_velocity": f.velocity,
+                    "adaptive_force_c": f.shear.as_ref().map(|s| s.c.clone()),
+                    "estimated_velocity": f.shear.as_ref().map(|s| s.last_vest.clone()),
+                    "velocity_error": f.shear.as_ref().map(|s| s.last_dv.clone()),
+                    "updates": f.shear.as_ref().map(|s| s.updates),
+                })
+            })
+            .collect();
+        let p = dir.join(format!("{}-faces.json", self.name));
+        let text = serde_json::to_string_pretty(&serde_json::json!({ "region": self.name, "particles": self.sys.p.len(), "faces": faces }))
+            .unwrap_or_default();
+        std::fs::write(&p, text).map_err(|e| CoupledError::Exchange {
+            region: self.name.clone(),
+            reason: format!("cannot write {}: {e}", p.display()),
+        })
+    }
 }

@@ -81,29 +81,45 @@ impl SampleGrid {
         self.steps += 1;
     }
 
-    /// Statistics over cells of size `cell` (x, y) centred at each point (clipped to the box;
-    /// a grid bin belongs to the cell if its centre lies in [lo, hi)).
+    /// Statistics over cells of size `cell` (x, y) centred at each point, clipped to the box.
+    /// Each grid bin contributes in proportion to the part of it the cell covers, so a cell
+    /// centred anywhere (not only on bin edges) averages exactly the cell's own volume for a
+    /// field that is linear within a bin: no half-bin shift of the sampled position.
     pub fn sample(&self, points: &[[f64; 2]], cell: [f64; 2]) -> Vec<Sample> {
         points
             .iter()
             .map(|&pt| {
                 let mut acc = [0.0; 5];
-                let mut nb = 0usize;
+                let mut wsum = 0.0;
+                let mut span = [(0.0f64, 0.0f64); 2];
                 let mut range = [(0usize, 0usize); 2];
                 for k in 0..2 {
-                    let a = ((pt[k] - 0.5 * cell[k] - self.lo[k]) / self.d[k] - 0.5).ceil();
-                    let b = ((pt[k] + 0.5 * cell[k] - self.lo[k]) / self.d[k] - 0.5).ceil() - 1.0;
-                    let a = a.max(0.0) as usize;
-                    let b = (b.min(self.n[k] as f64 - 1.0)).max(-1.0);
-                    range[k] = (a, (b + 1.0) as usize);
+                    let a = ((pt[k] - 0.5 * cell[k] - self.lo[k]) / self.d[k])
+                        .clamp(0.0, self.n[k] as f64);
+                    let b = ((pt[k] + 0.5 * cell[k] - self.lo[k]) / self.d[k])
+                        .clamp(0.0, self.n[k] as f64);
+                    span[k] = (a, b);
+                    range[k] = (a.floor() as usize, (b.ceil() as usize).min(self.n[k]));
                 }
+                let overlap = |k: usize, i: usize| -> f64 {
+                    let (a, b) = span[k];
+                    ((i as f64 + 1.0).min(b) - (i as f64).max(a)).max(0.0)
+                };
                 for ix in range[0].0..range[0].1 {
+                    let wx = overlap(0, ix);
+                    if wx <= 0.0 {
+                        continue;
+                    }
                     for iy in range[1].0..range[1].1 {
+                        let w = wx * overlap(1, iy);
+                        if w <= 0.0 {
+                            continue;
+                        }
                         let s = &self.sums[ix * self.n[1] + iy];
                         for q in 0..5 {
-                            acc[q] += s[q];
+                            acc[q] += w * s[q];
                         }
-                        nb += 1;
+                        wsum += w;
                     }
                 }
                 let c = acc[4];
@@ -119,7 +135,7 @@ impl SampleGrid {
                 } else {
                     (0.0, 0.0, 0.0, 0.0)
                 };
-                let vol = nb as f64 * self.d[0] * self.d[1] * self.depth;
+                let vol = wsum * self.d[0] * self.d[1] * self.depth;
                 let density = if vol > 0.0 && self.steps > 0 {
                     c / (vol * self.steps as f64)
                 } else {
@@ -132,7 +148,7 @@ impl SampleGrid {
                     v,
                     var_u: vu,
                     var_v: vv,
-                    count: c as u64,
+                    count: c.round() as u64,
                     density,
                 }
             })

@@ -22,11 +22,20 @@ fn sample_mean_variance_count_density() {
     assert!((s[0].var_v - 1.0).abs() < 1e-12);
     // 2 particles in a 1 x 1 x 2 cell
     assert!((s[0].density - 1.0).abs() < 1e-12);
-    // cell at (3.5, 0.25) clipped to y in [0, 0.75): bin centres x 3.25, 3.75 and y 0.25 only,
-    // volume 1.0 x 0.5 x 2 = 1; one particle per step
+    // cell at (3.5, 0.25) clipped to [3, 4) x [0, 0.75): bins y [0, 0.5) fully and [0.5, 1)
+    // half, volume 1.0 x 0.75 x 2 = 1.5; one particle per step
     assert_eq!(s[1].count, 2);
     assert!((s[1].u - 10.0).abs() < 1e-12);
-    assert!((s[1].density - 1.0).abs() < 1e-12, "{}", s[1].density);
+    assert!((s[1].density - 1.0 / 1.5).abs() < 1e-12, "{}", s[1].density);
+    // a cell off the bin edges takes bins in proportion to its overlap: centred at y = 1.0
+    // with height 0.5 it covers half of the bins [0.5, 1) and [1, 1.5), not one of them whole
+    let s = g.sample(&[[1.0, 1.0]], [1.0, 0.5]);
+    assert_eq!(s[0].count, 2);
+    assert!(
+        (s[0].u - 2.0).abs() < 1e-12,
+        "both particles count with weight 1/2: {}",
+        s[0].u
+    );
     g.reset();
     assert_eq!(g.sample(&[[1.0, 1.0]], [1.0, 1.0])[0].count, 0);
 }
