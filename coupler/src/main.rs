@@ -9,6 +9,7 @@
 mod bench;
 mod error;
 mod flux;
+mod interface;
 mod launch;
 mod output;
 mod plan;

@@ -210,6 +210,8 @@ pub struct RunReport {
     pub residuals: Vec<(u64, usize, f64, f64)>,
     /// Per particle-sourced boundary: expected and measured statistical error.
     pub statistical_error: serde_json::Map<String, serde_json::Value>,
+    /// Per zero-overlap interface: stress and velocity jump.
+    pub interfaces: serde_json::Map<String, serde_json::Value>,
     region_names: Vec<String>,
 }
 
@@ -231,6 +233,7 @@ impl RunReport {
             cuts: Vec::new(),
             residuals: Vec::new(),
             statistical_error: serde_json::Map::new(),
+            interfaces: serde_json::Map::new(),
             region_names: case.regions.iter().map(|r| r.name.clone()).collect(),
         }
     }
@@ -263,6 +266,7 @@ impl RunReport {
             "regions": regions,
             "errors": errors,
             "statistical_error": self.statistical_error,
+            "interfaces": self.interfaces,
         })
     }
 }

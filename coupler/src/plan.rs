@@ -31,6 +31,27 @@ impl Exchange {
     }
 }
 
+/// A zero-overlap interface between regions `a` and `b`.
+#[derive(Debug, Clone)]
+pub struct InterfacePlan {
+    /// First region (lower index).
+    pub a: usize,
+    /// Its side on the interface.
+    pub side_a: usize,
+    /// Second region.
+    pub b: usize,
+    /// Its side.
+    pub side_b: usize,
+    /// Probe set in `a` on the interface points.
+    pub set_a: u32,
+    /// Probe set in `b`.
+    pub set_b: u32,
+    /// Points along the interface, case coordinates.
+    pub points: Vec<[f64; 2]>,
+    /// Tangential velocity component: 0 (u) for horizontal interfaces, 1 (v) for vertical ones.
+    pub tangential: usize,
+}
+
 /// Where the points of a cut are taken.
 #[derive(Debug, Clone)]
 pub struct CutPlan {
@@ -63,6 +84,8 @@ pub struct Plan {
     pub regions: Vec<RegionPlan>,
     /// Boundary exchanges.
     pub exchanges: Vec<Exchange>,
+    /// Zero-overlap interfaces.
+    pub interfaces: Vec<InterfacePlan>,
     /// Cuts.
     pub cuts: Vec<CutPlan>,
 }
@@ -199,6 +222,39 @@ impl Plan {
                 }
             }
         }
+        let mut interfaces = Vec::new();
+        for (ri, r) in case.regions.iter().enumerate() {
+            for side in 0..4 {
+                if let Boundary::Interface { partner, points } = r.side(side) {
+                    let pi = case.region_index(partner).expect("validated");
+                    if pi < ri {
+                        continue; // listed from the other side
+                    }
+                    let n = points.unwrap_or(33);
+                    let (p0, p1) = r.side_segment(side);
+                    let pts: Vec<[f64; 2]> = (0..n)
+                        .map(|k| {
+                            let t = k as f64 / (n - 1) as f64;
+                            [p0[0] + t * (p1[0] - p0[0]), p0[1] + t * (p1[1] - p0[1])]
+                        })
+                        .collect();
+                    let set_a = regions[ri].probe_sets.len() as u32;
+                    regions[ri].probe_sets.push(pts.clone());
+                    let set_b = regions[pi].probe_sets.len() as u32;
+                    regions[pi].probe_sets.push(pts.clone());
+                    interfaces.push(InterfacePlan {
+                        a: ri,
+                        side_a: side,
+                        b: pi,
+                        side_b: side ^ 1,
+                        set_a,
+                        set_b,
+                        points: pts,
+                        tangential: if side < 2 { 1 } else { 0 },
+                    });
+                }
+            }
+        }
         let mut cuts = Vec::new();
         for (ci, cut) in case.cuts.iter().enumerate() {
             let stations = reference::stations(case, cut)?;
@@ -245,6 +301,7 @@ impl Plan {
         Ok(Plan {
             regions,
             exchanges,
+            interfaces,
             cuts,
         })
     }
@@ -293,6 +350,9 @@ impl Plan {
                     Boundary::Periodic => format!("{} periodic", SIDES[k]),
                     Boundary::Wall { velocity } => format!("{} wall {:?}", SIDES[k], velocity),
                     Boundary::Coupled { source, .. } => format!("{} ← {}", SIDES[k], source),
+                    Boundary::Interface { partner, .. } => {
+                        format!("{} | {} (zero-overlap interface)", SIDES[k], partner)
+                    }
                 })
                 .collect();
             let _ = writeln!(s, "    {}", sides.join(", "));
@@ -329,6 +389,15 @@ impl Plan {
                 e.label(case),
                 case.regions[e.source].name,
                 e.points.len()
+            );
+        }
+        for i in &self.interfaces {
+            let _ = writeln!(
+                s,
+                "interface {} ({} points, gain β = {})",
+                i.label(case),
+                i.points.len(),
+                case.schedule.interface_gain
             );
         }
         for c in &self.cuts {

@@ -131,6 +131,7 @@ struct Session<'a> {
     timeout: Duration,
     interrupted: Option<Arc<AtomicBool>>,
     stats: crate::statistics::Tracker,
+    interfaces: crate::interface::Interfaces,
 }
 
 type Failure = Box<(CouplerError, Option<RunReport>)>;
@@ -199,6 +200,7 @@ impl<'a> Session<'a> {
             timeout: Duration::from_secs_f64(case.schedule.timeout_s),
             interrupted: opts.interrupted.clone(),
             stats: crate::statistics::Tracker::new(plan),
+            interfaces: crate::interface::Interfaces::new(plan),
         };
         let mut report = RunReport::empty(case);
         let r = s.drive(&mut report, opts);
@@ -324,6 +326,7 @@ impl<'a> Session<'a> {
         // 4. cuts
         report.cuts = self.collect_cuts()?;
         report.statistical_error = self.stats.report(case, self.plan);
+        report.interfaces = self.interfaces.report(case, self.plan);
         // 5. output by the solvers, then they exit
         let seqs: Vec<u64> = (0..all.len())
             .map(|ri| self.links[ri].command(CommandKind::Finish, 0, iteration, 0, 0.0))
@@ -350,6 +353,10 @@ impl<'a> Session<'a> {
             .map(|n| case.region_index(n).expect("validated"))
             .collect();
         let before: Vec<f64> = self.regions.iter().map(|r| r.compute_s).collect();
+        if !self.plan.interfaces.is_empty() {
+            self.interfaces.update(case, self.plan, &self.latest);
+            self.send_interface_stress(iteration)?;
+        }
         match case.schedule.mode {
             Mode::Sequential => {
                 for &r in &order {
@@ -414,6 +421,34 @@ impl<'a> Session<'a> {
             }
         }
         (residual, noise)
+    }
+
+    /// Send every interface stress: −τ to side a, +τ to side b.
+    fn send_interface_stress(&mut self, iteration: u64) -> Result<()> {
+        for (k, it) in self.plan.interfaces.iter().enumerate() {
+            for (r, side, sign) in [(it.a, it.side_a, -1.0), (it.b, it.side_b, 1.0)] {
+                let map = self.plan.regions[r].map;
+                let recs: Vec<PointValue> = it
+                    .points
+                    .iter()
+                    .zip(&self.interfaces.stress[k])
+                    .map(|(p, t)| PointValue {
+                        x: p[0] * map.length,
+                        y: p[1] * map.length,
+                        u: sign * t[0],
+                        v: sign * t[1],
+                    })
+                    .collect();
+                self.links[r].send_bc(
+                    BcKind::Stress,
+                    side as u32,
+                    iteration,
+                    (map.length, map.velocity),
+                    &recs,
+                )?;
+            }
+        }
+        Ok(())
     }
 
     fn advance(&mut self, r: usize, phase: usize, iteration: u64, flags: u32) -> Result<u64> {

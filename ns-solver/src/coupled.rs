@@ -34,6 +34,8 @@ impl NsRegion {
                 Boundary::Periodic => SideKind::Periodic,
                 Boundary::Wall { .. } => SideKind::Wall,
                 Boundary::Coupled { .. } => SideKind::Coupled,
+                // validation admits interfaces only between particle regions
+                Boundary::Interface { .. } => SideKind::Wall,
             })
             .collect();
         // body force is an acceleration: velocity per time

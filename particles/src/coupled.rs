@@ -58,6 +58,23 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
                 let nb = ((along / p.bin_width).round() as usize).max(1);
                 FaceSpec::coupled(face, nb)
             }
+            Boundary::Interface { .. } => {
+                // a reflecting face whose tangential force the coupler sets (α = 0: no update
+                // of its own); the pressure force keeps the density flat against it
+                let nb = ((along / p.bin_width).round() as usize).max(1);
+                let mut f = FaceSpec::wall(face, [0.0; 3]);
+                f.nbins = nb;
+                faces.push(FaceSpec {
+                    shear: Some(AdaptiveShearParams {
+                        alpha: 0.0,
+                        gain_decay: None,
+                        ..shear.unwrap_or_default()
+                    }),
+                    pressure: p.pressure_force,
+                    ..f
+                });
+                continue;
+            }
         };
         if matches!(r.side(side), Boundary::Wall { velocity } if velocity[if side < 2 { 0 } else { 1 }] != 0.0)
         {
@@ -94,6 +111,8 @@ pub struct CoupledParticles<F: PairForce> {
     sample_cell: [f64; 2],
     probes: HashMap<u32, Vec<[f64; 2]>>,
     window_steps: u64,
+    /// Sides that are zero-overlap interfaces.
+    interface: [bool; 4],
 }
 
 impl<F: PairForce> CoupledParticles<F> {
@@ -110,12 +129,85 @@ impl<F: PairForce> CoupledParticles<F> {
             sample_cell: p.sample_cell,
             probes: HashMap::new(),
             window_steps: 0,
+            interface: [0, 1, 2, 3].map(|i| matches!(r.side(i), Boundary::Interface { .. })),
         })
     }
 
     /// The wrapped system.
     pub fn system(&self) -> &System<F> {
         &self.sys
+    }
+}
+
+impl<F: PairForce> CoupledParticles<F> {
+    fn face_slot(&self, side: usize) -> Result<(Face, usize), CoupledError> {
+        let face = *SIDE_FACES.get(side).ok_or_else(|| CoupledError::Exchange {
+            region: self.name.clone(),
+            reason: format!(
+                "boundary index {side} does not exist (0 left, 1 right, 2 bottom, 3 top)"
+            ),
+        })?;
+        let slot = self
+            .sys
+            .faces
+            .iter()
+            .position(|f| f.face() == face)
+            .ok_or_else(|| CoupledError::Exchange {
+                region: self.name.clone(),
+                reason: format!(
+                    "{} is not a boundary face of this region",
+                    proto::case::SIDES[side]
+                ),
+            })?;
+        Ok((face, slot))
+    }
+
+    /// Bin-centre values of point data along a face (linear in the along-face coordinate).
+    fn to_bins(
+        &self,
+        face: Face,
+        slot: usize,
+        values: &[PointValue],
+    ) -> Result<Vec<[f64; 2]>, CoupledError> {
+        if values.is_empty() {
+            return Err(CoupledError::Exchange {
+                region: self.name.clone(),
+                reason: "empty boundary data".into(),
+            });
+        }
+        let along = face.default_bin_axis();
+        let mut pts: Vec<(f64, [f64; 2])> = values
+            .iter()
+            .map(|p| {
+                (
+                    [p.x - self.origin[0], p.y - self.origin[1]][along],
+                    [p.u, p.v],
+                )
+            })
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let fb = &self.sys.faces[slot];
+        Ok((0..fb.nbins())
+            .map(|b| {
+                let (lo, hi) = fb.bin_range(b);
+                interp(&pts, 0.5 * (lo + hi))
+            })
+            .collect())
+    }
+
+    /// The side of an interface a local point lies on, if any.
+    fn on_interface(&self, q: [f64; 2]) -> Option<usize> {
+        let l = self.sys.bx.len;
+        let eps = 1e-9 * l[0].max(l[1]).max(1.0);
+        (0..4).find(|&side| {
+            self.interface[side]
+                && match side {
+                    0 => q[0].abs() < eps,
+                    1 => (q[0] - l[0]).abs() < eps,
+                    2 => q[1].abs() < eps,
+                    _ => (q[1] - l[1]).abs() < eps,
+                }
+        })
     }
 }
 
@@ -159,48 +251,50 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
         self.sys.p.len() as u64
     }
     fn set_boundary(&mut self, side: usize, values: &[PointValue]) -> Result<(), CoupledError> {
-        let face = *SIDE_FACES.get(side).ok_or_else(|| CoupledError::Exchange {
-            region: self.name.clone(),
-            reason: format!(
-                "boundary index {side} does not exist (0 left, 1 right, 2 bottom, 3 top)"
-            ),
-        })?;
-        let slot = self
-            .sys
-            .faces
-            .iter()
-            .position(|f| f.face() == face)
-            .ok_or_else(|| CoupledError::Exchange {
-                region: self.name.clone(),
-                reason: format!(
-                    "{} is not a boundary face of this region",
-                    proto::case::SIDES[side]
-                ),
-            })?;
-        if values.is_empty() {
-            return Err(CoupledError::Exchange {
-                region: self.name.clone(),
-                reason: "empty boundary data".into(),
-            });
-        }
-        let along = face.default_bin_axis();
-        let mut pts: Vec<(f64, [f64; 2])> = values
-            .iter()
-            .map(|p| {
-                (
-                    [p.x - self.origin[0], p.y - self.origin[1]][along],
-                    [p.u, p.v],
-                )
-            })
-            .collect();
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (face, slot) = self.face_slot(side)?;
+        let bins = self.to_bins(face, slot, values)?;
         let fb = &mut self.sys.faces[slot];
-        for b in 0..fb.nbins() {
-            let (lo, hi) = fb.bin_range(b);
-            let uv = interp(&pts, 0.5 * (lo + hi));
+        for (b, uv) in bins.into_iter().enumerate() {
             fb.velocity[b] = [uv[0], uv[1], 0.0];
         }
         Ok(())
+    }
+    /// The interface stress τ (force per area) becomes the adaptive-force amplitude of Eq. (5):
+    /// the force on a particle at distance h is C w(h), w = (1 − h/r_c)⁴, and the particles of a
+    /// layer of area A feel in total n A C ∫₀^{r_c} w dh = n A C r_c/5, so C = 5τ/(n r_c).
+    fn set_interface_stress(
+        &mut self,
+        side: usize,
+        stress: &[PointValue],
+    ) -> Option<Result<(), CoupledError>> {
+        Some((|| {
+            if !self.interface.get(side).copied().unwrap_or(false) {
+                return Err(CoupledError::Exchange {
+                    region: self.name.clone(),
+                    reason: format!(
+                        "{} is not an interface side",
+                        proto::case::SIDES.get(side).unwrap_or(&"?")
+                    ),
+                });
+            }
+            let (face, slot) = self.face_slot(side)?;
+            let bins = self.to_bins(face, slot, stress)?;
+            let k = 5.0 / (self.sys.ins.density * self.sys.pf.cutoff());
+            let a = face.axis();
+            let fb = &mut self.sys.faces[slot];
+            let Some(sh) = fb.shear.as_mut() else {
+                return Err(CoupledError::Exchange {
+                    region: self.name.clone(),
+                    reason: "interface face has no adaptive force".into(),
+                });
+            };
+            for (b, t) in bins.into_iter().enumerate() {
+                let mut c = [t[0] * k, t[1] * k, 0.0];
+                c[a] = 0.0; // tangential only
+                sh.c[b] = c;
+            }
+            Ok(())
+        })())
     }
     fn define_probes(&mut self, set: u32, points: &[[f64; 2]]) -> Result<(), CoupledError> {
         self.probes.insert(set, points.to_vec());
@@ -228,7 +322,38 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             .iter()
             .map(|p| [p[0] - self.origin[0], p[1] - self.origin[1]])
             .collect();
-        let s = self.sys.sample(&local, self.sample_cell);
+        let mut s = self.sys.sample(&local, self.sample_cell);
+        // on an interface: the velocity extrapolated to the face from two layers of width w
+        // next to it, v_face = (3 v1 - v2)/2 with layer centres at w/2 and 3w/2 (as v_est of Eq. 5)
+        let w = 0.5;
+        for (k, q) in local.iter().enumerate() {
+            if let Some(side) = self.on_interface(*q) {
+                let inward = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]][side];
+                let at = |h: f64| [q[0] + inward[0] * h, q[1] + inward[1] * h];
+                let cell = if side < 2 {
+                    [w, self.sample_cell[1]]
+                } else {
+                    [self.sample_cell[0], w]
+                };
+                let l = self.sys.sample(&[at(0.5 * w), at(1.5 * w)], cell);
+                let (a, b) = (&l[0], &l[1]);
+                s[k].u = 1.5 * a.u - 0.5 * b.u;
+                s[k].v = 1.5 * a.v - 0.5 * b.v;
+                // variance of the extrapolated mean: 2.25 Var1/n1 + 0.25 Var2/n2; reported as a
+                // per-sample variance with the first layer's count
+                let scale = |v1: f64, v2: f64| {
+                    if a.count == 0 || b.count == 0 {
+                        v1
+                    } else {
+                        (2.25 * v1 / a.count as f64 + 0.25 * v2 / b.count as f64) * a.count as f64
+                    }
+                };
+                s[k].var_u = scale(a.var_u, b.var_u);
+                s[k].var_v = scale(a.var_v, b.var_v);
+                s[k].count = a.count;
+                s[k].density = a.density;
+            }
+        }
         out.extend(s.iter().zip(pts).map(|(s, p)| SampleRecord {
             x: p[0],
             y: p[1],

@@ -65,6 +65,9 @@ pub enum BcKind {
     Values = 0,
     /// Definition of probe set `set`: points (u, v unused) at which to sample from now on.
     Probes = 1,
+    /// Tangential stress (u = τ_x, v = τ_y: force per unit area on this region's fluid) to apply
+    /// at the zero-overlap interface on side `index`, at the given points.
+    Stress = 2,
 }
 
 /// User header of a `bc` message.

@@ -153,6 +153,17 @@ fn run_loop<S: Solver>(end: &SolverEnd, solver: &mut S, ctx: &SolverContext) -> 
                 let pts: Vec<[f64; 2]> = msg.records.iter().map(|r| [r.x, r.y]).collect();
                 solver.define_probes(h.index, &pts).map_err(err)?;
                 sets.insert(h.index);
+            } else if h.kind == BcKind::Stress as u32 {
+                match solver.set_interface_stress(h.index as usize, &msg.records) {
+                    Some(r) => r.map_err(err)?,
+                    None => {
+                        return Err(format!(
+                            "{} has no zero-overlap interface support (side {})",
+                            solver.describe(),
+                            h.index
+                        ))
+                    }
+                }
             } else {
                 return Err(format!("unknown bc message kind {}", h.kind));
             }

@@ -44,6 +44,17 @@ pub trait Solver {
     }
     /// Impose Dirichlet velocity `values` (points along the side with u, v) on a coupled side.
     fn set_boundary(&mut self, side: usize, values: &[PointValue]) -> Result<(), Self::Error>;
+    /// Apply the tangential `stress` (u = τ_x, v = τ_y, force per unit area, at points along the
+    /// side) at a zero-overlap interface (paper §3.3), replacing the previous one. Sampling a
+    /// probe point that lies on an interface side must return the velocity extrapolated to the
+    /// interface. `None`: this solver has no interfaces.
+    fn set_interface_stress(
+        &mut self,
+        _side: usize,
+        _stress: &[PointValue],
+    ) -> Option<Result<(), Self::Error>> {
+        None
+    }
     /// Define (or redefine) probe set `set`: points at which [`Solver::sample`] reports.
     fn define_probes(&mut self, set: u32, points: &[[f64; 2]]) -> Result<(), Self::Error>;
     /// Start a new averaging window (particle solvers reset their accumulators).

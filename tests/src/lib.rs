@@ -49,6 +49,15 @@ pub fn out_dir(tag: &str) -> PathBuf {
     d
 }
 
+/// The coupler binary as a command. `CARGO` is removed from its environment: under `cargo
+/// test` it is set, and the coupler would take itself to run under `cargo run` and rebuild the
+/// solvers in the middle of the test.
+pub fn coupler() -> Command {
+    let mut c = Command::new(bin("coupler"));
+    c.env_remove("CARGO");
+    c
+}
+
 /// Run `coupler run CASE --out OUT --quiet [extra]`.
 pub fn coupler_run(case: &Path, out: &Path, extra: &[&str]) -> Output {
     let mut c = Command::new(bin("coupler"));

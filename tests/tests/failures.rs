@@ -29,7 +29,7 @@ fn fault_args() -> Vec<String> {
 }
 
 fn coupler(out: &Path, fault: &str, region: &str) -> Command {
-    let mut c = Command::new(bin("coupler"));
+    let mut c = tests::coupler();
     c.arg("run")
         .arg(case("ns-ns-couette.toml"))
         .arg("--out")
@@ -214,7 +214,7 @@ fn malformed_case_is_rejected_before_anything_is_spawned() {
     let text = std::fs::read_to_string(case("ns-ns-couette.toml")).expect("case");
     std::fs::write(&bad, text.replacen("dt = 0.05", "dt = 0.07", 1)).expect("write");
     let run_out = out.join("run");
-    let o = Command::new(bin("coupler"))
+    let o = tests::coupler()
         .arg("run")
         .arg(&bad)
         .arg("--out")
@@ -237,7 +237,7 @@ fn malformed_case_is_rejected_before_anything_is_spawned() {
 
 #[test]
 fn unknown_region_override_is_rejected() {
-    let o = Command::new(bin("coupler"))
+    let o = tests::coupler()
         .arg("check")
         .arg(case("ns-ns-couette.toml"))
         .args(["--region", "nosuch.binary=/bin/true"])

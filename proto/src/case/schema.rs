@@ -97,6 +97,10 @@ pub struct Schedule {
     /// Time a solver may take from launch to `ready`.
     #[serde(default = "default_startup")]
     pub startup_timeout_s: f64,
+    /// Gain β of the zero-overlap interfaces: the interface stress is updated every exchange by
+    /// τ ← τ + β Δv_t (stress per velocity; case units).
+    #[serde(default = "one")]
+    pub interface_gain: f64,
 }
 
 fn default_timeout() -> f64 {
@@ -298,6 +302,16 @@ pub enum Boundary {
         /// Wall velocity [u, v].
         #[serde(default)]
         velocity: [f64; 2],
+    },
+    /// Zero-overlap interface with another particle region (paper §3.3): both sides reflect
+    /// particles here; the coupler drives the velocity jump Δv_t = v_this − v_partner to zero with
+    /// equal and opposite tangential stresses on the two sides.
+    Interface {
+        /// The region on the other side; its facing side must be an interface back to this one.
+        partner: String,
+        /// Exchange points along the interface (default 33).
+        #[serde(default)]
+        points: Option<usize>,
     },
     /// Dirichlet values exchanged through the coupler from `source`'s interior.
     Coupled {

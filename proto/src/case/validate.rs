@@ -198,6 +198,54 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                         }
                     }
                 }
+                Boundary::Interface { partner, points } => {
+                    let k = format!("{key}.partner");
+                    let Some(other) = case.region(partner) else {
+                        return Err(case.invalid(k, format!("no region named `{partner}`")));
+                    };
+                    if other.name == r.name {
+                        return Err(case.invalid(k, "a region cannot be its own partner"));
+                    }
+                    if !r.solver.is_particle() || !other.solver.is_particle() {
+                        return Err(case.invalid(
+                            k,
+                            "zero-overlap interfaces join two particle regions (dpd or md)",
+                        ));
+                    }
+                    if let Some(n) = points {
+                        if *n < 2 {
+                            return Err(case.invalid(
+                                format!("{key}.points"),
+                                "need at least 2 exchange points",
+                            ));
+                        }
+                    }
+                    let facing = side ^ 1; // left<->right, bottom<->top
+                    let back = matches!(other.side(facing), Boundary::Interface { partner: p, .. } if p == &r.name);
+                    if !back {
+                        return Err(case.invalid(
+                            k,
+                            format!(
+                                "region `{}`'s {} must be an interface with partner `{}`",
+                                other.name, SIDES[facing], r.name
+                            ),
+                        ));
+                    }
+                    let (q0, q1) = other.side_segment(facing);
+                    if !(close(p0[0], q0[0])
+                        && close(p0[1], q0[1])
+                        && close(p1[0], q1[0])
+                        && close(p1[1], q1[1]))
+                    {
+                        return Err(case.invalid(k, format!("the interface must be the same segment on both sides: {p0:?}–{p1:?} here, {q0:?}–{q1:?} in `{}`", other.name)));
+                    }
+                    if r.units.is_some() || other.units.is_some() {
+                        return Err(case.invalid(
+                            k,
+                            "regions joined by an interface must use the case's units",
+                        ));
+                    }
+                }
                 Boundary::Periodic => {}
             }
         }
@@ -257,6 +305,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
     }
     positive(case, "schedule.timeout_s", s.timeout_s)?;
     positive(case, "schedule.startup_timeout_s", s.startup_timeout_s)?;
+    positive(case, "schedule.interface_gain", s.interface_gain)?;
     for (pi, ph) in case.phases.iter().enumerate() {
         let key = |k: &str| format!("phase[{pi}] ({}).{k}", ph.name);
         positive(case, &key("tau"), ph.tau)?;

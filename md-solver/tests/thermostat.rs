@@ -1,0 +1,103 @@
+//! Fluctuation–dissipation: the DPD thermostat (k = 1) holds k_BT within 1% for both MD
+//! presets at dt = 0.005. Also force-law checks of the LJ pair force.
+
+use md_solver::{MdFluid, MdRegion, MdRegionSpec};
+use particles::{PairForce, PairNoise};
+
+/// Mean kinetic temperature over `steps` steps after `equil` steps, and its standard error from
+/// 10 blocks.
+fn temperature(fluid: MdFluid, box_len: [f64; 3], equil: usize, steps: usize) -> (f64, f64) {
+    let mut spec = MdRegionSpec::new(fluid, box_len);
+    spec.seed = 7;
+    spec.threads = 2;
+    let mut r = MdRegion::new(spec).unwrap();
+    r.sys.sampling = false;
+    r.step(equil);
+    let blocks = 10;
+    let mut bm = Vec::new();
+    for _ in 0..blocks {
+        let mut s = 0.0;
+        for _ in 0..steps / blocks {
+            r.step(1);
+            s += r.sys.p.temperature();
+        }
+        bm.push(s / (steps / blocks) as f64);
+    }
+    let m = bm.iter().sum::<f64>() / blocks as f64;
+    let var = bm.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (blocks as f64 - 1.0);
+    (m, (var / blocks as f64).sqrt())
+}
+
+/// Table 1: 1536 particles, per-step relative sd of T sqrt(2/(3N)) = 0.021. The kinetic
+/// energy of the LJ fluid stays correlated for ~0.25 time units (exchange with the potential
+/// energy; measured: 3-time-unit block means scatter by 0.8%), so 6000 steps (30 time units)
+/// give a standard error of ~0.26%. Table 2: 1037 particles (sd 0.025), 6000 steps. The test
+/// asserts that the measured standard error is below 0.3% of k_BT, so that the 1% tolerance
+/// is at least 3.3 standard errors.
+#[test]
+fn temperature_within_one_percent_for_both_presets() {
+    for (fluid, box_len) in [
+        (MdFluid::table1(), [8.0, 8.0, 8.0]),
+        (MdFluid::table2(), [12.0, 12.0, 12.0]),
+    ] {
+        let name = fluid.name.clone();
+        let kbt = fluid.kbt;
+        let (t, se) = temperature(fluid, box_len, 400, 6000);
+        eprintln!("{name}: kBT = {t:.5} +- {se:.5} (target {kbt})");
+        assert!(se < 0.003 * kbt, "{name}: standard error {se} too large");
+        assert!((t / kbt - 1.0).abs() < 0.01, "{name}: kBT = {t} +- {se}");
+    }
+}
+
+/// F = -dU/dr (central differences, relative 1e-6), antisymmetry of the full pair force with
+/// the thermostat, the LJ minimum at 2^(1/6) sigma, and continuity of the cap.
+#[test]
+fn lj_force_law() {
+    for fl in [MdFluid::table1(), MdFluid::table2()] {
+        let lj = fl.force();
+        let s = fl.sigma_lj;
+        let mut r = 0.7 * s;
+        while r < fl.rc {
+            let h = 1e-6 * r;
+            let du = (lj.energy((r + h) * (r + h)) - lj.energy((r - h) * (r - h))) / (2.0 * h);
+            let f = lj.conservative_f_over_r(r * r) * r;
+            assert!(
+                (f + du).abs() < 1e-6 * f.abs().max(1e-3),
+                "{}: F {f} vs -dU/dr {} at r {r}",
+                fl.name,
+                -du
+            );
+            r += 0.013 * s;
+        }
+        let rm = 2f64.powf(1.0 / 6.0) * s;
+        assert!(lj.conservative_f_over_r(rm * rm).abs() < 1e-12);
+        assert!((lj.energy(rm * rm) + fl.epsilon).abs() < 1e-12);
+        // cap: continuous at 0.8 sigma
+        let rc = 0.8 * s;
+        let (a, b) = (rc * (1.0 - 1e-9), rc * (1.0 + 1e-9));
+        let fa = lj.conservative_f_over_r(a * a) * a;
+        let fb = lj.conservative_f_over_r(b * b) * b;
+        assert!((fa - fb).abs() < 1e-6 * fa.abs());
+        // antisymmetry with the thermostat (same noise key both ways)
+        let dr = [0.3 * s, -0.5 * s, 0.6 * s];
+        let dv = [0.2, 0.7, -1.1];
+        let r2: f64 = dr.iter().map(|x| x * x).sum();
+        let nz = PairNoise {
+            seed: 3,
+            step: 9,
+            tag_i: 4,
+            tag_j: 17,
+        };
+        let nz2 = PairNoise {
+            tag_i: 17,
+            tag_j: 4,
+            ..nz
+        };
+        let f1 = lj.pair(r2, dr, dv, nz, 0.005).f_over_r;
+        let f2 = lj
+            .pair(r2, dr.map(|x| -x), dv.map(|x| -x), nz2, 0.005)
+            .f_over_r;
+        // F_i = f_over_r * dr: F_j = f2 * (-dr) = -F_i iff f2 == f1
+        assert_eq!(f1, f2);
+    }
+}
