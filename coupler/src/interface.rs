@@ -8,6 +8,7 @@ use crate::plan::{InterfacePlan, Plan};
 use crate::statistics::{correlation_factor, standard_error};
 use proto::case::Case;
 use proto::channel::SampleMessage;
+use proto::payload::SampleRecord;
 
 /// Stress state of every interface of a run (case units, per exchange point).
 pub struct Interfaces {
@@ -17,6 +18,38 @@ pub struct Interfaces {
     pub jump: Vec<Vec<f64>>,
     /// Standard error of the last Δv_t per point.
     pub jump_se: Vec<Vec<f64>>,
+    /// Previous samples of both sides (to take the last window out of accumulated averages).
+    previous: Vec<[Option<SampleMessage>; 2]>,
+}
+
+/// The samples of the last exchange window alone: when `now` accumulates over more steps than
+/// `before` (final averaging), the window mean is (Σ_now − Σ_before)/(N_now − N_before); the
+/// integral control of the interface must see the current velocity jump, not a lagging average.
+fn last_window(now: &SampleMessage, before: Option<&SampleMessage>) -> Vec<SampleRecord> {
+    match before {
+        Some(b)
+            if now.header.window_steps > b.header.window_steps
+                && b.records.len() == now.records.len() =>
+        {
+            now.records
+                .iter()
+                .zip(&b.records)
+                .map(|(n, o)| {
+                    let c = n.count - o.count;
+                    if c <= 0.0 {
+                        return *n;
+                    }
+                    SampleRecord {
+                        u: (n.u * n.count - o.u * o.count) / c,
+                        v: (n.v * n.count - o.v * o.count) / c,
+                        count: c,
+                        ..*n
+                    }
+                })
+                .collect()
+        }
+        _ => now.records.clone(),
+    }
 }
 
 impl Interfaces {
@@ -38,6 +71,7 @@ impl Interfaces {
                 .iter()
                 .map(|i| vec![0.0; i.points.len()])
                 .collect(),
+            previous: plan.interfaces.iter().map(|_| [None, None]).collect(),
         }
     }
 
@@ -45,19 +79,22 @@ impl Interfaces {
     pub fn update(&mut self, case: &Case, plan: &Plan, latest: &[Vec<Option<SampleMessage>>]) {
         let beta = case.schedule.interface_gain;
         for (k, it) in plan.interfaces.iter().enumerate() {
-            let (Some(a), Some(b)) = (
+            let (Some(ma), Some(mb)) = (
                 &latest[it.a][it.set_a as usize],
                 &latest[it.b][it.set_b as usize],
             ) else {
                 continue;
             };
+            let a = last_window(ma, self.previous[k][0].as_ref());
+            let b = last_window(mb, self.previous[k][1].as_ref());
+            self.previous[k] = [Some(ma.clone()), Some(mb.clone())];
             let (fa, fb) = (
                 correlation_factor(case, it.a),
                 correlation_factor(case, it.b),
             );
             let t = it.tangential;
             for i in 0..it.points.len() {
-                let (ra, rb) = (&a.records[i], &b.records[i]);
+                let (ra, rb) = (&a[i], &b[i]);
                 let va = [ra.u, ra.v][t];
                 let vb = [rb.u, rb.v][t];
                 let dv = va - vb;

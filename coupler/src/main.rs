@@ -28,7 +28,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 /// The case `coupler run` uses when none is given.
-pub const DEFAULT_CASE: &str = "ns-ns-couette.toml";
+pub const DEFAULT_CASE: &str = "couette-default.toml";
 
 #[derive(Parser)]
 #[command(
