@@ -143,32 +143,12 @@ fn run_loop<S: Solver>(end: &SolverEnd, solver: &mut S, ctx: &SolverContext) -> 
         if std::os::unix::process::parent_id() != parent {
             return Err(ORPHANED.into());
         }
-        while let Some(msg) = end.next_bc().map_err(ipc)? {
-            let h = msg.header;
-            if h.kind == BcKind::Values as u32 {
-                solver
-                    .set_boundary(h.index as usize, &msg.records)
-                    .map_err(err)?;
-            } else if h.kind == BcKind::Probes as u32 {
-                let pts: Vec<[f64; 2]> = msg.records.iter().map(|r| [r.x, r.y]).collect();
-                solver.define_probes(h.index, &pts).map_err(err)?;
-                sets.insert(h.index);
-            } else if h.kind == BcKind::Stress as u32 {
-                match solver.set_interface_stress(h.index as usize, &msg.records) {
-                    Some(r) => r.map_err(err)?,
-                    None => {
-                        return Err(format!(
-                            "{} has no zero-overlap interface support (side {})",
-                            solver.describe(),
-                            h.index
-                        ))
-                    }
-                }
-            } else {
-                return Err(format!("unknown bc message kind {}", h.kind));
-            }
-        }
+        drain_bc(end, solver, &mut sets)?;
         while let Some(cmd) = end.next_command().map_err(ipc)? {
+            // The coupler publishes boundary values before the command they belong to. Drain them
+            // again now that the command is here: had the loop woken between the two, they would
+            // otherwise be applied one command late, and the run would depend on timing.
+            drain_bc(end, solver, &mut sets)?;
             let Some(kind) = CommandKind::from_u32(cmd.kind) else {
                 return Err(format!("unknown command kind {}", cmd.kind));
             };
@@ -239,4 +219,40 @@ fn run_loop<S: Solver>(end: &SolverEnd, solver: &mut S, ctx: &SolverContext) -> 
             }
         }
     }
+}
+
+/// Apply every waiting bc message: boundary values, probe definitions, interface stresses.
+fn drain_bc<S: Solver>(
+    end: &SolverEnd,
+    solver: &mut S,
+    sets: &mut BTreeSet<u32>,
+) -> Result<(), String> {
+    let ipc = |e: ProtoError| e.to_string();
+    let err = |e: S::Error| e.to_string();
+    while let Some(msg) = end.next_bc().map_err(ipc)? {
+        let h = msg.header;
+        if h.kind == BcKind::Values as u32 {
+            solver
+                .set_boundary(h.index as usize, &msg.records)
+                .map_err(err)?;
+        } else if h.kind == BcKind::Probes as u32 {
+            let pts: Vec<[f64; 2]> = msg.records.iter().map(|r| [r.x, r.y]).collect();
+            solver.define_probes(h.index, &pts).map_err(err)?;
+            sets.insert(h.index);
+        } else if h.kind == BcKind::Stress as u32 {
+            match solver.set_interface_stress(h.index as usize, &msg.records) {
+                Some(r) => r.map_err(err)?,
+                None => {
+                    return Err(format!(
+                        "{} has no zero-overlap interface support (side {})",
+                        solver.describe(),
+                        h.index
+                    ))
+                }
+            }
+        } else {
+            return Err(format!("unknown bc message kind {}", h.kind));
+        }
+    }
+    Ok(())
 }

@@ -68,11 +68,10 @@ fn triple_decker_poiseuille() {
     check_profile(&s, "poiseuille-small");
 }
 
-/// Zero-overlap MD | DPD interface with (about) equal viscosities: velocity continuous across
-/// the interface within the statistical error (3 standard errors of the measured jump), density
-/// flat, and the profile within a 6% guard. The issue's goal is 3%; the measured error is 4.8%,
-/// concentrated in the r_c-wide forcing layers next to the interface, where the adaptive force
-/// distorts the profile; see `zero_overlap_meets_the_3_percent_goal`.
+/// Zero-overlap MD | DPD interface with (about) equal viscosities (issue 4, item 4): velocity
+/// continuous across the interface within the statistical error (3 standard errors of the
+/// measured jump), density flat, and the profile within the issue's 3% plus 4 expected standard
+/// errors of the worst particle-sampled point (shorter averaging than the paper, as above).
 #[test]
 fn zero_overlap_interface_equal_viscosity() {
     let s = run("couette-zero-overlap-small.toml", "zero-overlap");
@@ -87,21 +86,31 @@ fn zero_overlap_interface_equal_viscosity() {
     let e = &s["errors"]["profile"];
     assert!(e["density_dev"].as_f64().unwrap_or(1.0) <= 0.03, "{e}");
     let linf = e["linf_rel"].as_f64().expect("linf_rel");
-    println!("zero-overlap: linf_rel {linf:.4}");
-    assert!(linf <= 0.06, "L∞ {linf}");
+    let bound = 0.03 + 4.0 * e["noise_rel"].as_f64().expect("noise_rel");
+    println!("zero-overlap: linf_rel {linf:.4} (bound {bound:.4})");
+    assert!(linf <= bound, "L∞ {linf} > {bound}");
 }
 
-/// The issue's 3% goal for the zero-overlap profile. Not met yet (4.8%): ignored, kept as the
-/// target (`cargo test --release -p tests --test triple_decker -- --ignored`).
+/// Fixed seeds give bit-identical coupled runs (all three solvers, particle exchange included):
+/// boundary values must be applied before the command they belong to, whatever the timing.
 #[test]
-#[ignore = "zero-overlap profile error is 4.8% against the 3% goal (forcing-layer distortion)"]
-fn zero_overlap_meets_the_3_percent_goal() {
-    let s = run("couette-zero-overlap-small.toml", "zero-overlap-goal");
-    let linf = s["errors"]["profile"]["linf_rel"]
-        .as_f64()
-        .expect("linf_rel");
-    assert!(
-        linf <= 0.03 + 4.0 * s["errors"]["profile"]["noise_rel"].as_f64().unwrap_or(0.0),
-        "L∞ {linf}"
-    );
+fn coupled_particle_runs_are_deterministic() {
+    let set = [
+        "--set",
+        "phase.transient.max_iterations=20",
+        "--set",
+        "phase.average.max_iterations=1",
+    ];
+    let mut outs = Vec::new();
+    for k in 0..2 {
+        let out = out_dir(&format!("determinism-{k}"));
+        let o = coupler_run(&case("couette-small.toml"), &out, &set);
+        assert!(o.status.success(), "{}", show(&o));
+        outs.push(out);
+    }
+    for f in ["profile.csv", "residuals.csv"] {
+        let a = std::fs::read(outs[0].join(f)).expect("first run");
+        let b = std::fs::read(outs[1].join(f)).expect("second run");
+        assert!(a == b, "{f} differs between two runs with the same seeds");
+    }
 }
