@@ -94,7 +94,25 @@ pub fn exact(reference: &Reference, p: [f64; 2]) -> Option<[f64; 2]> {
         Reference::Poiseuille { y0, y1, g, nu } => {
             Some([g * (p[1] - y0) * (y1 - p[1]) / (2.0 * nu), 0.0])
         }
-        _ => None,
+        Reference::CouetteTwoLayer {
+            y0,
+            yi,
+            y1,
+            u0,
+            u1,
+            nu_lower,
+            nu_upper,
+        } => {
+            // equal stress ρνu' in both layers (equal densities): s = τ/ρ = (u1 − u0)/(h1/ν1 + h2/ν2)
+            let s = (u1 - u0) / ((yi - y0) / nu_lower + (y1 - yi) / nu_upper);
+            let u = if p[1] <= *yi {
+                u0 + s * (p[1] - y0) / nu_lower
+            } else {
+                u0 + s * (yi - y0) / nu_lower + s * (p[1] - yi) / nu_upper
+            };
+            Some([u, 0.0])
+        }
+        Reference::File { .. } | Reference::Case { .. } => None,
     }
 }
 
@@ -121,7 +139,11 @@ pub fn stations(case: &Case, cut: &Cut) -> Result<CutStations> {
                 label,
             })
         }
-        Some(r @ (Reference::Couette { .. } | Reference::Poiseuille { .. })) => {
+        Some(
+            r @ (Reference::Couette { .. }
+            | Reference::Poiseuille { .. }
+            | Reference::CouetteTwoLayer { .. }),
+        ) => {
             let (points, s) = uniform_points(cut);
             let reference = points
                 .iter()

@@ -24,6 +24,20 @@ pub fn build(ctx: &SolverContext) -> Result<CoupledParticles<DpdForce>, CoupledE
             p.fluid
         ))
     })?;
+    let mut fluid = fluid;
+    if let Some(fp) = &p.params {
+        if let Some(g) = fp.gamma {
+            fluid.gamma = g;
+            fluid.sigma = (2.0 * g * fluid.kbt).sqrt();
+        }
+        if let Some(a) = fp.a {
+            fluid.a = a;
+        }
+        if let Some(k) = fp.k {
+            fluid.k = k;
+        }
+        fluid.name = format!("{}-custom", fluid.name);
+    }
     let (box_len, faces) = box_and_faces(ctx)?;
     let mut spec = DpdRegionSpec::new(fluid.clone(), box_len);
     spec.faces = faces;

@@ -24,6 +24,20 @@ pub fn build(ctx: &SolverContext) -> Result<CoupledParticles<LjForce>, CoupledEr
             p.fluid
         ))
     })?;
+    let mut fluid = fluid;
+    if let Some(fp) = &p.params {
+        if let Some(g) = fp.gamma {
+            fluid.gamma = g;
+            fluid.sigma = (2.0 * g * fluid.kbt).sqrt();
+        }
+        if let Some(e) = fp.epsilon {
+            fluid.epsilon = e;
+        }
+        if let Some(s) = fp.sigma_lj {
+            fluid.sigma_lj = s;
+        }
+        fluid.name = format!("{}-custom", fluid.name);
+    }
     let (box_len, faces) = box_and_faces(ctx)?;
     let mut spec = MdRegionSpec::new(fluid.clone(), box_len);
     spec.faces = faces;

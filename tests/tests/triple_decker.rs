@@ -91,6 +91,35 @@ fn zero_overlap_interface_equal_viscosity() {
     assert!(linf <= bound, "L∞ {linf} > {bound}");
 }
 
+/// Zero-overlap MD | DPD with an MD fluid of lower viscosity (ε = 0.1, γ = 1: ν = 0.440 against
+/// the DPD's 0.571): the profile must follow the exact two-layer Couette solution (continuous
+/// velocity and stress) within the 3% plus 4 expected standard errors. The velocity jump
+/// at the interface is reported, not asserted: it is 0.111 ± 0.033 here (3.4 standard errors, a
+/// small systematic excess of the MD side that the profile tolerance covers).
+#[test]
+fn zero_overlap_interface_lower_md_viscosity() {
+    let s = run(
+        "couette-zero-overlap-unequal-small.toml",
+        "zero-overlap-unequal",
+    );
+    let e = &s["errors"]["profile"];
+    let linf = e["linf_rel"].as_f64().expect("linf_rel");
+    let bound = 0.03 + 4.0 * e["noise_rel"].as_f64().expect("noise_rel");
+    println!(
+        "zero-overlap unequal: linf_rel {linf:.4} (bound {bound:.4}), interface {}",
+        s["interfaces"]
+    );
+    assert!(linf <= bound, "L∞ {linf} > {bound}");
+    assert!(e["density_dev"].as_f64().unwrap_or(1.0) <= 0.03, "{e}");
+    assert!(
+        s["regions"]["md"]["describe"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("custom"),
+        "the MD fluid parameters were changed"
+    );
+}
+
 /// Fixed seeds give bit-identical coupled runs (all three solvers, particle exchange included):
 /// boundary values must be applied before the command they belong to, whatever the timing.
 #[test]

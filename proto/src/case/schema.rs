@@ -365,6 +365,30 @@ pub struct ParticleParams {
     /// Velocity autocorrelation time τ_v of the fluid (for the statistical error of Eq. 2).
     #[serde(default)]
     pub autocorrelation_time: Option<f64>,
+    /// Changes to the preset's parameters (σ follows from σ² = 2γk_BT).
+    #[serde(default)]
+    pub params: Option<FluidParams>,
+}
+
+/// Parameter changes on top of a fluid preset.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidParams {
+    /// Dissipative coefficient γ (DPD and the MD thermostat).
+    #[serde(default)]
+    pub gamma: Option<f64>,
+    /// Lennard-Jones ε (MD only).
+    #[serde(default)]
+    pub epsilon: Option<f64>,
+    /// Lennard-Jones σ_MD (MD only).
+    #[serde(default)]
+    pub sigma_lj: Option<f64>,
+    /// Conservative coefficient a (DPD only).
+    #[serde(default)]
+    pub a: Option<f64>,
+    /// Weight exponent k (DPD only).
+    #[serde(default)]
+    pub k: Option<f64>,
 }
 
 /// Adaptive shear force (Eq. 5) settings: C_{k+1} = C_k + α_k Δv_t every m steps.
@@ -423,7 +447,7 @@ fn default_cut_points() -> usize {
 
 /// Reference solution along a cut.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Reference {
     /// Steady plane Couette u = u0 + (u1−u0)(y−y0)/(y1−y0), v = 0.
     Couette {
@@ -435,6 +459,25 @@ pub enum Reference {
         u0: f64,
         /// Upper wall speed.
         u1: f64,
+    },
+    /// Steady Couette flow of two fluid layers of equal density, [y0, yi] with viscosity
+    /// `nu_lower` and [yi, y1] with `nu_upper`: continuous velocity and shear stress, so
+    /// u is piecewise linear with slopes in the ratio nu_upper : nu_lower.
+    CouetteTwoLayer {
+        /// Lower wall.
+        y0: f64,
+        /// Interface.
+        yi: f64,
+        /// Upper wall.
+        y1: f64,
+        /// Lower wall speed.
+        u0: f64,
+        /// Upper wall speed.
+        u1: f64,
+        /// Viscosity of the lower layer.
+        nu_lower: f64,
+        /// Viscosity of the upper layer.
+        nu_upper: f64,
     },
     /// Steady body-force Poiseuille u = g (y−y0)(y1−y) / (2ν), v = 0.
     Poiseuille {

@@ -120,6 +120,32 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                 positive(case, &key("particles.bin_width"), p.bin_width)?;
                 positive(case, &key("particles.sample_cell[0]"), p.sample_cell[0])?;
                 positive(case, &key("particles.sample_cell[1]"), p.sample_cell[1])?;
+                if let Some(fp) = &p.params {
+                    for (name, v) in [
+                        ("gamma", fp.gamma),
+                        ("epsilon", fp.epsilon),
+                        ("sigma_lj", fp.sigma_lj),
+                        ("a", fp.a),
+                        ("k", fp.k),
+                    ] {
+                        if let Some(v) = v {
+                            positive(case, &key(&format!("particles.params.{name}")), v)?;
+                        }
+                    }
+                    let md_only = fp.epsilon.is_some() || fp.sigma_lj.is_some();
+                    let dpd_only = fp.a.is_some() || fp.k.is_some();
+                    if md_only && r.solver != SolverKind::Md {
+                        return Err(case.invalid(
+                            key("particles.params"),
+                            "epsilon and sigma_lj are Lennard-Jones (md) parameters",
+                        ));
+                    }
+                    if dpd_only && r.solver != SolverKind::Dpd {
+                        return Err(
+                            case.invalid(key("particles.params"), "a and k are DPD parameters")
+                        );
+                    }
+                }
                 if let Some(t) = p.autocorrelation_time {
                     positive(case, &key("particles.autocorrelation_time"), t)?;
                 }
@@ -387,6 +413,20 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                         case.invalid(key("reference.path"), "a case cannot be its own reference")
                     );
                 }
+            }
+            Some(Reference::CouetteTwoLayer {
+                y0,
+                yi,
+                y1,
+                nu_lower,
+                nu_upper,
+                ..
+            }) => {
+                if !(y0 < yi && yi < y1) {
+                    return Err(case.invalid(key("reference.yi"), "need y0 < yi < y1"));
+                }
+                positive(case, &key("reference.nu_lower"), *nu_lower)?;
+                positive(case, &key("reference.nu_upper"), *nu_upper)?;
             }
             Some(Reference::Couette { y0, y1, .. })
             | Some(Reference::Poiseuille { y0, y1, .. }) => {
