@@ -7,6 +7,7 @@
 #![allow(clippy::needless_range_loop)] // index loops over x/y/z components read best here
 
 pub mod adaptive_shear;
+pub mod bench;
 pub mod body_force;
 pub mod boundary;
 pub mod cell_list;
@@ -21,6 +22,7 @@ pub mod sampling;
 pub mod simbox;
 pub mod storage;
 pub mod system;
+pub mod viscosity;
 
 pub use adaptive_shear::{AdaptiveShear, AdaptiveShearParams};
 pub use body_force::BodyForce;

@@ -1,0 +1,49 @@
+//! Throughput benchmark of a periodic particle box (shared by the DPD and MD solvers).
+
+use crate::force::PairForce;
+use crate::system::System;
+use serde::Serialize;
+use std::time::Instant;
+
+/// What `<solver> bench` prints.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchResult {
+    pub fluid: String,
+    pub box_len: [f64; 3],
+    pub particles: usize,
+    pub steps: usize,
+    pub warmup_steps: usize,
+    pub threads: usize,
+    pub wall_s: f64,
+    pub particle_steps_per_s: f64,
+    pub bytes_per_particle: f64,
+    pub temperature: f64,
+}
+
+/// Time `steps` steps of a filled periodic system after `warmup` untimed steps (a random start
+/// has more close pairs than the equilibrium fluid, so warm up ~200).
+pub fn run_on<F: PairForce>(
+    mut sys: System<F>,
+    fluid: String,
+    steps: usize,
+    warmup: usize,
+) -> BenchResult {
+    sys.sampling = false;
+    sys.run(warmup);
+    let t0 = Instant::now();
+    sys.run(steps);
+    let wall = t0.elapsed().as_secs_f64();
+    let n = sys.p.len();
+    BenchResult {
+        fluid,
+        box_len: sys.bx.len,
+        particles: n,
+        steps,
+        warmup_steps: warmup,
+        threads: sys.threads(),
+        wall_s: wall,
+        particle_steps_per_s: (n * steps) as f64 / wall.max(1e-12),
+        bytes_per_particle: sys.bytes_per_particle(),
+        temperature: sys.p.temperature(),
+    }
+}
