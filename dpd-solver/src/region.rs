@@ -16,14 +16,6 @@ pub enum RegionError {
     Fluid(String),
     #[error(transparent)]
     System(#[from] SystemError),
-    #[error("face {0} is not a boundary of this region")]
-    NoSuchFace(&'static str),
-    #[error("face {face} has {expected} bins, got {got} velocities")]
-    BinCount {
-        face: &'static str,
-        expected: usize,
-        got: usize,
-    },
 }
 
 /// Everything needed to build a [`DpdRegion`].
@@ -161,42 +153,23 @@ impl DpdRegion {
         })
     }
 
-    fn slot(&self, face: Face) -> Result<usize, RegionError> {
-        self.sys
-            .faces
-            .iter()
-            .position(|f| f.face() == face)
-            .ok_or(RegionError::NoSuchFace(face.name()))
-    }
-
     /// Set the target boundary velocity of every bin of a face.
     pub fn set_face_bins(
         &mut self,
         face: Face,
         velocities: &[[f64; 3]],
     ) -> Result<(), RegionError> {
-        let s = self.slot(face)?;
-        let fb = &mut self.sys.faces[s];
-        if velocities.len() != fb.nbins() {
-            return Err(RegionError::BinCount {
-                face: face.name(),
-                expected: fb.nbins(),
-                got: velocities.len(),
-            });
-        }
-        fb.velocity.copy_from_slice(velocities);
-        Ok(())
+        Ok(self.sys.set_face_bins(face, velocities)?)
     }
 
     /// Adaptive shear state of a face.
     pub fn shear(&self, face: Face) -> Option<&AdaptiveShear> {
-        let s = self.slot(face).ok()?;
-        self.sys.faces[s].shear.as_ref()
+        self.sys.shear(face)
     }
 
+    /// Replace the body force.
     pub fn set_body_force(&mut self, b: BodyForce) {
-        self.sys.body = b;
-        self.sys.invalidate_forces();
+        self.sys.set_body_force(b);
     }
 
     /// Advance n time steps.

@@ -149,15 +149,10 @@ impl<F: PairForce> CoupledParticles<F> {
         })?;
         let slot = self
             .sys
-            .faces
-            .iter()
-            .position(|f| f.face() == face)
-            .ok_or_else(|| CoupledError::Exchange {
+            .face_slot(face)
+            .map_err(|e| CoupledError::Exchange {
                 region: self.name.clone(),
-                reason: format!(
-                    "{} is not a boundary face of this region",
-                    proto::case::SIDES[side]
-                ),
+                reason: format!("{}: {e}", proto::case::SIDES[side]),
             })?;
         Ok((face, slot))
     }

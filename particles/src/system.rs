@@ -26,6 +26,14 @@ pub enum SystemError {
     Invalid(String),
     #[error("thread pool: {0}")]
     Pool(String),
+    #[error("face {0} is not a boundary of this region")]
+    NoSuchFace(&'static str),
+    #[error("face {face} has {expected} bins, got {got} velocities")]
+    BinCount {
+        face: &'static str,
+        expected: usize,
+        got: usize,
+    },
 }
 
 /// Run-time configuration of a [`System`].
@@ -553,6 +561,48 @@ impl<F: PairForce> System<F> {
         let v = self.bx.volume();
         let w: f64 = self.virial.iter().sum();
         n * self.p.temperature() / v + w / (3.0 * v)
+    }
+
+    /// Index of a face in `faces`.
+    pub fn face_slot(&self, face: crate::boundary::Face) -> Result<usize, SystemError> {
+        self.faces
+            .iter()
+            .position(|f| f.face() == face)
+            .ok_or(SystemError::NoSuchFace(face.name()))
+    }
+
+    /// Set the target boundary velocity of every bin of a face.
+    pub fn set_face_bins(
+        &mut self,
+        face: crate::boundary::Face,
+        velocities: &[[f64; 3]],
+    ) -> Result<(), SystemError> {
+        let s = self.face_slot(face)?;
+        let fb = &mut self.faces[s];
+        if velocities.len() != fb.nbins() {
+            return Err(SystemError::BinCount {
+                face: face.name(),
+                expected: fb.nbins(),
+                got: velocities.len(),
+            });
+        }
+        fb.velocity.copy_from_slice(velocities);
+        Ok(())
+    }
+
+    /// Adaptive shear state of a face.
+    pub fn shear(
+        &self,
+        face: crate::boundary::Face,
+    ) -> Option<&crate::adaptive_shear::AdaptiveShear> {
+        let s = self.face_slot(face).ok()?;
+        self.faces[s].shear.as_ref()
+    }
+
+    /// Replace the body force.
+    pub fn set_body_force(&mut self, b: BodyForce) {
+        self.body = b;
+        self.invalidate_forces();
     }
 
     /// Reset the sampling window.
