@@ -536,6 +536,48 @@ impl<'a> Session<'a> {
         Ok(())
     }
 
+    /// Read every waiting status message of region `r`, recording what it reports and removing
+    /// it from `pending` when it is the awaited `kind`.
+    fn drain_status(
+        &mut self,
+        r: usize,
+        kind: StatusKind,
+        pending: &mut Vec<(usize, u64)>,
+    ) -> Result<()> {
+        while let Some(st) = self.links[r].next_status()? {
+            self.last_heard[r] = Instant::now();
+            match StatusKind::from_u32(st.kind) {
+                Some(StatusKind::Error) => {
+                    return Err(CouplerError::SolverFailed {
+                        region: self.case.regions[r].name.clone(),
+                        reason: st.text(),
+                    })
+                }
+                Some(StatusKind::Heartbeat) => {}
+                Some(k) => {
+                    let rep = &mut self.regions[r];
+                    if k == StatusKind::Ready {
+                        rep.describe = st.text();
+                    }
+                    rep.steps = st.steps.max(rep.steps);
+                    rep.particles = st.particles;
+                    rep.compute_s = st.compute_s.max(rep.compute_s);
+                    rep.flux_correction = st.flux_correction;
+                    if k == kind {
+                        pending.retain(|&(pr, ps)| !(pr == r && (ps == 0 || ps == st.seq)));
+                    }
+                }
+                None => {
+                    return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
+                        "region `{}` sent unknown status kind {}",
+                        self.case.regions[r].name, st.kind
+                    ))))
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Wait until every region in `who` reports `kind` for its `seqs` entry (0 = any), while
     /// storing samples, watching exits, deadlines and Ctrl-C.
     fn wait_for(
@@ -552,37 +594,7 @@ impl<'a> Session<'a> {
         }
         loop {
             for r in 0..self.links.len() {
-                while let Some(st) = self.links[r].next_status()? {
-                    self.last_heard[r] = Instant::now();
-                    match StatusKind::from_u32(st.kind) {
-                        Some(StatusKind::Error) => {
-                            return Err(CouplerError::SolverFailed {
-                                region: self.case.regions[r].name.clone(),
-                                reason: st.text(),
-                            })
-                        }
-                        Some(StatusKind::Heartbeat) => {}
-                        Some(k) => {
-                            let rep = &mut self.regions[r];
-                            if k == StatusKind::Ready {
-                                rep.describe = st.text();
-                            }
-                            rep.steps = st.steps.max(rep.steps);
-                            rep.particles = st.particles;
-                            rep.compute_s = st.compute_s.max(rep.compute_s);
-                            rep.flux_correction = st.flux_correction;
-                            if k == kind {
-                                pending.retain(|&(pr, ps)| !(pr == r && (ps == 0 || ps == st.seq)));
-                            }
-                        }
-                        None => {
-                            return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
-                                "region `{}` sent unknown status kind {}",
-                                self.case.regions[r].name, st.kind
-                            ))))
-                        }
-                    }
-                }
+                self.drain_status(r, kind, &mut pending)?;
                 while let Some(m) = self.links[r].next_samples()? {
                     let set = m.header.set as usize;
                     if set >= self.latest[r].len() {
@@ -598,10 +610,18 @@ impl<'a> Session<'a> {
                 return Ok(());
             }
             if let Some((i, why)) = self.fleet.exited() {
-                return Err(CouplerError::SolverFailed {
-                    region: self.case.regions[i].name.clone(),
-                    reason: why,
-                });
+                // a solver publishes `Finished` and exits: its last message may have arrived
+                // after the reads above, so read again before calling the exit a failure
+                self.drain_status(i, kind, &mut pending)?;
+                let finished =
+                    kind == StatusKind::Finished && !pending.iter().any(|&(pr, _)| pr == i);
+                if !finished {
+                    return Err(CouplerError::SolverFailed {
+                        region: self.case.regions[i].name.clone(),
+                        reason: why,
+                    });
+                }
+                continue;
             }
             for &(r, _) in &pending {
                 let quiet = self.last_heard[r].elapsed();

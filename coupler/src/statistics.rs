@@ -109,20 +109,21 @@ impl Tracker {
             };
             let vbar = mean_abs(win);
             let h = &self.history[e];
+            // scatter of successive windows about the slowly moving mean (the von Neumann
+            // estimator sigma^2 = sum (x_{k+1} - x_k)^2 / (2 (n - 1))): windows are tau_v-
+            // decorrelated, and a residual drift of the Schwarz transient cancels to first order
             let measured = if h.len() >= 5 {
                 let n = h.len() as f64;
                 let npts = h[0].len();
                 let mut acc = 0.0;
                 for i in 0..npts {
-                    let (mut su, mut su2, mut sv, mut sv2) = (0.0, 0.0, 0.0, 0.0);
-                    for w in h {
-                        su += w[i][0];
-                        su2 += w[i][0] * w[i][0];
-                        sv += w[i][1];
-                        sv2 += w[i][1] * w[i][1];
+                    let (mut du2, mut dv2) = (0.0, 0.0);
+                    for (w0, w1) in h.iter().zip(h.iter().skip(1)) {
+                        du2 += (w1[i][0] - w0[i][0]).powi(2);
+                        dv2 += (w1[i][1] - w0[i][1]).powi(2);
                     }
-                    let vu = ((su2 - su * su / n) / (n - 1.0)).max(0.0);
-                    let vv = ((sv2 - sv * sv / n) / (n - 1.0)).max(0.0);
+                    let vu = du2 / (2.0 * (n - 1.0));
+                    let vv = dv2 / (2.0 * (n - 1.0));
                     acc += vu.max(vv).sqrt();
                 }
                 Some(acc / npts.max(1) as f64)

@@ -126,6 +126,7 @@ impl DpdRegion {
             density: spec.fluid.density,
             insertion_layer: 0.5 * spec.fluid.rc,
             sample_res: spec.sample_res,
+            ..SystemConfig::default()
         };
         let needs_table = spec.faces.iter().any(|f| f.pressure);
         let mut sys = System::new(spec.fluid.force(), bx, spec.faces.clone(), cfg)?;

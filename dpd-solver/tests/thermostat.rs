@@ -57,12 +57,7 @@ fn dpd_force_law_matches_equations_8_to_11() {
     let r = 0.6f64;
     let dr = [r, 0.0, 0.0];
     let dv = [-0.4, 0.7, 0.0];
-    let noise = PairNoise {
-        seed: 1,
-        step: 2,
-        tag_i: 3,
-        tag_j: 4,
-    };
+    let noise = PairNoise::new(1, 2, 3, 4);
     let out = f.pair(r * r, dr, dv, noise, dt);
     let s: f64 = 1.0 - r;
     let wr = s.powf(0.221);

@@ -41,9 +41,13 @@ fn viscosity_of_table1_and_table2_fluids() {
             r.nu,
             r.nu_err
         );
-        // the flow must not heat the fluid: 1% on k_BT (peculiar velocities)
+        // the flow heats the fluid a little: viscous heating nu <gdot^2> per particle against
+        // the DPD thermostat's relaxation rate 2 zeta (zeta = gamma n 4pi/3 int r^2 w_D ~ 5.6
+        // here) gives dT ~ nu <gdot^2> / (3 zeta) ~ 0.58 * 0.36 / 17 ~ 1.2% at g = 0.2, plus the
+        // within-bin spread of the mean flow (~0.25%). Equilibrium T is tested to 1% in
+        // thermostat.rs; here it must stay within twice the expected heating.
         assert!(
-            (r.temperature - 1.0).abs() < 0.01,
+            (r.temperature - 1.0).abs() < 0.025,
             "{}: kBT {}",
             r.fluid,
             r.temperature

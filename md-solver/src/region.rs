@@ -3,7 +3,6 @@
 
 use crate::lennard_jones::{LjForce, MdFluid};
 use crate::usher::{Usher, UsherParams, UsherStats};
-use particles::cell_list::NeighbourCell;
 use particles::pressure_force::TabulationParams;
 use particles::rng::StreamRng;
 use particles::{
@@ -201,60 +200,33 @@ pub fn fill_lattice(sys: &mut System<LjForce>, n: usize, kbt: f64, seed: u64) {
     sys.invalidate_forces();
 }
 
-/// Total LJ potential energy (each pair once) with the cell list of the last force
+/// Total LJ potential energy (each pair once) from the neighbour list of the last force
 /// evaluation, which is current after a completed step. `shifted`: U(r) - U(r_c).
 pub fn potential_energy(sys: &System<LjForce>, shifted: bool) -> f64 {
-    let p = &sys.p;
-    let cells = &sys.cells;
-    let bx = &sys.bx;
-    if cells.cell_of.len() != p.len() {
+    if !sys.nlist.is_current(sys.p.len()) {
         return f64::NAN;
     }
-    let rc2 = sys.pf.rc * sys.pf.rc;
-    let mut nb = [NeighbourCell::default(); 27];
     let mut e = 0.0;
-    for i in 0..p.len() {
-        let nn = cells.neighbours(bx, cells.cell_of[i] as usize, &mut nb);
-        for c in &nb[..nn] {
-            for j in cells.cell_start[c.cell as usize]..cells.cell_start[c.cell as usize + 1] {
-                let dx = p.x[i] - (p.x[j] + c.shift[0]);
-                let dy = p.y[i] - (p.y[j] + c.shift[1]);
-                let dz = p.z[i] - (p.z[j] + c.shift[2]);
-                let r2 = dx * dx + dy * dy + dz * dz;
-                if r2 < rc2 && r2 > 0.0 {
-                    e += if shifted {
-                        sys.pf.energy_shifted(r2)
-                    } else {
-                        sys.pf.energy(r2)
-                    };
-                }
-            }
+    sys.for_each_pair(sys.pf.rc, |_, _, _, r2| {
+        if r2 > 0.0 {
+            e += if shifted {
+                sys.pf.energy_shifted(r2)
+            } else {
+                sys.pf.energy(r2)
+            };
         }
-    }
-    0.5 * e
+    });
+    e
 }
 
-/// Smallest pair distance in the system (minimum image), by the cell list.
+/// Smallest pair distance in the system (minimum image) among the pairs of the neighbour list
+/// (all pairs closer than r_c + skin); infinity if there are none.
 pub fn min_pair_distance(sys: &System<LjForce>) -> f64 {
-    let p = &sys.p;
-    let cells = &sys.cells;
-    let bx = &sys.bx;
-    let mut nb = [NeighbourCell::default(); 27];
-    let mut m = f64::INFINITY;
-    for i in 0..p.len() {
-        let nn = cells.neighbours(bx, cells.cell_of[i] as usize, &mut nb);
-        for c in &nb[..nn] {
-            for j in cells.cell_start[c.cell as usize]..cells.cell_start[c.cell as usize + 1] {
-                if j == i {
-                    continue;
-                }
-                let dx = p.x[i] - (p.x[j] + c.shift[0]);
-                let dy = p.y[i] - (p.y[j] + c.shift[1]);
-                let dz = p.z[i] - (p.z[j] + c.shift[2]);
-                m = m.min(dx * dx + dy * dy + dz * dz);
-            }
-        }
+    if !sys.nlist.is_current(sys.p.len()) {
+        return f64::NAN;
     }
+    let mut m = f64::INFINITY;
+    sys.for_each_pair(f64::INFINITY, |_, _, _, r2| m = m.min(r2));
     m.sqrt()
 }
 
@@ -284,6 +256,7 @@ impl MdRegion {
             density: spec.fluid.density,
             insertion_layer: spec.insertion_layer.unwrap_or(0.5 * spec.fluid.rc),
             sample_res: spec.sample_res,
+            ..SystemConfig::default()
         };
         let needs_table = spec.faces.iter().any(|f| f.pressure);
         let mut sys = System::new(spec.fluid.force(), bx, spec.faces.clone(), cfg)?;

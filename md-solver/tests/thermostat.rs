@@ -5,7 +5,7 @@ use md_solver::{MdFluid, MdRegion, MdRegionSpec};
 use particles::{PairForce, PairNoise};
 
 /// Mean kinetic temperature over `steps` steps after `equil` steps, and its standard error from
-/// 10 blocks.
+/// 20 blocks.
 fn temperature(fluid: MdFluid, box_len: [f64; 3], equil: usize, steps: usize) -> (f64, f64) {
     let mut spec = MdRegionSpec::new(fluid, box_len);
     spec.seed = 7;
@@ -13,7 +13,7 @@ fn temperature(fluid: MdFluid, box_len: [f64; 3], equil: usize, steps: usize) ->
     let mut r = MdRegion::new(spec).unwrap();
     r.sys.sampling = false;
     r.step(equil);
-    let blocks = 10;
+    let blocks = 20;
     let mut bm = Vec::new();
     for _ in 0..blocks {
         let mut s = 0.0;
@@ -29,11 +29,12 @@ fn temperature(fluid: MdFluid, box_len: [f64; 3], equil: usize, steps: usize) ->
 }
 
 /// Table 1: 1536 particles, per-step relative sd of T sqrt(2/(3N)) = 0.021. The kinetic
-/// energy of the LJ fluid stays correlated for ~0.25 time units (exchange with the potential
-/// energy; measured: 3-time-unit block means scatter by 0.8%), so 6000 steps (30 time units)
-/// give a standard error of ~0.26%. Table 2: 1037 particles (sd 0.025), 6000 steps. The test
-/// asserts that the measured standard error is below 0.3% of k_BT, so that the 1% tolerance
-/// is at least 3.3 standard errors.
+/// energy of the LJ fluid stays correlated (exchange with the potential energy): 3-time-unit
+/// block means scatter by 1.0-1.5% (measured over 16 seeds), so 20 blocks (12000 steps, 60
+/// time units) give a standard error of ~0.25-0.35%. Table 2: 1037 particles (sd 0.025), same
+/// run. The test asserts that the measured standard error is below 0.4% of k_BT (the estimate
+/// from 20 blocks itself scatters by 1/sqrt(38) = 16%), so that the 1% tolerance is at least
+/// 2.5 and typically 3-4 standard errors.
 #[test]
 fn temperature_within_one_percent_for_both_presets() {
     for (fluid, box_len) in [
@@ -42,9 +43,9 @@ fn temperature_within_one_percent_for_both_presets() {
     ] {
         let name = fluid.name.clone();
         let kbt = fluid.kbt;
-        let (t, se) = temperature(fluid, box_len, 400, 6000);
+        let (t, se) = temperature(fluid, box_len, 400, 12000);
         eprintln!("{name}: kBT = {t:.5} +- {se:.5} (target {kbt})");
-        assert!(se < 0.003 * kbt, "{name}: standard error {se} too large");
+        assert!(se < 0.004 * kbt, "{name}: standard error {se} too large");
         assert!((t / kbt - 1.0).abs() < 0.01, "{name}: kBT = {t} +- {se}");
     }
 }
@@ -82,17 +83,8 @@ fn lj_force_law() {
         let dr = [0.3 * s, -0.5 * s, 0.6 * s];
         let dv = [0.2, 0.7, -1.1];
         let r2: f64 = dr.iter().map(|x| x * x).sum();
-        let nz = PairNoise {
-            seed: 3,
-            step: 9,
-            tag_i: 4,
-            tag_j: 17,
-        };
-        let nz2 = PairNoise {
-            tag_i: 17,
-            tag_j: 4,
-            ..nz
-        };
+        let nz = PairNoise::new(3, 9, 4, 17);
+        let nz2 = PairNoise::new(3, 9, 17, 4);
         let f1 = lj.pair(r2, dr, dv, nz, 0.005).f_over_r;
         let f2 = lj
             .pair(r2, dr.map(|x| -x), dv.map(|x| -x), nz2, 0.005)

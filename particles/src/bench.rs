@@ -18,6 +18,12 @@ pub struct BenchResult {
     pub particle_steps_per_s: f64,
     pub bytes_per_particle: f64,
     pub temperature: f64,
+    /// Neighbour-list builds during the timed steps.
+    pub neighbour_builds: u64,
+    /// Stored pairs (within r_c + skin) per particle at the end.
+    pub pairs_per_particle: f64,
+    /// Verlet skin used.
+    pub skin: f64,
 }
 
 /// Time `steps` steps of a filled periodic system after `warmup` untimed steps (a random start
@@ -30,6 +36,7 @@ pub fn run_on<F: PairForce>(
 ) -> BenchResult {
     sys.sampling = false;
     sys.run(warmup);
+    let b0 = sys.nlist.builds();
     let t0 = Instant::now();
     sys.run(steps);
     let wall = t0.elapsed().as_secs_f64();
@@ -45,5 +52,8 @@ pub fn run_on<F: PairForce>(
         particle_steps_per_s: (n * steps) as f64 / wall.max(1e-12),
         bytes_per_particle: sys.bytes_per_particle(),
         temperature: sys.p.temperature(),
+        neighbour_builds: sys.nlist.builds() - b0,
+        pairs_per_particle: sys.nlist.pairs() as f64 / n.max(1) as f64,
+        skin: sys.nlist.skin(),
     }
 }

@@ -105,6 +105,31 @@ impl CellList {
         n
     }
 
+    /// The cell at offset `d` from cell coordinates `c` with the image shift to add to its
+    /// particles' coordinates, or None past a non-periodic edge.
+    #[inline]
+    pub fn offset_cell(
+        &self,
+        bx: &SimBox,
+        c: [usize; 3],
+        d: [i64; 3],
+    ) -> Option<(usize, [f64; 3])> {
+        let (nx, sx) = self.shifted(bx, 0, c[0], d[0])?;
+        let (ny, sy) = self.shifted(bx, 1, c[1], d[1])?;
+        let (nz, sz) = self.shifted(bx, 2, c[2], d[2])?;
+        Some((self.cell_index([nx, ny, nz]), [sx, sy, sz]))
+    }
+
+    /// Heap bytes held (cell ranges and sort buffers).
+    pub fn heap_bytes(&self) -> usize {
+        8 * (self.cell_start.capacity()
+            + self.perm.capacity()
+            + self.scratch_f.capacity()
+            + self.scratch_u.capacity()
+            + self.counts.capacity())
+            + 4 * self.cell_of.capacity()
+    }
+
     #[inline]
     fn shifted(&self, bx: &SimBox, axis: usize, c: usize, d: i64) -> Option<(usize, f64)> {
         let n = self.nc[axis] as i64;

@@ -1,24 +1,42 @@
-//! Pair forces and the parallel force gather.
+//! The pair-force trait, the symmetric pair noise it is given, and a direct O(N²) sum for
+//! tests. The parallel force loop is [`crate::verlet::VerletList::forces`].
 
-use crate::cell_list::{CellList, NeighbourCell};
-use crate::rng::pair_xi;
+use crate::rng::{pair_hash, pair_step_key, tag_key, unit_uniform};
 use crate::simbox::SimBox;
 use crate::storage::Particles;
-use rayon::prelude::*;
 
-/// Lazily evaluated symmetric pair noise xi_ij (zero mean, unit variance).
+/// Lazily evaluated symmetric pair noise xi_ij (zero mean, unit variance), a pure function of
+/// (seed, step, lower tag, higher tag) so that xi_ij = xi_ji: the force loop passes the lower
+/// tag's per-step key and the higher tag, and only pairs inside the cutoff pay for the hash.
 #[derive(Clone, Copy, Debug)]
 pub struct PairNoise {
-    pub seed: u64,
-    pub step: u64,
-    pub tag_i: u64,
-    pub tag_j: u64,
+    key: u64,
+    other: u64,
 }
 
 impl PairNoise {
-    #[inline]
+    /// Noise of the pair (tag_i, tag_j) at force evaluation `step` (either order).
+    pub fn new(seed: u64, step: u64, tag_i: u64, tag_j: u64) -> Self {
+        let (a, b) = if tag_i < tag_j {
+            (tag_i, tag_j)
+        } else {
+            (tag_j, tag_i)
+        };
+        Self::from_key(tag_key(pair_step_key(seed, step), a), b)
+    }
+
+    /// From the lower tag's key ([`crate::rng::tag_key`]) and the higher tag.
+    #[inline(always)]
+    pub fn from_key(lower_key: u64, higher_tag: u64) -> Self {
+        Self {
+            key: lower_key,
+            other: higher_tag,
+        }
+    }
+
+    #[inline(always)]
     pub fn xi(&self) -> f64 {
-        pair_xi(self.seed, self.step, self.tag_i, self.tag_j)
+        unit_uniform(pair_hash(self.key, self.other))
     }
 }
 
@@ -43,7 +61,7 @@ pub trait PairForce: Sync {
     fn conservative_f_over_r(&self, r2: f64) -> f64;
 }
 
-/// Per-call parameters of the gather.
+/// Per-call parameters of a force evaluation.
 #[derive(Clone, Copy, Debug)]
 pub struct GatherParams {
     pub seed: u64,
@@ -51,88 +69,8 @@ pub struct GatherParams {
     pub dt: f64,
 }
 
-/// Compute pair forces into `p.f*` (overwritten) and per-particle virial into `virial`
-/// (half of each pair's virial goes to each particle). Velocities used are `vel` (the
-/// predicted velocities of the integrator). Each particle's force is a sum over its
-/// neighbours in cell-list order, written only by the task owning the particle: no locks,
-/// no allocation, and bit-identical results for any thread count.
-#[allow(clippy::too_many_arguments)]
-pub fn gather_forces<F: PairForce>(
-    pf: &F,
-    bx: &SimBox,
-    cells: &CellList,
-    p: &mut Particles,
-    vel: [&[f64]; 3],
-    virial: &mut Vec<f64>,
-    gp: GatherParams,
-) {
-    let n = p.len();
-    virial.resize(n, 0.0);
-    let rc = pf.cutoff();
-    let rc2 = rc * rc;
-    let Particles {
-        x,
-        y,
-        z,
-        fx,
-        fy,
-        fz,
-        tag,
-        ..
-    } = p;
-    let (x, y, z, tag) = (&x[..], &y[..], &z[..], &tag[..]);
-    let [vx, vy, vz] = vel;
-    fx.par_iter_mut()
-        .zip(fy.par_iter_mut())
-        .zip(fz.par_iter_mut())
-        .zip(virial.par_iter_mut())
-        .enumerate()
-        .with_min_len(512)
-        .for_each(|(i, (((fxi, fyi), fzi), wi))| {
-            let mut nb = [NeighbourCell::default(); 27];
-            let nn = cells.neighbours(bx, cells.cell_of[i] as usize, &mut nb);
-            let (xi, yi, zi) = (x[i], y[i], z[i]);
-            let (vxi, vyi, vzi) = (vx[i], vy[i], vz[i]);
-            let ti = tag[i];
-            let (mut ax, mut ay, mut az, mut aw) = (0.0, 0.0, 0.0, 0.0);
-            for c in &nb[..nn] {
-                let s = c.shift;
-                let lo = cells.cell_start[c.cell as usize];
-                let hi = cells.cell_start[c.cell as usize + 1];
-                for j in lo..hi {
-                    let dx = xi - (x[j] + s[0]);
-                    let dy = yi - (y[j] + s[1]);
-                    let dz = zi - (z[j] + s[2]);
-                    let r2 = dx * dx + dy * dy + dz * dz;
-                    if r2 < rc2 && r2 > 0.0 {
-                        let out = pf.pair(
-                            r2,
-                            [dx, dy, dz],
-                            [vxi - vx[j], vyi - vy[j], vzi - vz[j]],
-                            PairNoise {
-                                seed: gp.seed,
-                                step: gp.step,
-                                tag_i: ti,
-                                tag_j: tag[j],
-                            },
-                            gp.dt,
-                        );
-                        ax += out.f_over_r * dx;
-                        ay += out.f_over_r * dy;
-                        az += out.f_over_r * dz;
-                        aw += out.virial;
-                    }
-                }
-            }
-            *fxi = ax;
-            *fyi = ay;
-            *fzi = az;
-            *wi = 0.5 * aw;
-        });
-}
-
 /// Force on a single particle from all others by direct O(N) summation with minimum image,
-/// for tests of the cell-list gather.
+/// for tests of the force loop.
 pub fn direct_force_on<F: PairForce>(
     pf: &F,
     bx: &SimBox,
@@ -163,12 +101,7 @@ pub fn direct_force_on<F: PairForce>(
                 r2,
                 dr,
                 dv,
-                PairNoise {
-                    seed: gp.seed,
-                    step: gp.step,
-                    tag_i: p.tag[i],
-                    tag_j: p.tag[j],
-                },
+                PairNoise::new(gp.seed, gp.step, p.tag[i], p.tag[j]),
                 gp.dt,
             );
             for a in 0..3 {

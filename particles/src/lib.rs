@@ -1,5 +1,5 @@
 //! Shared particle engine for the MD and DPD regions of triple-decker: structure-of-arrays
-//! storage with persistent tags, cell lists, a deterministic parallel force gather over a
+//! storage with persistent tags, cell and Verlet lists, a deterministic parallel force loop over a
 //! [`PairForce`], the Groot–Warren integrator, counter-based pair noise, and the boundary
 //! models of Fedosov & Karniadakis (2009) §2.1.2: specular reflection (6), adaptive shear
 //! force (5), boundary pressure force (7), insertion/deletion, and bin sampling.
@@ -12,6 +12,7 @@ pub mod body_force;
 pub mod boundary;
 pub mod cell_list;
 pub mod coupled;
+mod drift;
 pub mod force;
 pub mod insertion;
 pub mod integrator;
@@ -22,6 +23,7 @@ pub mod sampling;
 pub mod simbox;
 pub mod storage;
 pub mod system;
+pub mod verlet;
 pub mod viscosity;
 
 pub use adaptive_shear::{AdaptiveShear, AdaptiveShearParams};
@@ -36,3 +38,4 @@ pub use sampling::{Sample, SampleGrid};
 pub use simbox::SimBox;
 pub use storage::Particles;
 pub use system::{System, SystemConfig, SystemError};
+pub use verlet::VerletList;

@@ -4,7 +4,6 @@
 //! that a particle at distance h from a plane receives from the particles beyond it. Tables are
 //! cached as JSON files keyed by a hash of the fluid parameters.
 
-use crate::cell_list::NeighbourCell;
 use crate::force::PairForce;
 use crate::simbox::SimBox;
 use crate::system::{System, SystemConfig, SystemError};
@@ -104,7 +103,7 @@ impl PressureTable {
         let mut s_mean2 = vec![0.0; nb];
         let mut s_n = vec![0.0; nb];
         let mut samples = 0u64;
-        let rc2 = rc * rc;
+        let (mut fbv, mut fav) = (Vec::new(), Vec::new());
         let mut done = 0;
         while done < tp.steps {
             let k = tp.every.min(tp.steps - done).max(1);
@@ -113,40 +112,45 @@ impl PressureTable {
             let mut ssum = vec![0.0; nb];
             let mut scnt = vec![0.0; nb];
             let p = &sys.p;
-            let cells = &sys.cells;
-            let mut nbc = [NeighbourCell::default(); 27];
+            // force on each particle from the particles beyond the plane below (fb) and
+            // above (fa) it, pair by pair
+            fbv.clear();
+            fbv.resize(p.len(), 0.0);
+            fav.clear();
+            fav.resize(p.len(), 0.0);
+            let planes = |y: f64| {
+                let yi = y - bx.lo[1];
+                let plane_b = (yi / spacing).floor() * spacing;
+                (yi, plane_b, plane_b + spacing)
+            };
+            let mut add = |i: usize, dy: f64, fy: f64| {
+                let (yi, plane_b, plane_a) = planes(p.y[i]);
+                if yi - plane_b >= rc && plane_a - yi >= rc {
+                    return;
+                }
+                let yj = yi - dy;
+                if yj < plane_b {
+                    fbv[i] += fy;
+                } else if yj > plane_a {
+                    fav[i] -= fy;
+                }
+            };
+            sys.for_each_pair(rc, |i, j, dr, r2| {
+                if r2 == 0.0 {
+                    return;
+                }
+                let fy = sys.pf.conservative_f_over_r(r2) * dr[1];
+                add(i, dr[1], fy);
+                add(j, -dr[1], -fy);
+            });
             for i in 0..p.len() {
-                let yi = p.y[i] - bx.lo[1];
-                let kp = (yi / spacing).floor();
-                let plane_b = kp * spacing;
-                let plane_a = plane_b + spacing;
+                let (yi, plane_b, plane_a) = planes(p.y[i]);
                 let hb = yi - plane_b;
                 let ha = plane_a - yi;
                 if hb >= rc && ha >= rc {
                     continue;
                 }
-                let (mut fb, mut fa) = (0.0, 0.0);
-                let nn = cells.neighbours(&bx, cells.cell_of[i] as usize, &mut nbc);
-                for c in &nbc[..nn] {
-                    for j in
-                        cells.cell_start[c.cell as usize]..cells.cell_start[c.cell as usize + 1]
-                    {
-                        let dx = p.x[i] - (p.x[j] + c.shift[0]);
-                        let dy = p.y[i] - (p.y[j] + c.shift[1]);
-                        let dz = p.z[i] - (p.z[j] + c.shift[2]);
-                        let r2 = dx * dx + dy * dy + dz * dz;
-                        if r2 >= rc2 || r2 == 0.0 {
-                            continue;
-                        }
-                        let yj = yi - dy;
-                        let fy = sys.pf.conservative_f_over_r(r2) * dy;
-                        if yj < plane_b {
-                            fb += fy;
-                        } else if yj > plane_a {
-                            fa -= fy;
-                        }
-                    }
-                }
+                let (fb, fa) = (fbv[i], fav[i]);
                 if hb < rc {
                     let b = ((hb / dh) as usize).min(nb - 1);
                     ssum[b] += fb;

@@ -9,19 +9,42 @@ pub fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// 64-bit hash of (seed, step, a, b) with a <= b imposed by the caller.
+/// Key of one force evaluation: a hash of (seed, step).
+#[inline]
+pub fn pair_step_key(seed: u64, step: u64) -> u64 {
+    mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15) ^ step.wrapping_mul(0xd6e8_feb8_6659_fd93))
+}
+
+/// Key of particle `tag` within a force evaluation (computed once per particle and step).
+#[inline]
+pub fn tag_key(step_key: u64, tag: u64) -> u64 {
+    mix64(step_key ^ tag.wrapping_mul(0xa076_1d64_78bd_642f))
+}
+
+/// 64-bit hash of the pair (lower tag, higher tag) from the lower tag's key: one mixing per
+/// pair in the force loop.
+#[inline]
+pub fn pair_hash(lower_key: u64, higher_tag: u64) -> u64 {
+    mix64(lower_key ^ higher_tag.wrapping_mul(0xe703_7ed1_a0b4_28db))
+}
+
+/// 64-bit hash of (seed, step, a, b) with a < b imposed by the caller.
 #[inline]
 pub fn hash4(seed: u64, step: u64, a: u64, b: u64) -> u64 {
-    let mut h = mix64(seed ^ 0x9e37_79b9_7f4a_7c15);
-    h = mix64(h ^ step.wrapping_mul(0xd6e8_feb8_6659_fd93));
-    h = mix64(h ^ a.wrapping_mul(0xa076_1d64_78bd_642f));
-    mix64(h ^ b.wrapping_mul(0xe703_7ed1_a0b4_28db))
+    pair_hash(tag_key(pair_step_key(seed, step), a), b)
 }
 
 /// Uniform in [0, 1) from the top 53 bits.
 #[inline]
 pub fn to_unit(h: u64) -> f64 {
     (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// Uniform on [-sqrt 3, sqrt 3): zero mean, unit variance.
+#[inline]
+pub fn unit_uniform(h: u64) -> f64 {
+    const S3: f64 = 1.732_050_807_568_877_2;
+    S3 * (2.0 * to_unit(h) - 1.0)
 }
 
 /// Symmetric pair noise with zero mean and unit variance: uniform on [-sqrt 3, sqrt 3).
@@ -32,8 +55,7 @@ pub fn pair_xi(seed: u64, step: u64, tag_i: u64, tag_j: u64) -> f64 {
     } else {
         (tag_j, tag_i)
     };
-    const S3: f64 = 1.732_050_807_568_877_2;
-    S3 * (2.0 * to_unit(hash4(seed, step, a, b)) - 1.0)
+    unit_uniform(hash4(seed, step, a, b))
 }
 
 /// Gaussian pair noise (Box–Muller on two hashes), also symmetric in (i, j).

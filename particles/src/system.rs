@@ -3,15 +3,16 @@
 
 use crate::body_force::BodyForce;
 use crate::boundary::{FaceBoundary, FaceKind, FaceSpec};
-use crate::cell_list::CellList;
-use crate::force::{gather_forces, GatherParams, PairForce};
+use crate::drift::{drift, DriftCtx};
+use crate::force::PairForce;
 use crate::insertion::{FluxBalance, InsertionParams, InsertionPlacer, InsertionSite};
 use crate::integrator::GrootWarren;
-use crate::reflection::reflect;
 use crate::rng::StreamRng;
 use crate::sampling::{Sample, SampleGrid};
 use crate::simbox::SimBox;
 use crate::storage::Particles;
+use crate::verlet::{VerletList, DEFAULT_SKIN};
+use rayon::prelude::*;
 use thiserror::Error;
 
 #[derive(Debug, Error)]
@@ -51,6 +52,8 @@ pub struct SystemConfig {
     pub insertion_layer: f64,
     /// Resolution of the sampling grid.
     pub sample_res: f64,
+    /// Verlet skin of the neighbour list (shrunk to fit small periodic boxes).
+    pub skin: f64,
 }
 
 impl Default for SystemConfig {
@@ -63,6 +66,7 @@ impl Default for SystemConfig {
             density: 3.0,
             insertion_layer: 0.5,
             sample_res: 0.5,
+            skin: DEFAULT_SKIN,
         }
     }
 }
@@ -72,13 +76,12 @@ pub struct System<F: PairForce> {
     pub bx: SimBox,
     pub p: Particles,
     pub pf: F,
-    pub cells: CellList,
+    /// Neighbour list (and the cell list that orders the particles).
+    pub nlist: VerletList,
     pub integ: GrootWarren,
     pub seed: u64,
     /// Completed time steps.
     pub step: u64,
-    /// Per-particle virial (half of r.F of each pair).
-    pub virial: Vec<f64>,
     pub faces: Vec<FaceBoundary>,
     pub body: BodyForce,
     pub grid: SampleGrid,
@@ -148,7 +151,7 @@ impl<F: PairForce> System<F> {
             .map_err(|e| SystemError::Pool(e.to_string()))?;
         let bins: Vec<usize> = fb.iter().map(|f| f.nbins()).collect();
         Ok(Self {
-            cells: CellList::new(&bx, rc),
+            nlist: VerletList::new(&bx, rc, cfg.skin),
             grid: SampleGrid::new(&bx, cfg.sample_res),
             bx,
             p: Particles::default(),
@@ -156,7 +159,6 @@ impl<F: PairForce> System<F> {
             integ: cfg.integrator,
             seed: cfg.seed,
             step: 0,
-            virial: Vec::new(),
             faces: fb,
             body: BodyForce::None,
             sampling: true,
@@ -228,6 +230,7 @@ impl<F: PairForce> System<F> {
     /// Mark forces stale (after editing particles by hand).
     pub fn invalidate_forces(&mut self) {
         self.forces_ready = false;
+        self.nlist.invalidate();
     }
 
     /// Pair noise key of the most recent force evaluation.
@@ -235,39 +238,45 @@ impl<F: PairForce> System<F> {
         self.force_evals
     }
 
-    /// Rebuild the cell list, gather pair forces at the predicted velocities, add boundary and
-    /// body forces.
+    /// Update the neighbour list, evaluate pair forces at the predicted velocities, add
+    /// boundary and body forces.
     fn compute_forces(&mut self) {
         let half = self.integ.is_half() || self.pv[0].len() != self.p.len();
         {
             let [a, b, c] = &mut self.pv;
             let mut extra: Vec<&mut Vec<f64>> = if half { Vec::new() } else { vec![a, b, c] };
-            self.cells.rebuild(&self.bx, &mut self.p, &mut extra);
+            let (nlist, bx, p) = (&mut self.nlist, &self.bx, &mut self.p);
+            self.pool.install(|| nlist.update(bx, p, &mut extra));
         }
-        let gp = GatherParams {
-            seed: self.seed,
-            step: self.force_evals,
-            dt: self.integ.dt,
-        };
+        let (seed, step, dt) = (self.seed, self.force_evals, self.integ.dt);
         self.force_evals += 1;
-        let (pf, bx, cells, virial) = (&self.pf, &self.bx, &self.cells, &mut self.virial);
-        let p = &mut self.p;
-        let pv = &self.pv;
+        let (pf, nlist, p, pv) = (&self.pf, &mut self.nlist, &mut self.p, &self.pv);
         self.pool.install(|| {
             if half {
                 let vx = std::mem::take(&mut p.vx);
                 let vy = std::mem::take(&mut p.vy);
                 let vz = std::mem::take(&mut p.vz);
-                gather_forces(pf, bx, cells, p, [&vx, &vy, &vz], virial, gp);
+                nlist.forces(pf, p, [&vx, &vy, &vz], seed, step, dt);
                 p.vx = vx;
                 p.vy = vy;
                 p.vz = vz;
             } else {
-                gather_forces(pf, bx, cells, p, [&pv[0], &pv[1], &pv[2]], virial, gp);
+                nlist.forces(pf, p, [&pv[0], &pv[1], &pv[2]], seed, step, dt);
             }
         });
         self.add_external_forces();
         self.forces_ready = true;
+    }
+
+    /// Sum of r_ij · F_ij over all pairs at the last force evaluation.
+    pub fn virial_sum(&self) -> f64 {
+        self.nlist.virial_sum()
+    }
+
+    /// Visit every pair closer than `cut` (≤ r_c + skin) once, as (i, j, r_i − r_j, r²), at
+    /// the positions of the last force evaluation (current after a completed step).
+    pub fn for_each_pair(&self, cut: f64, f: impl FnMut(usize, usize, [f64; 3], f64)) {
+        self.nlist.for_each_pair(&self.p, cut, f);
     }
 
     fn add_external_forces(&mut self) {
@@ -326,76 +335,38 @@ impl<F: PairForce> System<F> {
                 v.resize(n, 0.0);
             }
         }
-        self.exited.clear();
-        for i in 0..n {
-            let f = [self.p.fx[i], self.p.fy[i], self.p.fz[i]];
-            let v = self.p.vel(i);
-            let old = self.p.pos(i);
-            let mut new = [0.0; 3];
-            let mut vb = [0.0; 3];
-            let mut pv = [0.0; 3];
-            for a in 0..3 {
-                new[a] = old[a] + dt * v[a] + 0.5 * dt * dt * f[a];
-                vb[a] = v[a] + 0.5 * dt * f[a];
-                pv[a] = v[a] + lam * dt * f[a];
-            }
-            for a in 0..3 {
-                if self.bx.periodic[a] {
-                    new[a] = self.bx.wrap(a, new[a]);
-                    continue;
-                }
-                let side = if new[a] < self.bx.lo[a] {
-                    0
-                } else if new[a] > self.bx.hi(a) {
-                    1
-                } else {
-                    continue;
-                };
-                let Some(slot) = self.face_slot[a][side] else {
-                    continue;
-                };
-                let fb = &self.faces[slot];
-                let bin = fb.bin_of(new);
-                let xb = fb.face().position(&self.bx);
-                let vbc = fb.velocity[bin][a];
-                match reflect(old[a], new[a], vb[a], xb, vbc, dt) {
-                    Some((x, vr)) => {
-                        let dvr = vr - vb[a];
-                        new[a] = x;
-                        vb[a] = vr;
-                        pv[a] += dvr;
-                    }
-                    None => {
-                        // numerical corner case: mirror about the plane
-                        new[a] = 2.0 * xb - new[a];
-                        let vr = 2.0 * vbc - vb[a];
-                        pv[a] += vr - vb[a];
-                        vb[a] = vr;
-                    }
-                }
-                let inside = new[a] >= self.bx.lo[a] && new[a] <= self.bx.hi(a);
-                if !inside {
-                    if fb.spec.kind == FaceKind::Coupled {
-                        self.exited.push((i, slot, bin));
-                    }
-                    new[a] = new[a].clamp(self.bx.lo[a], self.bx.hi(a));
-                }
-            }
-            self.p.set_pos(i, new);
-            self.p.set_vel(i, vb);
-            if !half {
-                self.pv[0][i] = pv[0];
-                self.pv[1][i] = pv[1];
-                self.pv[2][i] = pv[2];
-            }
+        {
+            let ctx = DriftCtx {
+                bx: &self.bx,
+                faces: &self.faces,
+                face_slot: &self.face_slot,
+                dt,
+                lambda: lam,
+            };
+            let pv = if half { None } else { Some(&mut self.pv) };
+            let (p, exited) = (&mut self.p, &mut self.exited);
+            self.pool.install(|| drift(&ctx, p, pv, exited));
         }
         self.insert_delete();
         self.compute_forces();
-        for i in 0..n {
-            self.p.vx[i] += 0.5 * dt * self.p.fx[i];
-            self.p.vy[i] += 0.5 * dt * self.p.fy[i];
-            self.p.vz[i] += 0.5 * dt * self.p.fz[i];
-        }
+        // v(t + dt) = v + dt/2 (f(t) + f(t + dt)): the second half kick
+        let p = &mut self.p;
+        self.pool.install(|| {
+            const C: usize = 4096;
+            p.vx.par_chunks_mut(C)
+                .zip(p.vy.par_chunks_mut(C))
+                .zip(p.vz.par_chunks_mut(C))
+                .zip(p.fx.par_chunks(C))
+                .zip(p.fy.par_chunks(C))
+                .zip(p.fz.par_chunks(C))
+                .for_each(|(((((vx, vy), vz), fx), fy), fz)| {
+                    for (v, f) in [(vx, fx), (vy, fy), (vz, fz)] {
+                        for (v, f) in v.iter_mut().zip(f) {
+                            *v += 0.5 * dt * f;
+                        }
+                    }
+                });
+        });
         self.after_step();
         self.step += 1;
     }
@@ -559,7 +530,7 @@ impl<F: PairForce> System<F> {
     pub fn pressure(&self) -> f64 {
         let n = self.p.len() as f64;
         let v = self.bx.volume();
-        let w: f64 = self.virial.iter().sum();
+        let w = self.virial_sum();
         n * self.p.temperature() / v + w / (3.0 * v)
     }
 
@@ -618,12 +589,8 @@ impl<F: PairForce> System<F> {
     /// Approximate heap bytes per particle held by the system.
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.p.len().max(1) as f64;
-        let f = 8.0;
-        let extra = (self.virial.capacity()
-            + self.pv.iter().map(|v| v.capacity()).sum::<usize>()
-            + self.cells.cell_of.capacity() / 2) as f64
-            * f
-            + 8.0 * 3.0 * n; // perm + scratch buffers of the cell list
-        self.p.bytes_per_particle() + extra / n
+        let extra =
+            8 * self.pv.iter().map(|v| v.capacity()).sum::<usize>() + self.nlist.heap_bytes();
+        self.p.bytes_per_particle() + extra as f64 / n
     }
 }

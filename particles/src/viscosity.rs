@@ -199,7 +199,7 @@ pub fn measure_on<F: PairForce>(
                 prof.cnt[b] += 1.0;
                 prof.other2 += p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
             }
-            wsum += sys.virial.iter().sum::<f64>();
+            wsum += sys.virial_sum();
             nw += 1.0;
         }
         let nu = nu_from_profile(&yc, &prof.mean(), ly, vp.g);

@@ -1,10 +1,10 @@
-//! The cell-list force gather: agrees with direct summation, is antisymmetric, conserves
+//! The Verlet-list force loop: agrees with direct summation, is antisymmetric, conserves
 //! momentum to round-off and is bit-for-bit deterministic across thread counts.
 
 mod common;
 use common::TestDpd;
-use particles::force::{direct_force_on, gather_forces, GatherParams};
-use particles::{CellList, Face, FaceSpec, SimBox, System, SystemConfig};
+use particles::force::{direct_force_on, GatherParams};
+use particles::{Face, FaceSpec, SimBox, System, SystemConfig};
 
 fn periodic_system(len: [f64; 3], threads: usize, seed: u64) -> System<TestDpd> {
     let cfg = SystemConfig {
@@ -17,26 +17,39 @@ fn periodic_system(len: [f64; 3], threads: usize, seed: u64) -> System<TestDpd> 
     s
 }
 
+/// The Verlet-list force loop (each pair once, slab colours, minimum image) equals the direct
+/// O(N^2) sum, also after the particles have moved without a rebuild, on boxes with an even
+/// and an odd number of periodic slabs, a box too small for the skin, and walls across and
+/// along the slab axis.
 #[test]
-fn gather_matches_direct_sum_periodic_and_walled() {
-    for (len, walls) in [
-        ([5.0, 4.0, 3.0], false),
-        ([2.5, 6.0, 2.0], false),
-        ([4.0, 5.0, 3.0], true),
+fn verlet_forces_match_direct_sum() {
+    for (len, wall_axis, threads) in [
+        ([5.0, 4.0, 3.0], None, 2),
+        ([6.0, 4.0, 3.0], None, 3),
+        ([2.5, 6.0, 2.0], None, 2),
+        ([4.0, 5.0, 3.0], Some(1), 2),
+        ([7.9, 3.0, 3.0], Some(0), 2),
     ] {
-        let faces = if walls {
-            vec![
-                FaceSpec::wall(Face::YLo, [0.0; 3]),
-                FaceSpec::wall(Face::YHi, [0.0; 3]),
-            ]
-        } else {
-            vec![]
+        let mut periodic = [true; 3];
+        let faces = match wall_axis {
+            Some(a) => {
+                periodic[a] = false;
+                let (lo, hi) = [(Face::XLo, Face::XHi), (Face::YLo, Face::YHi)][a];
+                vec![FaceSpec::wall(lo, [0.0; 3]), FaceSpec::wall(hi, [0.0; 3])]
+            }
+            None => vec![],
         };
-        let bx = SimBox::new(len, [true, !walls, true]);
-        let mut s = System::new(TestDpd::default(), bx, faces, SystemConfig::default()).unwrap();
+        let bx = SimBox::new(len, periodic);
+        let cfg = SystemConfig {
+            threads,
+            ..SystemConfig::default()
+        };
+        let mut s = System::new(TestDpd::default(), bx, faces, cfg).unwrap();
         s.fill_density();
-        let mut cells = CellList::new(&bx, 1.0);
-        cells.rebuild(&bx, &mut s.p, &mut []);
+        s.run(1);
+        let builds = s.nlist.builds();
+        s.run(3);
+        let moved_without_rebuild = s.nlist.builds() == builds;
         let gp = GatherParams {
             seed: 3,
             step: 17,
@@ -45,8 +58,8 @@ fn gather_matches_direct_sum_periodic_and_walled() {
         let vx = s.p.vx.clone();
         let vy = s.p.vy.clone();
         let vz = s.p.vz.clone();
-        let mut vir = Vec::new();
-        gather_forces(&s.pf, &bx, &cells, &mut s.p, [&vx, &vy, &vz], &mut vir, gp);
+        s.nlist
+            .forces(&s.pf, &mut s.p, [&vx, &vy, &vz], gp.seed, gp.step, gp.dt);
         let mut maxf: f64 = 0.0;
         let mut maxerr: f64 = 0.0;
         for i in 0..s.p.len() {
@@ -60,7 +73,8 @@ fn gather_matches_direct_sum_periodic_and_walled() {
         assert!(maxf > 1.0, "forces should be non-trivial");
         assert!(
             maxerr < 1e-9 * maxf,
-            "gather vs direct: {maxerr} (max force {maxf}) for {len:?}"
+            "verlet vs direct: {maxerr} (max force {maxf}) for {len:?}, walls {wall_axis:?}, \
+             moved without rebuild: {moved_without_rebuild}"
         );
     }
 }
@@ -72,17 +86,8 @@ fn pair_force_is_antisymmetric_exactly() {
     let dr = [0.3, -0.2, 0.45];
     let dv = [1.1, 0.3, -0.7];
     let r2 = dr.iter().map(|x| x * x).sum::<f64>();
-    let nij = PairNoise {
-        seed: 5,
-        step: 9,
-        tag_i: 11,
-        tag_j: 4,
-    };
-    let nji = PairNoise {
-        tag_i: 4,
-        tag_j: 11,
-        ..nij
-    };
+    let nij = PairNoise::new(5, 9, 11, 4);
+    let nji = PairNoise::new(5, 9, 4, 11);
     let a = f.pair(r2, dr, dv, nij, 0.005);
     let b = f.pair(r2, dr.map(|x| -x), dv.map(|x| -x), nji, 0.005);
     for d in dr {

@@ -1,0 +1,164 @@
+//! First half of the Groot–Warren step (see [`crate::integrator`]):
+//! r ← r + dt v + dt²/2 f,  v ← v + dt/2 f,  predicted ṽ = v + λ dt f,
+//! with specular reflection (6) at the faces and wrapping on periodic axes. Particles are
+//! independent here, so the drift runs in parallel over fixed chunks; the particles that left
+//! through a coupled face are reported in index order whatever the thread count.
+
+use crate::boundary::{FaceBoundary, FaceKind};
+use crate::reflection::reflect;
+use crate::simbox::SimBox;
+use crate::storage::Particles;
+use rayon::prelude::*;
+
+/// Particles per parallel task.
+const CHUNK: usize = 2048;
+
+/// What the drift needs to know about the region.
+pub(crate) struct DriftCtx<'a> {
+    pub bx: &'a SimBox,
+    pub faces: &'a [FaceBoundary],
+    /// `face_slot[axis][0 = lo, 1 = hi]`: index into `faces`.
+    pub face_slot: &'a [[Option<usize>; 2]; 3],
+    pub dt: f64,
+    pub lambda: f64,
+}
+
+/// One chunk's arrays.
+struct Chunk<'a> {
+    base: usize,
+    r: [&'a mut [f64]; 3],
+    v: [&'a mut [f64]; 3],
+    f: [&'a [f64]; 3],
+    pv: Option<[&'a mut [f64]; 3]>,
+}
+
+/// Drift all particles; `pv` (the predicted velocities) is written when given (λ ≠ ½).
+/// `exits` receives (particle, face slot, bin) of the particles that left through a coupled
+/// face (clamped onto it), in increasing particle order.
+pub(crate) fn drift(
+    ctx: &DriftCtx,
+    p: &mut Particles,
+    pv: Option<&mut [Vec<f64>; 3]>,
+    exits: &mut Vec<(usize, usize, usize)>,
+) {
+    let Particles {
+        x,
+        y,
+        z,
+        vx,
+        vy,
+        vz,
+        fx,
+        fy,
+        fz,
+        ..
+    } = p;
+    let mut pvi = pv.map(|[a, b, c]| {
+        (
+            a.chunks_mut(CHUNK),
+            b.chunks_mut(CHUNK),
+            c.chunks_mut(CHUNK),
+        )
+    });
+    let mut chunks = Vec::with_capacity(x.len() / CHUNK + 1);
+    let it = x
+        .chunks_mut(CHUNK)
+        .zip(y.chunks_mut(CHUNK))
+        .zip(z.chunks_mut(CHUNK))
+        .zip(vx.chunks_mut(CHUNK))
+        .zip(vy.chunks_mut(CHUNK))
+        .zip(vz.chunks_mut(CHUNK))
+        .zip(fx.chunks(CHUNK))
+        .zip(fy.chunks(CHUNK))
+        .zip(fz.chunks(CHUNK));
+    for (k, ((((((((x, y), z), vx), vy), vz), fx), fy), fz)) in it.enumerate() {
+        let pv = pvi
+            .as_mut()
+            .and_then(|(a, b, c)| Some([a.next()?, b.next()?, c.next()?]));
+        chunks.push(Chunk {
+            base: k * CHUNK,
+            r: [x, y, z],
+            v: [vx, vy, vz],
+            f: [fx, fy, fz],
+            pv,
+        });
+    }
+    let out: Vec<Vec<(usize, usize, usize)>> = chunks
+        .into_par_iter()
+        .map(|c| drift_chunk(ctx, c))
+        .collect();
+    exits.clear();
+    for e in out {
+        exits.extend_from_slice(&e);
+    }
+}
+
+fn drift_chunk(ctx: &DriftCtx, mut c: Chunk) -> Vec<(usize, usize, usize)> {
+    let (bx, dt, lam) = (ctx.bx, ctx.dt, ctx.lambda);
+    let mut exits = Vec::new();
+    for k in 0..c.r[0].len() {
+        let f = [c.f[0][k], c.f[1][k], c.f[2][k]];
+        let v = [c.v[0][k], c.v[1][k], c.v[2][k]];
+        let old = [c.r[0][k], c.r[1][k], c.r[2][k]];
+        let mut new = [0.0; 3];
+        let mut vb = [0.0; 3];
+        let mut pv = [0.0; 3];
+        for a in 0..3 {
+            new[a] = old[a] + dt * v[a] + 0.5 * dt * dt * f[a];
+            vb[a] = v[a] + 0.5 * dt * f[a];
+            pv[a] = v[a] + lam * dt * f[a];
+        }
+        for a in 0..3 {
+            if bx.periodic[a] {
+                new[a] = bx.wrap(a, new[a]);
+                continue;
+            }
+            let side = if new[a] < bx.lo[a] {
+                0
+            } else if new[a] > bx.hi(a) {
+                1
+            } else {
+                continue;
+            };
+            let Some(slot) = ctx.face_slot[a][side] else {
+                continue;
+            };
+            let fb = &ctx.faces[slot];
+            let bin = fb.bin_of(new);
+            let xb = fb.face().position(bx);
+            let vbc = fb.velocity[bin][a];
+            match reflect(old[a], new[a], vb[a], xb, vbc, dt) {
+                Some((x, vr)) => {
+                    let dvr = vr - vb[a];
+                    new[a] = x;
+                    vb[a] = vr;
+                    pv[a] += dvr;
+                }
+                None => {
+                    // numerical corner case: mirror about the plane
+                    new[a] = 2.0 * xb - new[a];
+                    let vr = 2.0 * vbc - vb[a];
+                    pv[a] += vr - vb[a];
+                    vb[a] = vr;
+                }
+            }
+            let inside = new[a] >= bx.lo[a] && new[a] <= bx.hi(a);
+            if !inside {
+                if fb.spec.kind == FaceKind::Coupled {
+                    exits.push((c.base + k, slot, bin));
+                }
+                new[a] = new[a].clamp(bx.lo[a], bx.hi(a));
+            }
+        }
+        for a in 0..3 {
+            c.r[a][k] = new[a];
+            c.v[a][k] = vb[a];
+        }
+        if let Some(pvs) = c.pv.as_mut() {
+            for a in 0..3 {
+                pvs[a][k] = pv[a];
+            }
+        }
+    }
+    exits
+}
