@@ -1,7 +1,13 @@
-//! DPD fluid parameters and the DPD pair force, Eqs. (8)–(11).
+//! DPD fluid parameters, its presets and overrides (the [`ParticleFluid`] impl the shared
+//! commands and the coupled region use), and the DPD pair force, Eqs. (8)–(11).
 
-use particles::{PairForce, PairNoise, PairOut};
+use crate::region::{pressure_table, pressure_table_key, DpdRegion, DpdRegionSpec, RegionError};
+use particles::cli::{ParticleFluid, Preset, SharedParams, SystemSetup};
+use particles::pressure_force::TabulationParams;
+use particles::{PairForce, PairNoise, PairOut, PressureTable, System};
+use proto::case::FluidParams;
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
 /// Parameters of a DPD fluid (unit mass).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -46,15 +52,6 @@ impl DpdFluid {
         }
     }
 
-    /// Preset by name.
-    pub fn preset(name: &str) -> Option<Self> {
-        match name {
-            "table1" => Some(Self::table1()),
-            "table2" => Some(Self::table2()),
-            _ => None,
-        }
-    }
-
     /// Check the parameters; the fluctuation–dissipation relation sigma^2 = 2 gamma k_BT must
     /// hold to 1e-9 relative.
     pub fn validate(&self) -> Result<(), String> {
@@ -93,6 +90,66 @@ impl DpdFluid {
 
     pub fn force(&self) -> DpdForce {
         DpdForce::new(self)
+    }
+}
+
+impl ParticleFluid for DpdFluid {
+    type Force = DpdForce;
+    type Error = RegionError;
+    const KIND: &'static str = "a DPD";
+    const PRESETS: &'static [Preset<Self>] = &[("table1", Self::table1), ("table2", Self::table2)];
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn shared_mut(&mut self) -> SharedParams<'_> {
+        SharedParams {
+            name: &mut self.name,
+            density: &mut self.density,
+            gamma: &mut self.gamma,
+            sigma: &mut self.sigma,
+            kbt: &mut self.kbt,
+        }
+    }
+
+    /// `a` and `k`.
+    fn apply_case_params(&mut self, params: &FluidParams) {
+        self.a = params.a.unwrap_or(self.a);
+        self.k = params.k.unwrap_or(self.k);
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        DpdFluid::validate(self)
+    }
+
+    fn model(&self) -> String {
+        format!("dpd-solver {} (k = {})", self.name, self.k)
+    }
+
+    fn build_system(&self, setup: &SystemSetup) -> Result<System<DpdForce>, RegionError> {
+        let mut spec = DpdRegionSpec::new(self.clone(), setup.box_len);
+        spec.faces = setup.faces.clone();
+        spec.seed = setup.seed;
+        spec.dt = setup.dt;
+        spec.threads = setup.threads;
+        Ok(DpdRegion::new(spec)?.sys)
+    }
+
+    fn pressure_table(
+        &self,
+        dt: f64,
+        seed: u64,
+        threads: usize,
+        dir: PathBuf,
+    ) -> Result<(PressureTable, bool), RegionError> {
+        let tp = TabulationParams::default();
+        pressure_table(self, dt, seed, threads, Some(dir), &tp)
+    }
+
+    fn pressure_table_path(&self, dir: &Path, dt: f64) -> PathBuf {
+        let key = pressure_table_key(self, dt, &TabulationParams::default());
+        PressureTable::cache_path(dir, &key)
     }
 }
 

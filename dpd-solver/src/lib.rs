@@ -1,16 +1,16 @@
 //! DPD physics of triple-decker (Fedosov & Karniadakis 2009, §2.2): the DPD pair force with
-//! weight exponent k, the fluid presets of Tables 1 and 2, the DPD region model with its
-//! boundaries, and calibration runs (viscosity, pressure-force table, benchmark).
+//! weight exponent k, the fluid presets of Tables 1 and 2, and the DPD region model with its
+//! boundaries. The calibration runs (viscosity, pressure-force table, benchmark), the command
+//! line and the coupled-run region are shared with `md-solver` in [`particles::cli`], through
+//! the [`particles::cli::ParticleFluid`] impl of [`DpdFluid`].
 
 #![allow(clippy::needless_range_loop)] // index loops over x/y/z components read best here
 
-pub mod bench;
-pub mod coupled;
 pub mod fluid;
 pub mod region;
-pub mod viscosity;
 
-pub use bench::{bench, BenchResult};
 pub use fluid::{DpdFluid, DpdForce};
+pub use particles::bench::BenchResult;
+pub use particles::cli::{bench, measure_viscosity};
+pub use particles::viscosity::{ViscosityParams, ViscosityResult};
 pub use region::{pressure_table, DpdRegion, DpdRegionSpec, RegionError};
-pub use viscosity::{measure_viscosity, ViscosityParams, ViscosityResult};

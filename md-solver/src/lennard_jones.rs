@@ -7,9 +7,17 @@
 //! with probability ~exp(-43 eps / k_BT) (2.5e-6 for Table 1, 4e-11 for Table 2), so the cap
 //! does not change the fluid; it only keeps random starts (e.g. the F_p(h) tabulation run)
 //! from blowing up.
+//!
+//! The presets and overrides are the [`ParticleFluid`] impl the shared commands and the
+//! coupled region use.
 
-use particles::{PairForce, PairNoise, PairOut};
+use crate::region::{md_tabulation, pressure_table, pressure_table_path};
+use crate::region::{MdRegion, MdRegionSpec, RegionError};
+use particles::cli::{ParticleFluid, Preset, SharedParams, SystemSetup};
+use particles::{PairForce, PairNoise, PairOut, PressureTable, System};
+use proto::case::FluidParams;
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
 /// Force cap radius in units of sigma_MD.
 pub const R_CAP: f64 = 0.8;
@@ -66,14 +74,6 @@ impl MdFluid {
         }
     }
 
-    pub fn preset(name: &str) -> Option<Self> {
-        match name {
-            "table1" => Some(Self::table1()),
-            "table2" => Some(Self::table2()),
-            _ => None,
-        }
-    }
-
     /// Check ranges and, with the thermostat on, sigma^2 = 2 gamma k_BT to 1e-9 relative.
     pub fn validate(&self) -> Result<(), String> {
         let pos = [
@@ -121,6 +121,65 @@ impl MdFluid {
 
     pub fn force(&self) -> LjForce {
         LjForce::new(self)
+    }
+}
+
+impl ParticleFluid for MdFluid {
+    type Force = LjForce;
+    type Error = RegionError;
+    const KIND: &'static str = "an MD";
+    const PRESETS: &'static [Preset<Self>] = &[("table1", Self::table1), ("table2", Self::table2)];
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn shared_mut(&mut self) -> SharedParams<'_> {
+        SharedParams {
+            name: &mut self.name,
+            density: &mut self.density,
+            gamma: &mut self.gamma,
+            sigma: &mut self.sigma,
+            kbt: &mut self.kbt,
+        }
+    }
+
+    /// `epsilon` and `sigma_lj`.
+    fn apply_case_params(&mut self, params: &FluidParams) {
+        self.epsilon = params.epsilon.unwrap_or(self.epsilon);
+        self.sigma_lj = params.sigma_lj.unwrap_or(self.sigma_lj);
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        MdFluid::validate(self)
+    }
+
+    fn model(&self) -> String {
+        format!("md-solver {} (Lennard-Jones + DPD thermostat)", self.name)
+    }
+
+    /// Coupled faces get USHER insertion (see [`MdRegion::new`]).
+    fn build_system(&self, setup: &SystemSetup) -> Result<System<LjForce>, RegionError> {
+        let mut spec = MdRegionSpec::new(self.clone(), setup.box_len);
+        spec.faces = setup.faces.clone();
+        spec.seed = setup.seed;
+        spec.dt = setup.dt;
+        spec.threads = setup.threads;
+        Ok(MdRegion::new(spec)?.sys)
+    }
+
+    fn pressure_table(
+        &self,
+        dt: f64,
+        seed: u64,
+        threads: usize,
+        dir: PathBuf,
+    ) -> Result<(PressureTable, bool), RegionError> {
+        pressure_table(self, dt, seed, threads, Some(dir), &md_tabulation())
+    }
+
+    fn pressure_table_path(&self, dir: &Path, dt: f64) -> PathBuf {
+        pressure_table_path(dir, self, dt)
     }
 }
 

@@ -2,30 +2,11 @@
 //! the latter with USHER insertions), and momentum conservation to round-off in a periodic box.
 
 use md_solver::{MdFluid, MdRegion, MdRegionSpec};
+use particles::cli::testing::{assert_face_bin_checks, assert_reproducible, state_bits, StateBits};
 use particles::{Face, FaceSpec};
 
-fn bits(r: &MdRegion) -> Vec<(u64, [u64; 6])> {
-    let p = &r.sys.p;
-    let mut v: Vec<_> = (0..p.len())
-        .map(|i| {
-            (
-                p.tag[i],
-                [
-                    p.x[i].to_bits(),
-                    p.y[i].to_bits(),
-                    p.z[i].to_bits(),
-                    p.vx[i].to_bits(),
-                    p.vy[i].to_bits(),
-                    p.vz[i].to_bits(),
-                ],
-            )
-        })
-        .collect();
-    v.sort();
-    v
-}
-
-fn run(threads: usize, seed: u64, coupled: bool) -> (Vec<(u64, [u64; 6])>, u64) {
+/// Final state and USHER iterations of 200 steps of a walled (or coupled) box.
+fn run(threads: usize, seed: u64, coupled: bool) -> (StateBits, u64) {
     let mut spec = MdRegionSpec::new(MdFluid::table1(), [4.0, 5.0, 4.0])
         .with_y_walls([0.0; 3], [1.0, 0.0, 0.0]);
     if coupled {
@@ -43,16 +24,13 @@ fn run(threads: usize, seed: u64, coupled: bool) -> (Vec<(u64, [u64; 6])>, u64) 
     }
     r.step(200);
     let ins = r.usher_stats().map(|s| s.iterations).unwrap_or(0);
-    (bits(&r), ins)
+    (state_bits(&r.sys), ins)
 }
 
 #[test]
 fn md_region_is_deterministic_across_runs_and_thread_counts() {
     for coupled in [false, true] {
-        let a = run(1, 9, coupled);
-        assert!(a == run(1, 9, coupled), "same seed and threads differ");
-        assert!(a == run(2, 9, coupled), "1 and 2 threads differ");
-        assert!(a.0 != run(2, 10, coupled).0, "different seeds agree");
+        let a = assert_reproducible(|threads, seed| run(threads, seed, coupled));
         assert!(!coupled || a.1 > 0, "no USHER insertions happened");
     }
 }
@@ -88,7 +66,5 @@ fn set_face_bins_checks_face_and_bin_count() {
     let spec =
         MdRegionSpec::new(MdFluid::table1(), [4.0, 4.0, 4.0]).with_y_walls([0.0; 3], [0.0; 3]);
     let mut r = MdRegion::new(spec).unwrap();
-    assert!(r.set_face_bins(Face::YHi, &[[2.0, 0.0, 0.0]]).is_ok());
-    assert!(r.set_face_bins(Face::YHi, &[[2.0, 0.0, 0.0]; 2]).is_err());
-    assert!(r.set_face_bins(Face::XLo, &[[0.0; 3]]).is_err());
+    assert_face_bin_checks(|face, v| r.set_face_bins(face, v));
 }

@@ -11,6 +11,7 @@ pub mod bench;
 pub mod body_force;
 pub mod boundary;
 pub mod cell_list;
+pub mod cli;
 pub mod coupled;
 mod drift;
 pub mod force;

@@ -1,0 +1,130 @@
+//! Running the standalone subcommands and printing their results (text, or JSON with
+//! `--json`).
+
+use super::{bench, measure_viscosity, CliError, ParticleFluid, SolverCli};
+use super::{BenchArgs, Cmd, PressureForceArgs, ViscosityArgs};
+use crate::pressure_force::PressureTable;
+use crate::viscosity::ViscosityParams;
+use serde::Serialize;
+
+/// Run one subcommand.
+pub fn run<C: SolverCli>(cmd: Cmd<C>) -> Result<(), CliError> {
+    match cmd {
+        Cmd::Viscosity(a) => viscosity(a),
+        Cmd::PressureForce(a) => pressure_force(a),
+        Cmd::Bench(a) => bench_cmd(a),
+    }
+}
+
+fn print_json<T: Serialize>(v: &T) -> Result<(), CliError> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
+}
+
+fn viscosity<C: SolverCli>(a: ViscosityArgs<C>) -> Result<(), CliError> {
+    let c = &a.common;
+    let fluid = c.fluid()?;
+    if a.blocks < 2 {
+        return Err(CliError::OutOfRange {
+            flag: "--blocks",
+            expected: ">= 2",
+            value: a.blocks.to_string(),
+        });
+    }
+    let defaults = ViscosityParams::default();
+    let vp = ViscosityParams {
+        box_len: a.box_len,
+        g: a.g,
+        equil_steps: a.equil,
+        steps: a.steps,
+        blocks: a.blocks,
+        nu_guess: C::nu_guess(&fluid, &a.solver).unwrap_or(defaults.nu_guess),
+        seed: c.seed,
+        dt: c.dt,
+        threads: c.threads,
+        ..defaults
+    };
+    let r = measure_viscosity(fluid, &vp).map_err(|e| CliError::run("viscosity", e))?;
+    if r.block_time < 2.0 * r.relax_time {
+        eprintln!(
+            "{}: warning: blocks of {:.1} time units are shorter than twice the flow \
+             relaxation time {:.1}: nu_err is underestimated (use more --steps or fewer --blocks)",
+            C::NAME,
+            r.block_time,
+            r.relax_time
+        );
+    }
+    if c.json {
+        return print_json(&r);
+    }
+    println!(
+        "fluid {}: nu = {:.4} +- {:.4} (halves {:.4}, {:.4}); kBT = {:.4}; pressure = {:.3}; \
+         u_max = {:.3}; {} particles, {} steps, {:.1} s",
+        r.fluid,
+        r.nu,
+        r.nu_err,
+        r.nu_halves[0],
+        r.nu_halves[1],
+        r.temperature,
+        r.pressure,
+        r.u_max,
+        r.particles,
+        r.steps,
+        r.wall_s
+    );
+    Ok(())
+}
+
+fn pressure_force<C: SolverCli>(a: PressureForceArgs<C>) -> Result<(), CliError> {
+    let c = &a.common;
+    let fluid = c.fluid()?;
+    let dir = a
+        .cache_dir
+        .clone()
+        .unwrap_or_else(PressureTable::default_cache_dir);
+    let path = fluid.pressure_table_path(&dir, c.dt);
+    if a.recompute {
+        let _ = std::fs::remove_file(&path);
+    }
+    let (t, cached) = fluid
+        .pressure_table(c.dt, c.seed, c.threads, dir)
+        .map_err(|e| CliError::run("pressure-force", e))?;
+    if c.json {
+        return print_json(&serde_json::json!({
+            "fluid": fluid.name(), "cached": cached, "path": path, "table": t
+        }));
+    }
+    println!(
+        "# F_p(h) for {} ({}; {} samples) {}",
+        fluid.name(),
+        if cached { "from cache" } else { "tabulated" },
+        t.samples,
+        path.display()
+    );
+    println!("# h  F_p  err");
+    for k in 0..t.h.len() {
+        println!("{:.3} {:.4} {:.4}", t.h[k], t.f[k], t.err[k]);
+    }
+    Ok(())
+}
+
+fn bench_cmd<C: SolverCli>(a: BenchArgs<C>) -> Result<(), CliError> {
+    let c = &a.common;
+    let fluid = c.fluid()?;
+    let r = bench(fluid, a.box_len, a.steps, a.warmup, c.threads, c.seed, c.dt)
+        .map_err(|e| CliError::run("bench", e))?;
+    if c.json {
+        return print_json(&r);
+    }
+    println!(
+        "{} particles, {} steps, {} threads: {:.2} s, {:.3e} particle-steps/s, {:.0} B/particle, kBT {:.3}",
+        r.particles,
+        r.steps,
+        r.threads,
+        r.wall_s,
+        r.particle_steps_per_s,
+        r.bytes_per_particle,
+        r.temperature
+    );
+    Ok(())
+}

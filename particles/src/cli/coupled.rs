@@ -1,0 +1,44 @@
+//! The particle region of a coupled run (`<solver> --case CASE --region NAME --run-id ID`),
+//! built from its case section for any [`ParticleFluid`].
+
+use super::{ParticleFluid, SystemSetup};
+use crate::body_force::BodyForce;
+use crate::coupled::{box_and_faces, CoupledError, CoupledParticles};
+use proto::SolverContext;
+
+/// Build the region: the fluid preset with the case's parameter changes, the box and faces from
+/// the region's sides, a uniform body force (case acceleration mapped to region units).
+pub fn build<F: ParticleFluid>(
+    ctx: &SolverContext,
+) -> Result<CoupledParticles<F::Force>, CoupledError> {
+    let r = ctx.region;
+    let setup = |reason: String| CoupledError::Setup {
+        region: r.name.clone(),
+        reason,
+    };
+    let p = r
+        .particles
+        .as_ref()
+        .ok_or_else(|| setup("no [region.particles] section".into()))?;
+    let fluid = F::from_case(p).map_err(setup)?;
+    let (box_len, faces) = box_and_faces(ctx)?;
+    let spec = SystemSetup {
+        box_len,
+        faces,
+        seed: p.seed,
+        dt: r.dt,
+        threads: p.threads,
+    };
+    let mut sys = fluid
+        .build_system(&spec)
+        .map_err(|e| setup(e.to_string()))?;
+    let acc = ctx.units.velocity / ctx.units.time();
+    if r.body_force != [0.0, 0.0] {
+        sys.set_body_force(BodyForce::Uniform([
+            r.body_force[0] * acc,
+            r.body_force[1] * acc,
+            0.0,
+        ]));
+    }
+    CoupledParticles::new(ctx, sys, fluid.model())
+}

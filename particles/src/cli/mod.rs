@@ -1,0 +1,82 @@
+//! What the particle solver binaries (`dpd-solver`, `md-solver`) share: the standalone
+//! commands `viscosity`, `pressure-force` and `bench` with their flags and output, the
+//! coupled-run region built from a case, and the fluid preset lookup, all generic over
+//! [`ParticleFluid`] (the solver's fluid) and [`SolverCli`] (its binary and own flags).
+//!
+//! A solver's `main` is `particles::cli::main::<MySolver>()`.
+
+mod args;
+mod calibration;
+mod commands;
+pub mod coupled;
+mod error;
+mod fluid;
+#[cfg(feature = "testing")]
+pub mod testing;
+
+pub use args::{
+    parse_box, BenchArgs, Cli, Cmd, CommonArgs, NoFlags, PressureForceArgs, ViscosityArgs,
+};
+pub use calibration::{bench, measure_viscosity};
+pub use commands::run;
+pub use error::CliError;
+pub use fluid::{ParticleFluid, Preset, SharedParams, SystemSetup};
+
+use clap::{CommandFactory, FromArgMatches, Parser};
+use std::process::ExitCode;
+
+/// A particle solver binary: its name, its fluid and the flags only it has.
+pub trait SolverCli {
+    /// The solver's fluid.
+    type Fluid: ParticleFluid;
+    /// Fluid overrides of this solver (e.g. DPD `--a`, `--k`), beside the shared ones.
+    type FluidFlags: clap::Args;
+    /// Extra flags of `viscosity` ([`NoFlags`] if none).
+    type ViscosityFlags: clap::Args;
+
+    /// Binary name, e.g. `dpd-solver` (usage and message prefix).
+    const NAME: &'static str;
+    /// One-line description in the usage.
+    const ABOUT: &'static str;
+    /// Help of `--fluid` (the presets).
+    const FLUID_HELP: &'static str;
+    /// Help of `--dt` (the paper's time steps).
+    const DT_HELP: &'static str;
+
+    /// Apply the solver's own overrides; true if any was given.
+    fn apply_flags(fluid: &mut Self::Fluid, flags: &Self::FluidFlags) -> bool;
+    /// Viscosity guess for the initial profile of `viscosity` (None: the engine default).
+    fn nu_guess(fluid: &Self::Fluid, flags: &Self::ViscosityFlags) -> Option<f64>;
+}
+
+/// Coupled mode: started by the coupler with `--case`.
+#[derive(Parser)]
+struct CoupledCli {
+    #[command(flatten)]
+    args: proto::SolverArgs,
+}
+
+/// The whole `main` of a solver binary: coupled mode if `--case` is given, else one
+/// standalone subcommand. Exit codes: 0 done, 1 the command failed, 2 usage.
+pub fn main<C: SolverCli>() -> ExitCode {
+    if std::env::args().any(|a| a == "--case") {
+        let mut cmd = CoupledCli::command().name(C::NAME);
+        let cli = CoupledCli::from_arg_matches(&cmd.get_matches_mut())
+            .unwrap_or_else(|e| e.format(&mut cmd).exit());
+        return proto::serve(&cli.args, coupled::build::<C::Fluid>);
+    }
+    let cli = Cli::<C>::parse();
+    let Some(cmd) = cli.cmd else {
+        eprintln!("{}: no subcommand given\n", C::NAME);
+        let _ = Cli::<C>::command().print_help();
+        eprintln!();
+        return ExitCode::from(2);
+    };
+    match run(cmd) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{}: error: {e}", C::NAME);
+            ExitCode::from(1)
+        }
+    }
+}
