@@ -200,7 +200,7 @@ impl<'a> Session<'a> {
             timeout: Duration::from_secs_f64(case.schedule.timeout_s),
             interrupted: opts.interrupted.clone(),
             stats: crate::statistics::Tracker::new(plan),
-            interfaces: crate::interface::Interfaces::new(plan),
+            interfaces: crate::interface::Interfaces::new(case, plan),
         };
         let mut report = RunReport::empty(case);
         let r = s.drive(&mut report, opts);
@@ -326,7 +326,7 @@ impl<'a> Session<'a> {
         // 4. cuts
         report.cuts = self.collect_cuts()?;
         report.statistical_error = self.stats.report(case, self.plan);
-        report.interfaces = self.interfaces.report(case, self.plan);
+        report.interfaces = self.interfaces.report(case, self.plan, &self.latest);
         // 5. output by the solvers, then they exit
         let seqs: Vec<u64> = (0..all.len())
             .map(|ri| self.links[ri].command(CommandKind::Finish, 0, iteration, 0, 0.0))
@@ -354,7 +354,7 @@ impl<'a> Session<'a> {
             .collect();
         let before: Vec<f64> = self.regions.iter().map(|r| r.compute_s).collect();
         if !self.plan.interfaces.is_empty() {
-            self.interfaces.update(case, self.plan, &self.latest);
+            self.interfaces.update(case, self.plan, &self.latest, phase);
             self.send_interface_stress(iteration)?;
         }
         match case.schedule.mode {

@@ -377,6 +377,25 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
                     "estimated_velocity": f.shear.as_ref().map(|s| s.last_vest.clone()),
                     "velocity_error": f.shear.as_ref().map(|s| s.last_dv.clone()),
                     "updates": f.shear.as_ref().map(|s| s.updates),
+                    // C averaged over the second half of its updates (the single last value
+                    // carries the noise of one estimation window)
+                    "adaptive_force_c_late_mean": f.shear.as_ref().and_then(|s| {
+                        let late = &s.history[s.history.len() / 2..];
+                        (!late.is_empty()).then(|| {
+                            let mut m = vec![[0.0f64; 3]; s.c.len()];
+                            for (c, _) in late {
+                                for (mb, cb) in m.iter_mut().zip(c) {
+                                    for k in 0..3 {
+                                        mb[k] += cb[k] / late.len() as f64;
+                                    }
+                                }
+                            }
+                            m
+                        })
+                    }),
+                    // the tangential stress that C stands for, n r_c C / 5 (force per area on
+                    // a fluid of uniform density n)
+                    "stress_per_c": self.sys.ins.density * self.sys.pf.cutoff() / 5.0,
                 })
             })
             .collect();
