@@ -8,6 +8,18 @@
 //! its sd is 0.042 sqrt(2 tau / T). Couette: T = 80 -> 0.022, i.e. the 0.1 tolerance (2% of 5)
 //! is 4.5 sd. Poiseuille (g = 0.3, u_max = 4.18): T = 80 -> tolerance 0.084 is 3.8 sd.
 //! Density next to the walls in 0.5-wide bins: relative sd about 0.5% -> 3% is > 5 sd.
+//! Measured seed-to-seed scatter of the Poiseuille bulk offset at T = 80 is larger than this
+//! budget: sd 0.036 (6 seeds), because the fluctuations of C (sd 0.07-0.15) drive the same mode.
+//!
+//! Why Poiseuille is 1-2.5% off (see `channel_profile_fit` and docs/results.md): not nu (the
+//! bulk curvature gives nu = 0.5736-0.5767, the reverse-Poiseuille nu at the channel's wall
+//! shear rate is 0.5742 +- 0.0016) and not the comparison (bin average vs centre: 0.005). The
+//! forcing layer [0, 0.5] lags the bulk parabola by D = -0.072 (0.035 r_c x wall shear rate
+//! 2.09); v_est = 1.5 v1 - 0.5 v2 turns that into a bulk shift -1.5 D = +0.108, of which the
+//! linear extrapolation's curvature error b (y1 y2 - w^2/12) = 0.043 cancels 0.043: predicted
+//! +0.065, measured +0.060 +- 0.006 (4 seeds, T = 200). With `Extrapolation::Quadratic` from
+//! [1, 3] the bulk bias is gone (mean offset 0.000 over 6 seeds) but the forcing-layer bin is
+//! then D = -0.07 (1.7% of u_max) off, and dv_t is 4.5x noisier (offset sd 0.077 at T = 80).
 
 use dpd_solver::{DpdFluid, DpdRegion, DpdRegionSpec};
 use particles::{AdaptiveShear, BodyForce, Face};
@@ -145,13 +157,15 @@ fn poiseuille() -> f64 {
     r.set_body_force(BodyForce::Uniform([g, 0.0, 0.0]));
     // C starts at 0 and overshoots for ~30 updates; then the flow relaxes with tau = 11.3
     r.step(6000);
-    let p = profile(&mut r, 0.5, 16000);
+    let dy = 0.5;
+    let p = profile(&mut r, dy, 16000);
     let umax = g * h * h / (8.0 * NU_TABLE1);
     let n_mean = r.num_particles() as f64 / (6.0 * h * 8.0);
     let mut worst: f64 = 0.0;
     for k in 0..p.y.len() {
         let y = p.y[k];
-        let exact = g * y * (h - y) / (2.0 * NU_TABLE1);
+        // the parabola averaged over the bin (the centre value minus dy^2/12 times g/(2 nu))
+        let exact = g * (y * (h - y) - dy * dy / 12.0) / (2.0 * NU_TABLE1);
         eprintln!(
             "y {:5.2} u {:7.4} exact {:7.4} n {:6.3}",
             y, p.u[k], exact, p.density[k]
@@ -189,10 +203,10 @@ fn poiseuille() -> f64 {
 
 /// Density flat to 3% at the walls, C_k settled at the momentum balance, and the velocity
 /// within 5% of exact. 5% is a regression guard, not the accuracy claim: the measured error is
-/// 1.6-2.3% of u_max (seed and build dependent), i.e. the 2% target below is marginal. The
-/// excess is systematic: the bulk profile sits ~0.06-0.09 above the parabola, an effective slip
-/// of ~0.04 r_c produced by the paper's v_est (linear extrapolation from two 0.5-wide layers
-/// inside the forcing layer); its relative size scales as ~4 b/H.
+/// 1.0-2.5% of u_max (6 seeds, threads 1), i.e. the 2% target below is marginal. The excess
+/// is systematic: the bulk sits +0.06 above the parabola (see the module docs: the forcing
+/// layer's lag, amplified by the paper's two-layer extrapolation); relative to u_max it
+/// scales as ~0.4 r_c / H.
 #[test]
 fn poiseuille_channel_density_adaptive_force_and_velocity_guard() {
     let err = poiseuille();
@@ -202,8 +216,182 @@ fn poiseuille_channel_density_adaptive_force_and_velocity_guard() {
 /// The 2% accuracy target for Poiseuille (statistical budget 3.8 sd, see the module docs).
 /// Ignored: currently marginal because of the systematic slip described above.
 #[test]
-#[ignore = "marginal: systematic BC slip gives 1.6-2.3% of u_max at H = 8"]
+#[ignore = "marginal: forcing-layer lag gives a bulk offset of 1.4% of u_max at H = 8, plus noise (sd 0.9%)"]
 fn poiseuille_channel_velocity_within_2_percent() {
     let err = poiseuille();
     assert!(err < 0.02, "max |u - exact| = {:.2}% of u_max", 100.0 * err);
+}
+
+// ---- diagnostics: `channel_profile_fit` (numbers in docs/results.md, DPD channel) ----
+fn env_or(k: &str, d: &str) -> String {
+    std::env::var(k).unwrap_or_else(|_| d.to_string())
+}
+
+/// Least squares: u_k = sum_j beta_j phi_j(k), by Gauss–Jordan on the normal equations.
+#[allow(clippy::needless_range_loop)] // row operations read best with indices
+fn lsq(phi: &[Vec<f64>], u: &[f64]) -> Vec<f64> {
+    let m = phi.len();
+    let mut a = vec![vec![0.0; m + 1]; m];
+    for i in 0..m {
+        for j in 0..m {
+            a[i][j] = phi[i].iter().zip(&phi[j]).map(|(x, y)| x * y).sum();
+        }
+        a[i][m] = phi[i].iter().zip(u).map(|(x, y)| x * y).sum();
+    }
+    for c in 0..m {
+        let p = a[c][c];
+        for j in c..=m {
+            a[c][j] /= p;
+        }
+        for r in 0..m {
+            if r != c {
+                let f = a[r][c];
+                for j in c..=m {
+                    a[r][j] -= f * a[c][j];
+                }
+            }
+        }
+    }
+    (0..m).map(|i| a[i][m]).collect()
+}
+
+/// Profile, bulk fit u = g/(2 nu) y (H - y) + s + t (y - H/2) over 1 < y < H - 1 (bin-averaged
+/// basis; s = g/(2 nu)(delta H + delta^2) gives the slip delta), C and dv_t statistics.
+/// Environment: CHAN_H (channel width, 8), CHAN_KIND=pois|couette, CHAN_SEEDS=4,11, CHAN_STEPS (averaging), CHAN_EQ,
+/// CHAN_DY, CHAN_G, CHAN_VW, CHAN_EXTRAP=lin|quad, CHAN_OFF, CHAN_W, CHAN_K0, CHAN_AMIN.
+/// Single-threaded.
+#[test]
+#[ignore = "diagnostic, prints only"]
+fn channel_profile_fit() {
+    let h: f64 = env_or("CHAN_H", "8").parse().unwrap();
+    let kind = env_or("CHAN_KIND", "pois");
+    let g: f64 = env_or("CHAN_G", "0.3").parse().unwrap();
+    let vw: f64 = env_or("CHAN_VW", "5.0").parse().unwrap();
+    let steps: usize = env_or("CHAN_STEPS", "16000").parse().unwrap();
+    let eq: usize = env_or("CHAN_EQ", "6000").parse().unwrap();
+    let dy: f64 = env_or("CHAN_DY", "0.5").parse().unwrap();
+    for seed in env_or("CHAN_SEEDS", "4")
+        .split(',')
+        .map(|s| s.parse::<u64>().unwrap())
+    {
+        let mut spec = DpdRegionSpec::new(DpdFluid::table1(), [6.0, h, 8.0])
+            .with_y_walls([0.0; 3], [if kind == "pois" { 0.0 } else { vw }, 0.0, 0.0]);
+        spec.seed = seed;
+        spec.threads = 1;
+        for f in spec.faces.iter_mut() {
+            let sh = f.shear.as_mut().unwrap();
+            sh.alpha = 1.0;
+            sh.m = 100;
+            sh.gain_decay = Some(10.0);
+            sh.alpha_min = 0.05;
+            sh.gain_decay = Some(env_or("CHAN_K0", "10").parse().unwrap());
+            sh.alpha_min = env_or("CHAN_AMIN", "0.05").parse().unwrap();
+            sh.layer_offset = env_or("CHAN_OFF", "0").parse().unwrap();
+            sh.layer_width = env_or("CHAN_W", "0.5").parse().unwrap();
+            if env_or("CHAN_EXTRAP", "lin") == "quad" {
+                sh.extrapolation = particles::adaptive_shear::Extrapolation::Quadratic;
+            }
+        }
+        let mut r = DpdRegion::new(spec).unwrap();
+        for i in 0..r.sys.p.len() {
+            let y = r.sys.p.y[i];
+            r.sys.p.vx[i] += if kind == "pois" {
+                g * y * (h - y) / (2.0 * NU_TABLE1)
+            } else {
+                vw * y / h
+            };
+        }
+        if kind == "pois" {
+            r.set_body_force(BodyForce::Uniform([g, 0.0, 0.0]));
+        }
+        r.sys.invalidate_forces();
+        r.step(eq);
+        let p = profile(&mut r, dy, steps);
+        let nb = p.y.len();
+        // bulk fit over bins with 1 <= y <= H - 1, using bin-averaged basis functions
+        let sel: Vec<usize> = (0..nb)
+            .filter(|&k| p.y[k] > 1.0 && p.y[k] < h - 1.0)
+            .collect();
+        let us: Vec<f64> = sel.iter().map(|&k| p.u[k]).collect();
+        let one: Vec<f64> = sel.iter().map(|_| 1.0).collect();
+        let tilt: Vec<f64> = sel.iter().map(|&k| p.y[k] - h / 2.0).collect();
+        if kind == "pois" {
+            let par: Vec<f64> = sel
+                .iter()
+                .map(|&k| g * (p.y[k] * (h - p.y[k]) - dy * dy / 12.0) / 2.0)
+                .collect();
+            let b2 = lsq(&[par.clone(), one.clone()], &us);
+            let b3 = lsq(&[par, one, tilt], &us);
+            let nu2 = 1.0 / b2[0];
+            let nu3 = 1.0 / b3[0];
+            // s = g/(2 nu) (delta H + delta^2)
+            let del = |nu: f64, s: f64| {
+                let q = 2.0 * nu * s / g;
+                (-h + (h * h + 4.0 * q).sqrt()) / 2.0
+            };
+            let umax = g * h * h / (8.0 * NU_TABLE1);
+            let mut worst: f64 = 0.0;
+            for k in 0..nb {
+                let y = p.y[k];
+                let ex = g * (y * (h - y) - dy * dy / 12.0) / (2.0 * NU_TABLE1);
+                let exc = g * (y * (h - y)) / (2.0 * NU_TABLE1);
+                worst = worst.max((p.u[k] - exc).abs());
+                eprintln!(
+                    "seed {seed} y {y:6.3} u {:8.4} exact_binavg {ex:8.4} diff {:8.4} n {:6.3}",
+                    p.u[k],
+                    p.u[k] - ex,
+                    p.density[k]
+                );
+            }
+            let shl = r.shear(Face::YLo).unwrap();
+            let shh = r.shear(Face::YHi).unwrap();
+            for (nm, sh) in [("lo", shl), ("hi", shh)] {
+                let t = &sh.history[sh.history.len() / 2..];
+                let n = t.len() as f64;
+                let c: Vec<f64> = t.iter().map(|(c, _)| c[0][0]).collect();
+                let d: Vec<f64> = t.iter().map(|(_, d)| d[0][0]).collect();
+                let mc = c.iter().sum::<f64>() / n;
+                let sc = (c.iter().map(|x| (x - mc).powi(2)).sum::<f64>() / n).sqrt();
+                let md = d.iter().sum::<f64>() / n;
+                let sd = (d.iter().map(|x| (x - md).powi(2)).sum::<f64>() / n).sqrt();
+                eprintln!(
+                    "CSTAT seed {seed} {nm}: C {mc:.3} sd {sc:.3} dv {md:.4} sd {sd:.3} n {n}"
+                );
+            }
+            let bulk_worst = (0..nb)
+                .filter(|&k| p.y[k] > 0.5 && p.y[k] < h - 0.5)
+                .map(|k| {
+                    (p.u[k] - g * (p.y[k] * (h - p.y[k]) - dy * dy / 12.0) / (2.0 * NU_TABLE1))
+                        .abs()
+                })
+                .fold(0.0, f64::max);
+            eprintln!(
+                "BULKWORST seed {seed}: {:.2}%",
+                100.0 * bulk_worst / (g * h * h / (8.0 * NU_TABLE1))
+            );
+            eprintln!(
+                "FIT seed {seed}: 2p nu {nu2:.4} s {:.4} delta {:.4} | 3p nu {nu3:.4} s {:.4} delta {:.4} tilt {:.5} | worst {:.2}% | C {:.3} {:.3}",
+                b2[1], del(nu2, b2[1]), b3[1], del(nu3, b3[1]), b3[2], 100.0 * worst / umax, shl.c[0][0], shh.c[0][0]
+            );
+        } else {
+            let lin: Vec<f64> = sel.iter().map(|&k| p.y[k]).collect();
+            let b = lsq(&[lin, one], &us);
+            let mut worst: f64 = 0.0;
+            for k in 0..nb {
+                let ex = vw * p.y[k] / h;
+                worst = worst.max((p.u[k] - ex).abs());
+                eprintln!(
+                    "seed {seed} y {:6.3} u {:8.4} exact {ex:8.4} diff {:8.4} n {:6.3}",
+                    p.y[k],
+                    p.u[k],
+                    p.u[k] - ex,
+                    p.density[k]
+                );
+            }
+            // zero crossings of the bulk line -> slip lengths
+            let d0 = b[1] / b[0];
+            let d1 = (vw - b[1]) / b[0] - h;
+            eprintln!("FIT seed {seed}: slope {:.5} (exact {:.5}) intercept {:.4} slip lo {:.4} hi {:.4} worst {:.2}%", b[0], vw / h, b[1], d0, d1, 100.0 * worst / vw);
+        }
+    }
 }

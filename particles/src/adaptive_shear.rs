@@ -1,10 +1,48 @@
 //! Adaptive shear force, Eq. (5): particles within r_c of a face get a tangential force
 //! F_t = C_k w(h), w(h) = (1 - h/r_c)^4; per bin C_{k+1} = C_k + alpha dv_t with
 //! dv_t = v_BC - v_est, v_est linearly extrapolated to the face from two near-boundary layers
-//! averaged over m steps.
+//! averaged over m steps (the paper's choice, [`Extrapolation::Linear`]), or quadratically from
+//! three layers ([`Extrapolation::Quadratic`]).
+//!
+//! Where v_est is estimated matters. Inside the forcing layer (w(h) puts 97% of the force into
+//! h < r_c/2) the mean velocity is not the hydrodynamic profile: for the Table 1 DPD fluid the
+//! layer [0, 0.5] lags the bulk profile by 0.035-0.04 r_c times the wall shear rate (the lag a
+//! layer needs to pass the wall force to its neighbours). Linear extrapolation from [0, 0.5] and
+//! [0.5, 1] weights that layer by 1.5, so the bulk profile extrapolates to the face with a slip
+//! length of 0.05-0.07 r_c (Couette); for u = a y - b y^2 its own curvature
+//! error, v_est - u(0) = +b (y1 y2 - w^2/12), shifts the bulk the other way and cancels ~40% of
+//! it. `Quadratic` with `layer_offset = r_c` estimates from the hydrodynamic profile and removes
+//! the bulk bias, at about 4.5x the noise in dv_t; the forcing-layer lag itself stays. Numbers:
+//! docs/results.md (DPD wall-bounded channel).
 
 use crate::boundary::Face;
 use serde::{Deserialize, Serialize};
+
+/// How v_est is extrapolated to the face from the estimation region
+/// [layer_offset, layer_offset + 2 layer_width] (the region is the same for both, so the
+/// particle system collects the same particles).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Extrapolation {
+    /// The paper's: two layers of width `layer_width`, first-order extrapolation through their
+    /// means. Exact for a linear profile; for u = a y - b y^2 it is off by +b (y1 y2 - w^2/12)
+    /// (layer centres y1, y2, width w; +0.043 for b = 0.26 and the default layers).
+    #[default]
+    Linear,
+    /// Three layers of width 2 layer_width / 3, the parabola through their means evaluated at
+    /// the face, corrected for averaging over the layers (for a parabola a layer mean exceeds
+    /// the centre value by u'' dl^2 / 24). Exact for any quadratic profile; amplifies the
+    /// layer noise about 3x (offset 0.5) to 6x (offset 1) more than `Linear`.
+    Quadratic,
+}
+
+impl Extrapolation {
+    pub fn layers(self) -> usize {
+        match self {
+            Extrapolation::Linear => 2,
+            Extrapolation::Quadratic => 3,
+        }
+    }
+}
 
 /// Parameters of the adaptive shear force.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -24,6 +62,9 @@ pub struct AdaptiveShearParams {
     pub gain_decay: Option<f64>,
     #[serde(default)]
     pub alpha_min: f64,
+    /// Extrapolation of v_est (default: the paper's linear two-layer one).
+    #[serde(default)]
+    pub extrapolation: Extrapolation,
 }
 
 impl Default for AdaptiveShearParams {
@@ -35,6 +76,7 @@ impl Default for AdaptiveShearParams {
             layer_offset: 0.0,
             gain_decay: None,
             alpha_min: 0.0,
+            extrapolation: Extrapolation::Linear,
         }
     }
 }
@@ -72,8 +114,8 @@ pub struct AdaptiveShear {
     pub gain_step: usize,
     /// (C, dv_t) per bin after each update, oldest first.
     pub history: Vec<ShearRecord>,
-    sum: Vec<[[f64; 3]; 2]>,
-    cnt: Vec<[f64; 2]>,
+    sum: Vec<[[f64; 3]; 3]>,
+    cnt: Vec<[f64; 3]>,
     steps: usize,
 }
 
@@ -89,8 +131,8 @@ impl AdaptiveShear {
             updates: 0,
             gain_step: 0,
             history: Vec::new(),
-            sum: vec![[[0.0; 3]; 2]; nbins],
-            cnt: vec![[0.0; 2]; nbins],
+            sum: vec![[[0.0; 3]; 3]; nbins],
+            cnt: vec![[0.0; 3]; nbins],
             steps: 0,
         }
     }
@@ -106,8 +148,9 @@ impl AdaptiveShear {
     /// Accumulate one particle's velocity into the estimation layers.
     #[inline]
     pub fn accumulate_particle(&mut self, b: usize, h: f64, v: [f64; 3]) {
-        let l = (h - self.params.layer_offset) / self.params.layer_width;
-        if (0.0..2.0).contains(&l) {
+        let nl = self.params.extrapolation.layers();
+        let l = (h - self.params.layer_offset) / self.layer_thickness();
+        if (0.0..nl as f64).contains(&l) {
             let k = l as usize;
             let s = &mut self.sum[b][k];
             s[0] += v[0];
@@ -125,22 +168,35 @@ impl AdaptiveShear {
             return false;
         }
         let a = self.face.axis();
-        let w = self.params.layer_width;
+        let nl = self.params.extrapolation.layers();
+        let w = self.layer_thickness();
         let h1 = self.params.layer_offset + 0.5 * w;
         let h2 = h1 + w;
         let alpha = self.current_alpha();
         for b in 0..self.c.len() {
-            let [n1, n2] = self.cnt[b];
-            if n1 < 1.0 || n2 < 1.0 {
+            let n = self.cnt[b];
+            if n[..nl].iter().any(|&c| c < 1.0) {
                 continue;
             }
             for k in 0..3 {
                 if k == a {
                     continue;
                 }
-                let v1 = self.sum[b][0][k] / n1;
-                let v2 = self.sum[b][1][k] / n2;
-                let vest = v1 - h1 * (v2 - v1) / (h2 - h1);
+                let v1 = self.sum[b][0][k] / n[0];
+                let v2 = self.sum[b][1][k] / n[1];
+                let vest = match self.params.extrapolation {
+                    Extrapolation::Linear => v1 - h1 * (v2 - v1) / (h2 - h1),
+                    Extrapolation::Quadratic => {
+                        let v3 = self.sum[b][2][k] / n[2];
+                        let h3 = h2 + w;
+                        // Lagrange weights at h = 0 of the nodes h1, h2, h3
+                        let l1 = h2 * h3 / ((h1 - h2) * (h1 - h3));
+                        let l2 = h1 * h3 / ((h2 - h1) * (h2 - h3));
+                        let l3 = h1 * h2 / ((h3 - h1) * (h3 - h2));
+                        // layer means = centre values + u'' w^2/24, u'' = (v1 - 2 v2 + v3)/w^2
+                        l1 * v1 + l2 * v2 + l3 * v3 - (v1 - 2.0 * v2 + v3) / 24.0
+                    }
+                };
                 let dv = targets[b][k] - vest;
                 self.last_vest[b][k] = vest;
                 self.last_dv[b][k] = dv;
@@ -152,6 +208,12 @@ impl AdaptiveShear {
         self.history.push((self.c.clone(), self.last_dv.clone()));
         self.reset_accumulators();
         true
+    }
+
+    /// Thickness of one estimation layer: `layer_width` (linear) or 2 `layer_width` / 3
+    /// (quadratic), so that the layers always cover [offset, offset + 2 layer_width].
+    pub fn layer_thickness(&self) -> f64 {
+        2.0 * self.params.layer_width / self.params.extrapolation.layers() as f64
     }
 
     /// Relaxation parameter of the next update.
@@ -171,7 +233,52 @@ impl AdaptiveShear {
 
     pub fn reset_accumulators(&mut self) {
         self.steps = 0;
-        self.sum.iter_mut().for_each(|s| *s = [[0.0; 3]; 2]);
-        self.cnt.iter_mut().for_each(|c| *c = [0.0; 2]);
+        self.sum.iter_mut().for_each(|s| *s = [[0.0; 3]; 3]);
+        self.cnt.iter_mut().for_each(|c| *c = [0.0; 3]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Feed a profile u(h) sampled uniformly in h; return v_est after one update.
+    fn vest_of(params: AdaptiveShearParams, u: impl Fn(f64) -> f64) -> f64 {
+        let mut sh = AdaptiveShear::new(AdaptiveShearParams { m: 1, ..params }, Face::YLo, 1, 1.0);
+        let top = params.layer_offset + 2.0 * params.layer_width;
+        // midpoints of n equal slices of the estimation region (n divisible by 2 and 3)
+        let n = 600_000;
+        for i in 0..n {
+            let h = params.layer_offset + (i as f64 + 0.5) / n as f64 * (top - params.layer_offset);
+            sh.accumulate_particle(0, h, [u(h), 0.0, 0.0]);
+        }
+        assert!(sh.end_step(&[[0.0; 3]]));
+        sh.last_vest[0][0]
+    }
+
+    #[test]
+    fn linear_is_exact_for_lines_and_off_by_b_y1_y2_for_parabolas() {
+        let p = AdaptiveShearParams::default();
+        assert!((vest_of(p, |h| 0.3 + 2.0 * h) - 0.3).abs() < 1e-9);
+        // u = a h - b h^2: layer means are centre values - b w^2/12, v_est = b (y1 y2 - w^2/12)
+        let b = 0.26;
+        let v = vest_of(p, |h| 2.0 * h - b * h * h);
+        let want = b * (0.25 * 0.75 - 0.25 / 12.0);
+        assert!((v - want).abs() < 1e-6, "{v} vs {want}");
+    }
+
+    #[test]
+    fn quadratic_is_exact_for_parabolas() {
+        for off in [0.0, 1.0] {
+            let p = AdaptiveShearParams {
+                extrapolation: Extrapolation::Quadratic,
+                layer_offset: off,
+                layer_width: 1.0,
+                ..AdaptiveShearParams::default()
+            };
+            let v = vest_of(p, |h| 0.1 + 2.0 * h - 0.26 * h * h);
+            assert!((v - 0.1).abs() < 1e-6, "offset {off}: {v}");
+            assert!((vest_of(p, |h| -0.4 + 0.6 * h) + 0.4).abs() < 1e-6);
+        }
     }
 }
