@@ -51,7 +51,7 @@ pub struct PairOut {
 
 /// A pairwise-additive force, evaluated as the force on i from j. Implementations must be
 /// antisymmetric: swapping (i, j) negates `dr` and `dv` and must negate the force.
-pub trait PairForce: Sync {
+pub trait PairForce: Send + Sync {
     /// Interaction cutoff r_c.
     fn cutoff(&self) -> f64;
     /// Force on i from j, only called for 0 < r2 < r_c^2.

@@ -93,7 +93,8 @@ pub struct System<F: PairForce> {
     pub placer: Option<Box<dyn InsertionPlacer>>,
     /// Number of force evaluations (keys the pair noise).
     force_evals: u64,
-    pool: rayon::ThreadPool,
+    /// Worker threads; shared so that a whole run can execute inside the pool.
+    pool: std::sync::Arc<rayon::ThreadPool>,
     pv: [Vec<f64>; 3],
     face_slot: [[Option<usize>; 2]; 3],
     rng: StreamRng,
@@ -170,7 +171,7 @@ impl<F: PairForce> System<F> {
             },
             placer: None,
             force_evals: 0,
-            pool,
+            pool: std::sync::Arc::new(pool),
             pv: [Vec::new(), Vec::new(), Vec::new()],
             face_slot,
             rng: StreamRng::new(cfg.seed, 0xb0b),
@@ -314,11 +315,16 @@ impl<F: PairForce> System<F> {
         }
     }
 
-    /// Advance `n` steps.
+    /// Advance `n` steps. The steps run on the region's worker threads (one hand-over per
+    /// call, not one per parallel pass: the calling thread would otherwise sleep and wake
+    /// several times a step).
     pub fn run(&mut self, n: usize) {
-        for _ in 0..n {
-            self.step_once();
-        }
+        let pool = std::sync::Arc::clone(&self.pool);
+        pool.install(|| {
+            for _ in 0..n {
+                self.step_once();
+            }
+        });
     }
 
     /// One Groot–Warren step with boundaries.
