@@ -269,6 +269,9 @@ impl<'a> Session<'a> {
             let bar = progress_bar(opts.progress, ph.max_iterations, &ph.name);
             let mut steady = Steadiness::new(ph.tolerance, ph.window, ph.min_iterations);
             let mut reached = false;
+            if ph.until == Until::Settled {
+                self.stats.start_phase();
+            }
             for k in 0..ph.max_iterations {
                 iteration += 1;
                 let flags = if ph.average && k > 0 {
@@ -292,6 +295,15 @@ impl<'a> Session<'a> {
                     reached = true;
                     break;
                 }
+                if ph.until == Until::Settled
+                    && k + 1 >= ph.min_iterations
+                    && self
+                        .stats
+                        .settled(self.plan, ph.window as usize, ph.tolerance)
+                {
+                    reached = true;
+                    break;
+                }
             }
             if let Some(b) = bar {
                 b.finish_and_clear();
@@ -303,7 +315,7 @@ impl<'a> Session<'a> {
                 steady: ph.until == Until::Iterations || reached,
                 final_residual: steady.last(),
             });
-            if ph.until == Until::Steady && !reached {
+            if matches!(ph.until, Until::Steady | Until::Settled) && !reached {
                 status = "max_iterations".into();
             }
             eprintln!(
@@ -311,7 +323,7 @@ impl<'a> Session<'a> {
                 ph.name,
                 iters,
                 steady.last(),
-                if ph.until == Until::Steady && !reached {
+                if matches!(ph.until, Until::Steady | Until::Settled) && !reached {
                     "  (not steady: max_iterations reached)"
                 } else {
                     ""

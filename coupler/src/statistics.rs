@@ -15,8 +15,39 @@ use proto::channel::SampleMessage;
 use proto::payload::SampleRecord;
 use std::collections::VecDeque;
 
-/// Windows kept per boundary for the measured scatter.
-const HISTORY: usize = 40;
+/// Windows kept per boundary for the measured scatter and the drift test.
+const HISTORY: usize = 200;
+
+/// Block-drift test of one boundary's window history (oldest first): with m₁, m₂ the means of
+/// the two last blocks of `window` windows at every point and component, and σ² the
+/// successive-difference scatter of those 2·`window` windows, returns (R, S): the RMS over the
+/// points of m₂ − m₁ and of its standard error √(2σ²/window). A steady boundary has R ≈ S; a
+/// drift δ common to the points gives R² ≈ δ² + S². None with fewer than 2·`window` windows.
+pub fn block_drift(history: &VecDeque<Vec<[f64; 2]>>, window: usize) -> Option<(f64, f64)> {
+    let n = history.len();
+    if window < 2 || n < 2 * window {
+        return None;
+    }
+    let recent: Vec<&Vec<[f64; 2]>> = history.iter().skip(n - 2 * window).collect();
+    let npts = recent[0].len();
+    let (mut r2, mut s2, mut cnt) = (0.0, 0.0, 0.0);
+    for i in 0..npts {
+        for c in 0..2 {
+            let x = |k: usize| recent[k].get(i).map_or(0.0, |p| p[c]);
+            let m1 = (0..window).map(x).sum::<f64>() / window as f64;
+            let m2 = (window..2 * window).map(x).sum::<f64>() / window as f64;
+            let d2: f64 = (1..2 * window).map(|k| (x(k) - x(k - 1)).powi(2)).sum();
+            let var = d2 / (2.0 * (2 * window - 1) as f64);
+            r2 += (m2 - m1).powi(2);
+            s2 += 2.0 * var / window as f64;
+            cnt += 1.0;
+        }
+    }
+    if cnt == 0.0 {
+        return None;
+    }
+    Some(((r2 / cnt).sqrt(), (s2 / cnt).sqrt()))
+}
 
 /// Correlation factor 2τ_v/δt of Eq. (2) for a particle region (1 when τ_v is not given).
 pub fn correlation_factor(case: &Case, region: usize) -> f64 {
@@ -87,6 +118,32 @@ impl Tracker {
         }
     }
 
+    /// Forget the window history (at the start of a phase judged by [`Tracker::settled`]).
+    pub fn start_phase(&mut self) {
+        self.history.iter_mut().for_each(|h| h.clear());
+    }
+
+    /// The `settled` test of a phase (see [`block_drift`]): every particle-sampled boundary has
+    /// R ≤ tolerance · U + 3 S, U its source region's velocity scale. False until every one
+    /// has 2 · `window` windows.
+    pub fn settled(&self, plan: &Plan, window: usize, tolerance: f64) -> bool {
+        let mut any = false;
+        for (e, x) in plan.exchanges.iter().enumerate() {
+            if self.last_window[e].is_none() {
+                continue;
+            }
+            let Some((r, s)) = block_drift(&self.history[e], window) else {
+                return false;
+            };
+            let vel = plan.regions[x.source].map.velocity;
+            if r > tolerance * vel + 3.0 * s {
+                return false;
+            }
+            any = true;
+        }
+        any
+    }
+
     /// The `statistical_error` section of summary.json.
     pub fn report(&self, case: &Case, plan: &Plan) -> serde_json::Map<String, serde_json::Value> {
         let mut out = serde_json::Map::new();
@@ -155,5 +212,46 @@ impl Tracker {
             );
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic noise with zero mean and unit variance (a hash of the index).
+    fn noise(k: u64) -> f64 {
+        let mut z = k.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        1.732_050_8 * (2.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.0)
+    }
+
+    fn history(n: usize, npts: usize, drift: impl Fn(usize) -> f64) -> VecDeque<Vec<[f64; 2]>> {
+        (0..n)
+            .map(|w| {
+                (0..npts)
+                    .map(|i| {
+                        let k = (w * npts + i) as u64;
+                        [drift(w) + noise(2 * k), noise(2 * k + 1)]
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn block_drift_separates_noise_from_a_slow_drift() {
+        // pure noise (sd 1): R within a few percent of S
+        let (r, s) = block_drift(&history(100, 40, |_| 0.0), 50).unwrap();
+        assert!((s - (2.0f64 / 50.0).sqrt()).abs() < 0.03, "S = {s}");
+        assert!(r < 1.5 * s, "noise only: R {r} vs S {s}");
+        // an exponential approach of amplitude 5 and 60-window time constant: clearly drifting
+        let (r, s) =
+            block_drift(&history(100, 40, |w| -5.0 * (-(w as f64) / 60.0).exp()), 50).unwrap();
+        assert!(r > 3.0 * s, "drift: R {r} vs S {s}");
+        // too short a history
+        assert!(block_drift(&history(99, 40, |_| 0.0), 50).is_none());
     }
 }

@@ -118,6 +118,12 @@ pub enum Until {
     Steady,
     /// After exactly `max_iterations`.
     Iterations,
+    /// Particle transients: when the mean of the last `window` exchange windows of every
+    /// particle-sampled boundary value no longer differs from the mean of the `window` before
+    /// by more than `tolerance` (relative to `velocity_scale`) plus 3 of its standard errors
+    /// (RMS over the points; the scatter from successive windows). Judged from `2 window`
+    /// exchanges of the phase on, and after `min_iterations`.
+    Settled,
 }
 
 /// One phase of the run.
@@ -140,7 +146,8 @@ pub struct Phase {
     /// `velocity_scale`, stays below this (plus the statistical noise) for `window` iterations.
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
-    /// Consecutive iterations that must satisfy the steadiness test.
+    /// Consecutive iterations that must satisfy the steadiness test (`steady`), or the block
+    /// length in exchanges (`settled`).
     #[serde(default = "default_window")]
     pub window: u64,
     /// Accumulate samples across the iterations of this phase (final averaging).

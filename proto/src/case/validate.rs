@@ -1,6 +1,6 @@
 //! Load-time validation: every rule names the key it checks and says how to fix it.
 
-use super::{Boundary, Case, Reference, SolverKind, CASE_VERSION, SIDES};
+use super::{Boundary, Case, Reference, SolverKind, Until, CASE_VERSION, SIDES};
 use crate::error::Result;
 use std::collections::HashSet;
 
@@ -341,6 +341,18 @@ pub(super) fn validate(case: &Case) -> Result<()> {
         }
         if ph.window == 0 {
             return Err(case.invalid(key("window"), "must be at least 1"));
+        }
+        if ph.until == Until::Settled && !(2..=100).contains(&ph.window) {
+            return Err(case.invalid(
+                key("window"),
+                "`until = \"settled\"` compares two blocks of `window` exchanges: use 2 to 100",
+            ));
+        }
+        if ph.until == Until::Settled && ph.max_iterations < 2 * ph.window {
+            return Err(case.invalid(
+                key("max_iterations"),
+                "`until = \"settled\"` needs at least 2 × window exchanges to judge",
+            ));
         }
     }
     // cuts
