@@ -227,6 +227,13 @@ fn env_or(k: &str, d: &str) -> String {
     std::env::var(k).unwrap_or_else(|_| d.to_string())
 }
 
+/// A numeric diagnostic setting; a bad value stops with the variable's name.
+fn env_num<T: std::str::FromStr>(k: &str, d: &str) -> T {
+    let v = env_or(k, d);
+    v.parse()
+        .unwrap_or_else(|_| panic!("{k}={v}: not a number (default {d})"))
+}
+
 /// Least squares: u_k = sum_j beta_j phi_j(k), by Gauss–Jordan on the normal equations.
 #[allow(clippy::needless_range_loop)] // row operations read best with indices
 fn lsq(phi: &[Vec<f64>], u: &[f64]) -> Vec<f64> {
@@ -263,17 +270,17 @@ fn lsq(phi: &[Vec<f64>], u: &[f64]) -> Vec<f64> {
 #[test]
 #[ignore = "diagnostic, prints only"]
 fn channel_profile_fit() {
-    let h: f64 = env_or("CHAN_H", "8").parse().unwrap();
+    let h: f64 = env_num("CHAN_H", "8");
     let kind = env_or("CHAN_KIND", "pois");
-    let g: f64 = env_or("CHAN_G", "0.3").parse().unwrap();
-    let vw: f64 = env_or("CHAN_VW", "5.0").parse().unwrap();
-    let steps: usize = env_or("CHAN_STEPS", "16000").parse().unwrap();
-    let eq: usize = env_or("CHAN_EQ", "6000").parse().unwrap();
-    let dy: f64 = env_or("CHAN_DY", "0.5").parse().unwrap();
-    for seed in env_or("CHAN_SEEDS", "4")
-        .split(',')
-        .map(|s| s.parse::<u64>().unwrap())
-    {
+    let g: f64 = env_num("CHAN_G", "0.3");
+    let vw: f64 = env_num("CHAN_VW", "5.0");
+    let steps: usize = env_num("CHAN_STEPS", "16000");
+    let eq: usize = env_num("CHAN_EQ", "6000");
+    let dy: f64 = env_num("CHAN_DY", "0.5");
+    for seed in env_or("CHAN_SEEDS", "4").split(',').map(|s| {
+        s.parse::<u64>()
+            .unwrap_or_else(|_| panic!("CHAN_SEEDS: {s} is not a seed"))
+    }) {
         let mut spec = DpdRegionSpec::new(DpdFluid::table1(), [6.0, h, 8.0])
             .with_y_walls([0.0; 3], [if kind == "pois" { 0.0 } else { vw }, 0.0, 0.0]);
         spec.seed = seed;
@@ -284,10 +291,10 @@ fn channel_profile_fit() {
             sh.m = 100;
             sh.gain_decay = Some(10.0);
             sh.alpha_min = 0.05;
-            sh.gain_decay = Some(env_or("CHAN_K0", "10").parse().unwrap());
-            sh.alpha_min = env_or("CHAN_AMIN", "0.05").parse().unwrap();
-            sh.layer_offset = env_or("CHAN_OFF", "0").parse().unwrap();
-            sh.layer_width = env_or("CHAN_W", "0.5").parse().unwrap();
+            sh.gain_decay = Some(env_num("CHAN_K0", "10"));
+            sh.alpha_min = env_num("CHAN_AMIN", "0.05");
+            sh.layer_offset = env_num("CHAN_OFF", "0");
+            sh.layer_width = env_num("CHAN_W", "0.5");
             if env_or("CHAN_EXTRAP", "lin") == "quad" {
                 sh.extrapolation = particles::adaptive_shear::Extrapolation::Quadratic;
             }

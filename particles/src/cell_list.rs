@@ -1,6 +1,7 @@
-//! Cell list with cells no smaller than the cutoff. Particles are sorted by cell at every
-//! rebuild (stable counting sort), so each cell is a contiguous index range and the force gather
-//! visits neighbours in an order fixed by the state alone (not by threads).
+//! Cell list with cells no smaller than a given edge. Particles are sorted by cell at every
+//! rebuild (stable counting sort, x the slowest index), so each cell is a contiguous index range
+//! and the Verlet list built from it visits neighbours in an order fixed by the state alone
+//! (not by threads).
 
 use crate::simbox::SimBox;
 use crate::storage::Particles;
@@ -13,19 +14,12 @@ pub struct CellList {
     pub cell_len: [f64; 3],
     /// `cell_start[c]..cell_start[c + 1]` are the (sorted) particles in cell c.
     pub cell_start: Vec<usize>,
-    /// Cell index of each particle (sorted order).
-    pub cell_of: Vec<u32>,
+    /// Cell index of each particle during the sort (unsorted order; scratch).
+    cell_of: Vec<u32>,
     perm: Vec<usize>,
     scratch_f: Vec<f64>,
     scratch_u: Vec<u64>,
     counts: Vec<usize>,
-}
-
-/// Neighbour cell with the image shift to add to the neighbour's coordinates.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct NeighbourCell {
-    pub cell: u32,
-    pub shift: [f64; 3],
 }
 
 impl CellList {
@@ -67,42 +61,6 @@ impl CellList {
     #[inline]
     pub fn cell_index(&self, c: [usize; 3]) -> usize {
         (c[0] * self.nc[1] + c[1]) * self.nc[2] + c[2]
-    }
-
-    #[inline]
-    pub fn cell_coords(&self, idx: usize) -> [usize; 3] {
-        let cz = idx % self.nc[2];
-        let r = idx / self.nc[2];
-        [r / self.nc[1], r % self.nc[1], cz]
-    }
-
-    /// Neighbour cells (including the cell itself) of `idx`, with periodic image shifts.
-    /// Returns the number written to `out`.
-    #[inline]
-    pub fn neighbours(&self, bx: &SimBox, idx: usize, out: &mut [NeighbourCell; 27]) -> usize {
-        let c = self.cell_coords(idx);
-        let mut n = 0;
-        for dx in -1i64..=1 {
-            let Some((nx, sx)) = self.shifted(bx, 0, c[0], dx) else {
-                continue;
-            };
-            for dy in -1i64..=1 {
-                let Some((ny, sy)) = self.shifted(bx, 1, c[1], dy) else {
-                    continue;
-                };
-                for dz in -1i64..=1 {
-                    let Some((nz, sz)) = self.shifted(bx, 2, c[2], dz) else {
-                        continue;
-                    };
-                    out[n] = NeighbourCell {
-                        cell: self.cell_index([nx, ny, nz]) as u32,
-                        shift: [sx, sy, sz],
-                    };
-                    n += 1;
-                }
-            }
-        }
-        n
     }
 
     /// The cell at offset `d` from cell coordinates `c` with the image shift to add to its
@@ -212,11 +170,5 @@ impl CellList {
             self.scratch_u[k] = p.tag[perm[k]];
         }
         std::mem::swap(&mut p.tag, &mut self.scratch_u);
-        // cell_of in sorted order
-        for c in 0..ncell {
-            for k in self.cell_start[c]..self.cell_start[c + 1] {
-                self.cell_of[k] = c as u32;
-            }
-        }
     }
 }

@@ -274,7 +274,6 @@ impl VerletList {
             self.x0[a].clear();
             self.x0[a].extend_from_slice(p.coord(a));
         }
-        self.keys.resize(n, 0);
         self.built_for = Some(n);
         self.dirty = false;
         self.builds += 1;
