@@ -5,7 +5,7 @@ use dpd_solver::{DpdFluid, DpdRegion, DpdRegionSpec};
 use particles::{PairForce, PairNoise};
 
 /// Mean kinetic temperature over `steps` steps (after 400 equilibration steps) and its
-/// standard error from 10 blocks.
+/// standard error from 20 blocks.
 fn temperature(fluid: DpdFluid, dt: f64, steps: usize, seed: u64) -> (f64, f64) {
     let mut spec = DpdRegionSpec::new(fluid, [8.0, 8.0, 8.0]);
     spec.dt = dt;
@@ -14,7 +14,7 @@ fn temperature(fluid: DpdFluid, dt: f64, steps: usize, seed: u64) -> (f64, f64) 
     let mut r = DpdRegion::new(spec).unwrap();
     r.sys.sampling = false;
     r.step(400);
-    let blocks = 10;
+    let blocks = 20;
     let mut bm = Vec::new();
     for _ in 0..blocks {
         let mut s = 0.0;
@@ -30,8 +30,12 @@ fn temperature(fluid: DpdFluid, dt: f64, steps: usize, seed: u64) -> (f64, f64) 
 }
 
 /// 1536 particles: per-step sd of T is sqrt(2/(3N)) = 0.021 and the kinetic-energy
-/// correlation time is ~0.05, so 2500 steps give a standard error of ~0.002: 1% is >= 4 standard
-/// errors. The test also asserts that the measured standard error is below 0.25%.
+/// correlation time is ~0.05, so 2500 steps give a standard error of ~0.002 (measured: mean
+/// 0.0021 over 8 seeds of each case). A 20-block estimate of it scatters by 1/sqrt(2 * 19) = 16%,
+/// so the test asserts it below 0.0021 (1 + 3 * 0.16) = 0.0032 (a 10-block bound of 0.0025
+/// failed for ~1 seed in 6, old and new force loops alike); 1% is then >= 3 standard errors.
+/// Measured over seeds 1-8: k_BT - 1 = +0.2..0.5% (dt 0.005 and 0.01), the same with the
+/// colour-pass and the halo force loops.
 #[test]
 fn temperature_within_one_percent_at_dt_0005_and_001() {
     for (fluid, dt, steps) in [
@@ -43,7 +47,7 @@ fn temperature_within_one_percent_at_dt_0005_and_001() {
         let (t, se) = temperature(fluid, dt, steps, 7);
         eprintln!("{name} dt {dt}: kBT = {t:.5} +- {se:.5}");
         assert!(
-            se < 0.0025,
+            se < 0.0032,
             "{name} dt {dt}: standard error {se} too large for a 1% test"
         );
         assert!((t - 1.0).abs() < 0.01, "{name} dt {dt}: kBT = {t} +- {se}");

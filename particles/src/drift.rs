@@ -2,12 +2,15 @@
 //! r ← r + dt v + dt²/2 f,  v ← v + dt/2 f,  predicted ṽ = v + λ dt f,
 //! with specular reflection (6) at the faces and wrapping on periodic axes. Particles are
 //! independent here, so the drift runs in parallel over fixed chunks; the particles that left
-//! through a coupled face are reported in index order whatever the thread count.
+//! through a coupled face are reported in index order whatever the thread count. The same sweep
+//! measures the largest displacement since the neighbour list was built, so the list needs no
+//! pass of its own to decide whether to rebuild.
 
 use crate::boundary::{FaceBoundary, FaceKind};
 use crate::reflection::reflect;
 use crate::simbox::SimBox;
 use crate::storage::Particles;
+use crate::verlet::RefPositions;
 use rayon::prelude::*;
 
 /// Particles per parallel task.
@@ -21,6 +24,8 @@ pub(crate) struct DriftCtx<'a> {
     pub face_slot: &'a [[Option<usize>; 2]; 3],
     pub dt: f64,
     pub lambda: f64,
+    /// Positions at the last neighbour-list build (None: the list will be rebuilt anyway).
+    pub reference: Option<RefPositions<'a>>,
 }
 
 /// One chunk's arrays.
@@ -34,13 +39,14 @@ struct Chunk<'a> {
 
 /// Drift all particles; `pv` (the predicted velocities) is written when given (λ ≠ ½).
 /// `exits` receives (particle, face slot, bin) of the particles that left through a coupled
-/// face (clamped onto it), in increasing particle order.
+/// face (clamped onto it), in increasing particle order. Returns the largest squared
+/// displacement (minimum image) from `ctx.reference`, if given.
 pub(crate) fn drift(
     ctx: &DriftCtx,
     p: &mut Particles,
     pv: Option<&mut [Vec<f64>; 3]>,
     exits: &mut Vec<(usize, usize, usize)>,
-) {
+) -> Option<f64> {
     let Particles {
         x,
         y,
@@ -83,19 +89,23 @@ pub(crate) fn drift(
             pv,
         });
     }
-    let out: Vec<Vec<(usize, usize, usize)>> = chunks
+    let out: Vec<(Vec<(usize, usize, usize)>, f64)> = chunks
         .into_par_iter()
         .map(|c| drift_chunk(ctx, c))
         .collect();
     exits.clear();
-    for e in out {
+    let mut moved2: f64 = 0.0;
+    for (e, d2) in out {
         exits.extend_from_slice(&e);
+        moved2 = moved2.max(d2);
     }
+    ctx.reference.as_ref().map(|_| moved2)
 }
 
-fn drift_chunk(ctx: &DriftCtx, mut c: Chunk) -> Vec<(usize, usize, usize)> {
+fn drift_chunk(ctx: &DriftCtx, mut c: Chunk) -> (Vec<(usize, usize, usize)>, f64) {
     let (bx, dt, lam) = (ctx.bx, ctx.dt, ctx.lambda);
     let mut exits = Vec::new();
+    let mut moved2: f64 = 0.0;
     for k in 0..c.r[0].len() {
         let f = [c.f[0][k], c.f[1][k], c.f[2][k]];
         let v = [c.v[0][k], c.v[1][k], c.v[2][k]];
@@ -154,11 +164,25 @@ fn drift_chunk(ctx: &DriftCtx, mut c: Chunk) -> Vec<(usize, usize, usize)> {
             c.r[a][k] = new[a];
             c.v[a][k] = vb[a];
         }
+        if let Some(r) = &ctx.reference {
+            let i = c.base + k;
+            let mut d2 = 0.0;
+            for a in 0..3 {
+                let mut d = new[a] - r.x0[a][i];
+                if d > r.half_len[a] {
+                    d -= r.len[a];
+                } else if d < -r.half_len[a] {
+                    d += r.len[a];
+                }
+                d2 += d * d;
+            }
+            moved2 = moved2.max(d2);
+        }
         if let Some(pvs) = c.pv.as_mut() {
             for a in 0..3 {
                 pvs[a][k] = pv[a];
             }
         }
     }
-    exits
+    (exits, moved2)
 }

@@ -7,12 +7,11 @@ use crate::drift::{drift, DriftCtx};
 use crate::force::PairForce;
 use crate::insertion::{FluxBalance, InsertionParams, InsertionPlacer, InsertionSite};
 use crate::integrator::GrootWarren;
-use crate::rng::StreamRng;
+use crate::rng::{pair_step_key, StreamRng};
 use crate::sampling::{Sample, SampleGrid};
 use crate::simbox::SimBox;
 use crate::storage::Particles;
-use crate::verlet::{VerletList, DEFAULT_SKIN};
-use rayon::prelude::*;
+use crate::verlet::{Finish, VerletList, DEFAULT_SKIN};
 use thiserror::Error;
 
 #[derive(Debug, Error)]
@@ -100,6 +99,8 @@ pub struct System<F: PairForce> {
     rng: StreamRng,
     exited: Vec<(usize, usize, usize)>,
     forces_ready: bool,
+    /// Largest squared displacement since the list was built, measured by the last drift.
+    moved2: Option<f64>,
 }
 
 impl<F: PairForce> System<F> {
@@ -177,6 +178,7 @@ impl<F: PairForce> System<F> {
             rng: StreamRng::new(cfg.seed, 0xb0b),
             exited: Vec::new(),
             forces_ready: false,
+            moved2: None,
         })
     }
 
@@ -240,32 +242,44 @@ impl<F: PairForce> System<F> {
     }
 
     /// Update the neighbour list, evaluate pair forces at the predicted velocities, add
-    /// boundary and body forces.
-    fn compute_forces(&mut self) {
+    /// boundary and body forces; with `kick`, also the second half kick v ← v + dt/2 f of the
+    /// Groot–Warren step, in the same sweep.
+    fn compute_forces(&mut self, kick: bool) {
         let half = self.integ.is_half() || self.pv[0].len() != self.p.len();
+        let moved2 = self.moved2.take();
         {
             let [a, b, c] = &mut self.pv;
             let mut extra: Vec<&mut Vec<f64>> = if half { Vec::new() } else { vec![a, b, c] };
             let (nlist, bx, p) = (&mut self.nlist, &self.bx, &mut self.p);
-            self.pool.install(|| nlist.update(bx, p, &mut extra));
+            self.pool
+                .install(|| nlist.update_moved(bx, p, &mut extra, moved2));
         }
         let (seed, step, dt) = (self.seed, self.force_evals, self.integ.dt);
         self.force_evals += 1;
+        let rc = self.pf.cutoff();
         let (pf, nlist, p, pv) = (&self.pf, &mut self.nlist, &mut self.p, &self.pv);
+        let (faces, body, bx) = (&self.faces[..], &self.body, &self.bx);
+        let external = |pos: [f64; 3]| external_force(faces, body, bx, rc, pos);
+        let has_external = !body.is_none() || !faces.is_empty();
+        let what = Finish {
+            external: has_external.then_some(&external as &(dyn Fn([f64; 3]) -> [f64; 3] + Sync)),
+            kick_dt: kick.then_some(dt),
+            next_step_key: Some(pair_step_key(seed, step + 1)),
+        };
         self.pool.install(|| {
             if half {
                 let vx = std::mem::take(&mut p.vx);
                 let vy = std::mem::take(&mut p.vy);
                 let vz = std::mem::take(&mut p.vz);
-                nlist.forces(pf, p, [&vx, &vy, &vz], seed, step, dt);
+                nlist.pair_pass(pf, p, [&vx, &vy, &vz], seed, step, dt);
                 p.vx = vx;
                 p.vy = vy;
                 p.vz = vz;
             } else {
-                nlist.forces(pf, p, [&pv[0], &pv[1], &pv[2]], seed, step, dt);
+                nlist.pair_pass(pf, p, [&pv[0], &pv[1], &pv[2]], seed, step, dt);
             }
+            nlist.finish(p, what);
         });
-        self.add_external_forces();
         self.forces_ready = true;
     }
 
@@ -278,41 +292,6 @@ impl<F: PairForce> System<F> {
     /// the positions of the last force evaluation (current after a completed step).
     pub fn for_each_pair(&self, cut: f64, f: impl FnMut(usize, usize, [f64; 3], f64)) {
         self.nlist.for_each_pair(&self.p, cut, f);
-    }
-
-    fn add_external_forces(&mut self) {
-        let rc = self.pf.cutoff();
-        let has_body = !self.body.is_none();
-        if !has_body && self.faces.is_empty() {
-            return;
-        }
-        for i in 0..self.p.len() {
-            let pos = self.p.pos(i);
-            let mut f = if has_body {
-                self.body.at(pos)
-            } else {
-                [0.0; 3]
-            };
-            for fb in &self.faces {
-                let a = fb.face().axis();
-                let h = fb.face().distance(&self.bx, pos[a]);
-                if h >= rc {
-                    continue;
-                }
-                if let Some(sh) = &fb.shear {
-                    let ft = sh.force(fb.bin_of(pos), h);
-                    for k in 0..3 {
-                        f[k] += ft[k];
-                    }
-                }
-                if let Some(tab) = &fb.pressure {
-                    f[a] += fb.face().inward() * tab.eval(h);
-                }
-            }
-            self.p.fx[i] += f[0];
-            self.p.fy[i] += f[1];
-            self.p.fz[i] += f[2];
-        }
     }
 
     /// Advance `n` steps. The steps run on the region's worker threads (one hand-over per
@@ -330,7 +309,7 @@ impl<F: PairForce> System<F> {
     /// One Groot–Warren step with boundaries.
     pub fn step_once(&mut self) {
         if !self.forces_ready {
-            self.compute_forces();
+            self.compute_forces(false);
         }
         let dt = self.integ.dt;
         let lam = self.integ.lambda;
@@ -348,31 +327,15 @@ impl<F: PairForce> System<F> {
                 face_slot: &self.face_slot,
                 dt,
                 lambda: lam,
+                reference: self.nlist.reference_positions(n),
             };
             let pv = if half { None } else { Some(&mut self.pv) };
             let (p, exited) = (&mut self.p, &mut self.exited);
-            self.pool.install(|| drift(&ctx, p, pv, exited));
+            self.moved2 = self.pool.install(|| drift(&ctx, p, pv, exited));
         }
         self.insert_delete();
-        self.compute_forces();
-        // v(t + dt) = v + dt/2 (f(t) + f(t + dt)): the second half kick
-        let p = &mut self.p;
-        self.pool.install(|| {
-            const C: usize = 4096;
-            p.vx.par_chunks_mut(C)
-                .zip(p.vy.par_chunks_mut(C))
-                .zip(p.vz.par_chunks_mut(C))
-                .zip(p.fx.par_chunks(C))
-                .zip(p.fy.par_chunks(C))
-                .zip(p.fz.par_chunks(C))
-                .for_each(|(((((vx, vy), vz), fx), fy), fz)| {
-                    for (v, f) in [(vx, fx), (vy, fy), (vz, fz)] {
-                        for (v, f) in v.iter_mut().zip(f) {
-                            *v += 0.5 * dt * f;
-                        }
-                    }
-                });
-        });
+        // the pair forces at t + dt, then v(t + dt) = v + dt/2 (f(t) + f(t + dt))
+        self.compute_forces(true);
         self.after_step();
         self.step += 1;
     }
@@ -521,6 +484,8 @@ impl<F: PairForce> System<F> {
         }
         self.p.set_pos(i, pos);
         self.p.set_vel(i, v);
+        // the particle jumped: its neighbours are not in the list
+        self.nlist.invalidate();
         if self.pv[0].len() == self.p.len() {
             for k in 0..3 {
                 self.pv[k][i] = v[k];
@@ -599,4 +564,33 @@ impl<F: PairForce> System<F> {
             8 * self.pv.iter().map(|v| v.capacity()).sum::<usize>() + self.nlist.heap_bytes();
         self.p.bytes_per_particle() + extra as f64 / n
     }
+}
+
+/// External force on a particle at `pos`: body force plus, within r_c of each face, the
+/// adaptive shear force (5) of its bin and the pressure force (7) along the inward normal.
+fn external_force(
+    faces: &[FaceBoundary],
+    body: &BodyForce,
+    bx: &SimBox,
+    rc: f64,
+    pos: [f64; 3],
+) -> [f64; 3] {
+    let mut f = body.at(pos);
+    for fb in faces {
+        let a = fb.face().axis();
+        let h = fb.face().distance(bx, pos[a]);
+        if h >= rc {
+            continue;
+        }
+        if let Some(sh) = &fb.shear {
+            let ft = sh.force(fb.bin_of(pos), h);
+            for k in 0..3 {
+                f[k] += ft[k];
+            }
+        }
+        if let Some(tab) = &fb.pressure {
+            f[a] += fb.face().inward() * tab.eval(h);
+        }
+    }
+    f
 }

@@ -11,12 +11,15 @@
 //!
 //! **Force loop.** The particles are sorted by cell with x the slowest index, so the cells of
 //! one x-slab hold a contiguous range of particles, and the half stencil of a slab only reaches
-//! the slab itself and the next one. Slabs of one colour (even, odd, and the last slab of an odd
-//! periodic count on its own) therefore write disjoint particle ranges and run in parallel
-//! without locks; colours run one after the other. Each pair is evaluated once and added to i
-//! and subtracted from j (F_ij = −F_ji, exact for an antisymmetric pair force). The order in
-//! which contributions are added to a particle depends on the slabs alone, so forces are
-//! bit-identical for any number of threads.
+//! the slab itself and the next one (the first, across a periodic x). Each pair is evaluated
+//! once (F_ij = −F_ji, exact for an antisymmetric pair force): a slab adds its pairs' forces on
+//! its own particles straight into `p.f*` and those on the next slab's particles into a halo
+//! buffer of its own. Every array is then written by exactly one slab, so all slabs run in one
+//! parallel pass without locks or colours; a second pass ([`VerletList::finish`]) adds each
+//! slab's halo into the next slab's forces, adds the external forces and can apply the second
+//! half kick of the integrator in the same sweep. The order in which contributions are added
+//! to a particle depends on the slabs alone, so forces are bit-identical for any number of
+//! threads.
 
 use crate::cell_list::CellList;
 use crate::force::{PairForce, PairNoise};
@@ -43,6 +46,12 @@ struct Slab {
     /// `js[off[k]..off[k + 1]]` are the neighbours of particle `lo + k`.
     off: Vec<u32>,
     js: Vec<u32>,
+    /// First particle of the next slab (whose forces `halo` holds), `usize::MAX` if none.
+    next_lo: usize,
+    /// Forces of this slab's pairs on the next slab's particles.
+    halo: [Vec<f64>; 3],
+    /// Sum of r_ij · F_ij over this slab's pairs at the last evaluation.
+    virial: f64,
 }
 
 /// Verlet list with skin and its cell list.
@@ -53,8 +62,8 @@ pub struct VerletList {
     /// Cell list of edge ≥ r_c + skin; it orders the particles.
     pub cells: CellList,
     slabs: Vec<Slab>,
-    /// Slab indices of each colour, in increasing order.
-    colours: Vec<Vec<usize>>,
+    /// Next slab of each slab (wrapping on a periodic x), None for the last of a wall-bounded x.
+    next: Vec<Option<usize>>,
     /// Positions at the last build.
     x0: [Vec<f64>; 3],
     built_for: Option<usize>,
@@ -62,34 +71,24 @@ pub struct VerletList {
     builds: u64,
     half_len: [f64; 3],
     len: [f64; 3],
-    /// Per-particle noise key of the current force evaluation.
+    /// Per-particle noise key of a force evaluation ...
     keys: Vec<u64>,
-    /// Per-slab sum of pair virials r_ij · F_ij.
-    slab_virial: Vec<f64>,
+    /// ... keyed on this per-evaluation key (None: to be computed).
+    keys_for: Option<u64>,
+    /// The halo buffers hold forces not yet added (between the pair pass and `finish`).
+    pending: bool,
 }
 
-/// Mutable view of the force arrays a slab may write: `base..` in `a`, `0..b.len()` in `b`
-/// (the first slab's range, for the last slab of a periodic axis).
-struct Window<'a> {
-    base: usize,
-    a: [&'a mut [f64]; 3],
-    b: [&'a mut [f64]; 3],
-}
-
-impl Window<'_> {
-    #[inline(always)]
-    fn add(&mut self, j: usize, f: [f64; 3]) {
-        if j >= self.base {
-            let k = j - self.base;
-            self.a[0][k] += f[0];
-            self.a[1][k] += f[1];
-            self.a[2][k] += f[2];
-        } else {
-            self.b[0][j] += f[0];
-            self.b[1][j] += f[1];
-            self.b[2][j] += f[2];
-        }
-    }
+/// What [`VerletList::finish`] does besides adding the halo forces.
+#[derive(Clone, Copy, Default)]
+pub struct Finish<'a> {
+    /// Force on a particle at a position, added to its pair force (walls, body force).
+    pub external: Option<&'a (dyn Fn([f64; 3]) -> [f64; 3] + Sync)>,
+    /// Apply v ← v + dt/2 f with this dt (the Groot–Warren second half kick).
+    pub kick_dt: Option<f64>,
+    /// Key the per-particle pair noise of the next evaluation with this per-evaluation key
+    /// ([`pair_step_key`]), in the same sweep.
+    pub next_step_key: Option<u64>,
 }
 
 impl VerletList {
@@ -106,22 +105,23 @@ impl VerletList {
         }
         let cells = CellList::new(bx, rc + skin);
         let nsl = cells.nc[0];
-        let mut colours = vec![Vec::new(), Vec::new(), Vec::new()];
-        for s in 0..nsl {
-            let c = if bx.periodic[0] && nsl % 2 == 1 && nsl > 1 && s == nsl - 1 {
-                2
-            } else {
-                s % 2
-            };
-            colours[c].push(s);
-        }
-        colours.retain(|c| !c.is_empty());
+        let next = (0..nsl)
+            .map(|s| {
+                if s + 1 < nsl {
+                    Some(s + 1)
+                } else if bx.periodic[0] && nsl > 1 {
+                    Some(0)
+                } else {
+                    None
+                }
+            })
+            .collect();
         Self {
             rc,
             skin,
             cells,
             slabs: vec![Slab::default(); nsl],
-            colours,
+            next,
             x0: [Vec::new(), Vec::new(), Vec::new()],
             built_for: None,
             dirty: true,
@@ -129,7 +129,8 @@ impl VerletList {
             half_len,
             len: bx.len,
             keys: Vec::new(),
-            slab_virial: vec![0.0; nsl],
+            keys_for: None,
+            pending: false,
         }
     }
 
@@ -156,7 +157,7 @@ impl VerletList {
 
     /// Sum of r_ij · F_ij over the pairs of the last force evaluation (conservative part).
     pub fn virial_sum(&self) -> f64 {
-        self.slab_virial.iter().sum()
+        self.slabs.iter().map(|s| s.virial).sum()
     }
 
     /// Total number of stored pairs.
@@ -169,7 +170,10 @@ impl VerletList {
         let lists: usize = self
             .slabs
             .iter()
-            .map(|s| 4 * (s.off.capacity() + s.js.capacity()))
+            .map(|s| {
+                4 * (s.off.capacity() + s.js.capacity())
+                    + 8 * s.halo.iter().map(Vec::capacity).sum::<usize>()
+            })
             .sum();
         lists
             + 8 * (self.x0.iter().map(|v| v.capacity()).sum::<usize>() + self.keys.capacity())
@@ -204,15 +208,37 @@ impl VerletList {
     /// Rebuild if needed (see the module docs). `extra` per-particle arrays are permuted with
     /// the particles when they are re-sorted. Returns true when the list was rebuilt.
     pub fn update(&mut self, bx: &SimBox, p: &mut Particles, extra: &mut [&mut Vec<f64>]) -> bool {
+        self.update_moved(bx, p, extra, None)
+    }
+
+    /// As [`VerletList::update`], with the largest squared displacement since the last build
+    /// already known (the drift measures it, see [`VerletList::reference_positions`]).
+    pub fn update_moved(
+        &mut self,
+        bx: &SimBox,
+        p: &mut Particles,
+        extra: &mut [&mut Vec<f64>],
+        moved2: Option<f64>,
+    ) -> bool {
         let n = p.len();
         let stale = self.dirty
             || self.built_for != Some(n)
-            || self.max_disp2(p) > 0.25 * self.skin * self.skin;
+            || moved2.unwrap_or_else(|| self.max_disp2(p)) > 0.25 * self.skin * self.skin;
         if !stale {
             return false;
         }
         self.build(bx, p, extra);
         true
+    }
+
+    /// Positions at the last build and the minimum-image half lengths and lengths, when the
+    /// list is current for `n` particles (for a drift that measures the displacement).
+    pub(crate) fn reference_positions(&self, n: usize) -> Option<RefPositions<'_>> {
+        self.is_current(n).then_some(RefPositions {
+            x0: &self.x0,
+            half_len: self.half_len,
+            len: self.len,
+        })
     }
 
     fn build(&mut self, bx: &SimBox, p: &mut Particles, extra: &mut [&mut Vec<f64>]) {
@@ -224,9 +250,22 @@ impl VerletList {
         let cut2 = (self.rc + self.skin) * (self.rc + self.skin);
         let stencil = half_stencil();
         let (x, y, z) = (&p.x[..], &p.y[..], &p.z[..]);
+        let next = &self.next;
         self.slabs.par_iter_mut().enumerate().for_each(|(s, sl)| {
             sl.lo = cells.cell_start[s * per_slab];
             sl.hi = cells.cell_start[(s + 1) * per_slab];
+            let (nlo, nhi) = match next[s] {
+                Some(t) => (
+                    cells.cell_start[t * per_slab],
+                    cells.cell_start[(t + 1) * per_slab],
+                ),
+                None => (usize::MAX, usize::MAX),
+            };
+            sl.next_lo = nlo;
+            for h in sl.halo.iter_mut() {
+                h.clear();
+                h.resize(nhi.wrapping_sub(nlo), 0.0);
+            }
             sl.off.clear();
             sl.js.clear();
             sl.off.push(0);
@@ -276,6 +315,8 @@ impl VerletList {
         }
         self.built_for = Some(n);
         self.dirty = false;
+        self.keys_for = None;
+        self.pending = false;
         self.builds += 1;
     }
 
@@ -327,9 +368,37 @@ impl VerletList {
         step: u64,
         dt: f64,
     ) {
+        self.pair_pass(pf, p, vel, seed, step, dt);
+        self.finish(p, Finish::default());
+    }
+
+    /// The parallel pair pass: each slab writes its own particles' forces in `p.f*` and the
+    /// next slab's in its halo; [`VerletList::finish`] must follow before `p.f*` is read.
+    pub fn pair_pass<F: PairForce>(
+        &mut self,
+        pf: &F,
+        p: &mut Particles,
+        vel: [&[f64]; 3],
+        seed: u64,
+        step: u64,
+        dt: f64,
+    ) {
         let rc2 = pf.cutoff() * pf.cutoff();
         let step_key = pair_step_key(seed, step);
         let n = p.len();
+        if self.keys_for != Some(step_key) || self.keys.len() != n {
+            self.keys.resize(n, 0);
+            let tag = &p.tag;
+            self.keys
+                .par_chunks_mut(PASS_CHUNK)
+                .zip(tag.par_chunks(PASS_CHUNK))
+                .for_each(|(k, t)| {
+                    for (k, &t) in k.iter_mut().zip(t) {
+                        *k = tag_key(step_key, t);
+                    }
+                });
+            self.keys_for = Some(step_key);
+        }
         let Particles {
             x,
             y,
@@ -341,98 +410,162 @@ impl VerletList {
             ..
         } = p;
         let (x, y, z, tag) = (&x[..], &y[..], &z[..], &tag[..]);
-        self.keys.resize(n, 0);
-        // one parallel pass: zero the forces and key each particle's pair noise
-        self.keys
-            .par_chunks_mut(PASS_CHUNK)
-            .zip(fx.par_chunks_mut(PASS_CHUNK))
-            .zip(fy.par_chunks_mut(PASS_CHUNK))
-            .zip(fz.par_chunks_mut(PASS_CHUNK))
-            .zip(tag.par_chunks(PASS_CHUNK))
-            .for_each(|((((k, fx), fy), fz), t)| {
-                for (k, &t) in k.iter_mut().zip(t) {
-                    *k = tag_key(step_key, t);
-                }
-                fx.fill(0.0);
-                fy.fill(0.0);
-                fz.fill(0.0);
-            });
         let keys = &self.keys[..];
         let (h, l) = (self.half_len, self.len);
-        let slabs = &self.slabs;
-        let periodic_x = h[0].is_finite();
         let [vx, vy, vz] = vel;
-        for colour in &self.colours {
-            let wins = windows(
-                [&mut fx[..], &mut fy[..], &mut fz[..]],
-                slabs,
-                colour,
-                periodic_x,
-            );
-            let vir: Vec<(usize, f64)> = wins
-                .into_par_iter()
-                .zip(colour.par_iter())
-                .map(|(mut w, &s)| {
-                    let sl = &slabs[s];
-                    let mut vir = 0.0;
-                    // candidates are first filtered into a small buffer without branches,
-                    // then the pairs inside r_c are evaluated back to back
-                    let mut bj = [0u32; CHUNK];
-                    let mut bd = [[0.0f64; 4]; CHUNK];
-                    for i in sl.lo..sl.hi {
-                        let k = i - sl.lo;
-                        let (xi, yi, zi) = (x[i], y[i], z[i]);
-                        let (vxi, vyi, vzi) = (vx[i], vy[i], vz[i]);
-                        let (ti, ki) = (tag[i], keys[i]);
-                        let mut acc = [0.0; 3];
-                        let list = &sl.js[sl.off[k] as usize..sl.off[k + 1] as usize];
-                        for chunk in list.chunks(CHUNK) {
-                            let mut m = 0;
-                            for &j in chunk {
-                                let ju = j as usize;
-                                let mut dx = xi - x[ju];
-                                let mut dy = yi - y[ju];
-                                let mut dz = zi - z[ju];
-                                dx += l[0] * (f64::from(dx < -h[0]) - f64::from(dx > h[0]));
-                                dy += l[1] * (f64::from(dy < -h[1]) - f64::from(dy > h[1]));
-                                dz += l[2] * (f64::from(dz < -h[2]) - f64::from(dz > h[2]));
-                                let r2 = dx * dx + dy * dy + dz * dz;
-                                bj[m] = j;
-                                bd[m] = [dx, dy, dz, r2];
-                                m += usize::from(r2 < rc2 && r2 > 0.0);
+        let own = split_ranges([&mut fx[..], &mut fy[..], &mut fz[..]], &self.slabs);
+        self.slabs
+            .par_iter_mut()
+            .zip(own.into_par_iter())
+            .for_each(|(sl, [ox, oy, oz])| {
+                let (lo, hi, nlo) = (sl.lo, sl.hi, sl.next_lo);
+                ox.fill(0.0);
+                oy.fill(0.0);
+                oz.fill(0.0);
+                let [hx, hy, hz] = &mut sl.halo;
+                hx.fill(0.0);
+                hy.fill(0.0);
+                hz.fill(0.0);
+                let mut vir = 0.0;
+                // candidates are first filtered into a small buffer without branches,
+                // then the pairs inside r_c are evaluated back to back
+                let mut bj = [0u32; CHUNK];
+                let mut bd = [[0.0f64; 4]; CHUNK];
+                for i in lo..hi {
+                    let k = i - lo;
+                    let (xi, yi, zi) = (x[i], y[i], z[i]);
+                    let (vxi, vyi, vzi) = (vx[i], vy[i], vz[i]);
+                    let (ti, ki) = (tag[i], keys[i]);
+                    let mut acc = [0.0; 3];
+                    let list = &sl.js[sl.off[k] as usize..sl.off[k + 1] as usize];
+                    for chunk in list.chunks(CHUNK) {
+                        let mut m = 0;
+                        for &j in chunk {
+                            let ju = j as usize;
+                            let mut dx = xi - x[ju];
+                            let mut dy = yi - y[ju];
+                            let mut dz = zi - z[ju];
+                            dx += l[0] * (f64::from(dx < -h[0]) - f64::from(dx > h[0]));
+                            dy += l[1] * (f64::from(dy < -h[1]) - f64::from(dy > h[1]));
+                            dz += l[2] * (f64::from(dz < -h[2]) - f64::from(dz > h[2]));
+                            let r2 = dx * dx + dy * dy + dz * dz;
+                            bj[m] = j;
+                            bd[m] = [dx, dy, dz, r2];
+                            m += usize::from(r2 < rc2 && r2 > 0.0);
+                        }
+                        for q in 0..m {
+                            let j = bj[q] as usize;
+                            let [dx, dy, dz, r2] = bd[q];
+                            let tj = tag[j];
+                            let noise = if ti < tj {
+                                PairNoise::from_key(ki, tj)
+                            } else {
+                                PairNoise::from_key(keys[j], ti)
+                            };
+                            let out = pf.pair(
+                                r2,
+                                [dx, dy, dz],
+                                [vxi - vx[j], vyi - vy[j], vzi - vz[j]],
+                                noise,
+                                dt,
+                            );
+                            let f = [out.f_over_r * dx, out.f_over_r * dy, out.f_over_r * dz];
+                            acc[0] += f[0];
+                            acc[1] += f[1];
+                            acc[2] += f[2];
+                            if j >= lo && j < hi {
+                                ox[j - lo] -= f[0];
+                                oy[j - lo] -= f[1];
+                                oz[j - lo] -= f[2];
+                            } else {
+                                let t = j - nlo;
+                                hx[t] -= f[0];
+                                hy[t] -= f[1];
+                                hz[t] -= f[2];
                             }
-                            for q in 0..m {
-                                let j = bj[q] as usize;
-                                let [dx, dy, dz, r2] = bd[q];
-                                let tj = tag[j];
-                                let noise = if ti < tj {
-                                    PairNoise::from_key(ki, tj)
-                                } else {
-                                    PairNoise::from_key(keys[j], ti)
-                                };
-                                let out = pf.pair(
-                                    r2,
-                                    [dx, dy, dz],
-                                    [vxi - vx[j], vyi - vy[j], vzi - vz[j]],
-                                    noise,
-                                    dt,
-                                );
-                                let f = [out.f_over_r * dx, out.f_over_r * dy, out.f_over_r * dz];
-                                acc[0] += f[0];
-                                acc[1] += f[1];
-                                acc[2] += f[2];
-                                w.add(j, [-f[0], -f[1], -f[2]]);
-                                vir += out.virial;
+                            vir += out.virial;
+                        }
+                    }
+                    ox[k] += acc[0];
+                    oy[k] += acc[1];
+                    oz[k] += acc[2];
+                }
+                sl.virial = vir;
+            });
+        self.pending = true;
+    }
+
+    /// Complete a force evaluation in one parallel sweep over the particles: add each slab's
+    /// halo into the next slab's forces, then per particle the external force, the half kick
+    /// v ← v + dt/2 f and the next evaluation's noise keys, as `what` asks.
+    pub fn finish(&mut self, p: &mut Particles, what: Finish) {
+        let Particles {
+            x,
+            y,
+            z,
+            vx,
+            vy,
+            vz,
+            fx,
+            fy,
+            fz,
+            tag,
+            ..
+        } = p;
+        let (x, y, z, tag) = (&x[..], &y[..], &z[..], &tag[..]);
+        let pending = std::mem::take(&mut self.pending);
+        let nsl = self.slabs.len();
+        // halo of the slab before each slab (the slab whose `next` it is)
+        let mut prev = vec![None; nsl];
+        for (s, t) in self.next.iter().enumerate() {
+            if let Some(t) = *t {
+                prev[t] = Some(s);
+            }
+        }
+        let slabs = &self.slabs;
+        let f = split_ranges([&mut fx[..], &mut fy[..], &mut fz[..]], slabs);
+        let v = split_ranges([&mut vx[..], &mut vy[..], &mut vz[..]], slabs);
+        let k = split_keys(&mut self.keys, slabs, what.next_step_key.is_some());
+        f.into_par_iter()
+            .zip(v.into_par_iter())
+            .zip(k.into_par_iter())
+            .enumerate()
+            .for_each(|(s, (([fx, fy, fz], [vx, vy, vz]), keys))| {
+                let lo = slabs[s].lo;
+                if pending {
+                    if let Some(q) = prev[s] {
+                        let [hx, hy, hz] = &slabs[q].halo;
+                        for (f, h) in [(&mut *fx, hx), (&mut *fy, hy), (&mut *fz, hz)] {
+                            for (f, h) in f.iter_mut().zip(h) {
+                                *f += h;
                             }
                         }
-                        w.add(i, acc);
                     }
-                    (s, vir)
-                })
-                .collect();
-            for (s, v) in vir {
-                self.slab_virial[s] = v;
-            }
+                }
+                if let Some(ext) = what.external {
+                    for k in 0..fx.len() {
+                        let i = lo + k;
+                        let e = ext([x[i], y[i], z[i]]);
+                        fx[k] += e[0];
+                        fy[k] += e[1];
+                        fz[k] += e[2];
+                    }
+                }
+                if let Some(dt) = what.kick_dt {
+                    for (v, f) in [(vx, &*fx), (vy, &*fy), (vz, &*fz)] {
+                        for (v, f) in v.iter_mut().zip(f) {
+                            *v += 0.5 * dt * f;
+                        }
+                    }
+                }
+                if let (Some(sk), Some(keys)) = (what.next_step_key, keys) {
+                    for (k, key) in keys.iter_mut().enumerate() {
+                        *key = tag_key(sk, tag[lo + k]);
+                    }
+                }
+            });
+        if let Some(sk) = what.next_step_key {
+            self.keys_for = Some(sk);
         }
     }
 }
@@ -452,59 +585,45 @@ fn half_stencil() -> Vec<[i64; 3]> {
     s
 }
 
-/// Carve the force arrays into the disjoint windows of the slabs of one colour: slab s owns
-/// its own particles and those of slab s + 1 (the first slab for the last one when x is
-/// periodic).
-fn windows<'a>(
-    f: [&'a mut [f64]; 3],
-    slabs: &[Slab],
-    colour: &[usize],
-    periodic_x: bool,
-) -> Vec<Window<'a>> {
-    let nsl = slabs.len();
-    let n = f[0].len();
-    let [mut rx, mut ry, mut rz] = f;
-    let wraps = |s: usize| periodic_x && nsl > 1 && s == nsl - 1;
-    // the first slab's range goes to the wrapping slab, if it is in this colour
-    let mut head: [&'a mut [f64]; 3] = [&mut [], &mut [], &mut []];
-    let mut consumed = 0;
-    if colour.iter().any(|&s| wraps(s)) {
-        let cut = slabs[0].hi;
-        let (hx, tx) = rx.split_at_mut(cut);
-        let (hy, ty) = ry.split_at_mut(cut);
-        let (hz, tz) = rz.split_at_mut(cut);
-        head = [hx, hy, hz];
+/// Split three per-particle arrays into the slabs' (contiguous, consecutive) ranges.
+fn split_ranges<'a>(a: [&'a mut [f64]; 3], slabs: &[Slab]) -> Vec<[&'a mut [f64]; 3]> {
+    let [mut rx, mut ry, mut rz] = a;
+    let mut out = Vec::with_capacity(slabs.len());
+    for sl in slabs {
+        let m = sl.hi - sl.lo;
+        let (wx, tx) = rx.split_at_mut(m);
+        let (wy, ty) = ry.split_at_mut(m);
+        let (wz, tz) = rz.split_at_mut(m);
         (rx, ry, rz) = (tx, ty, tz);
-        consumed = cut;
-    }
-    let mut out = Vec::with_capacity(colour.len());
-    for &s in colour {
-        let lo = slabs[s].lo;
-        let end = if wraps(s) || s + 1 >= nsl {
-            n
-        } else {
-            slabs[s + 1].hi
-        };
-        let skip = lo - consumed;
-        let take = end - lo;
-        let (_, tx) = rx.split_at_mut(skip);
-        let (_, ty) = ry.split_at_mut(skip);
-        let (_, tz) = rz.split_at_mut(skip);
-        let (wx, tx) = tx.split_at_mut(take);
-        let (wy, ty) = ty.split_at_mut(take);
-        let (wz, tz) = tz.split_at_mut(take);
-        (rx, ry, rz) = (tx, ty, tz);
-        consumed = end;
-        let b = if wraps(s) {
-            std::mem::take(&mut head)
-        } else {
-            [&mut [][..], &mut [][..], &mut [][..]]
-        };
-        out.push(Window {
-            base: lo,
-            a: [wx, wy, wz],
-            b,
-        });
+        out.push([wx, wy, wz]);
     }
     out
+}
+
+/// The slabs' ranges of the noise keys (sized to the particle count), or Nones.
+fn split_keys<'a>(
+    keys: &'a mut Vec<u64>,
+    slabs: &[Slab],
+    want: bool,
+) -> Vec<Option<&'a mut [u64]>> {
+    if !want {
+        return slabs.iter().map(|_| None).collect();
+    }
+    let n = slabs.last().map_or(0, |s| s.hi);
+    keys.resize(n, 0);
+    let mut rest = &mut keys[..];
+    let mut out = Vec::with_capacity(slabs.len());
+    for sl in slabs {
+        let (w, t) = rest.split_at_mut(sl.hi - sl.lo);
+        rest = t;
+        out.push(Some(w));
+    }
+    out
+}
+
+/// Reference positions of a current list, for measuring displacements during a drift.
+pub(crate) struct RefPositions<'a> {
+    pub x0: &'a [Vec<f64>; 3],
+    pub half_len: [f64; 3],
+    pub len: [f64; 3],
 }
