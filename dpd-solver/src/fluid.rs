@@ -133,7 +133,7 @@ impl ParticleFluid for DpdFluid {
         spec.seed = setup.seed;
         spec.dt = setup.dt;
         spec.threads = setup.threads;
-        Ok(DpdRegion::new(spec)?.sys)
+        Ok(DpdRegion::new(spec)?.region.sys)
     }
 
     fn pressure_table(

@@ -2,12 +2,10 @@
 
 use crate::fluid::{DpdFluid, DpdForce};
 use particles::pressure_force::TabulationParams;
-use particles::{
-    AdaptiveShear, BodyForce, Face, FaceSpec, GrootWarren, PressureTable, Sample, SimBox, System,
-    SystemConfig, SystemError,
-};
+use particles::region::{self, ParticleRegion, RegionBuild, TableFluid};
+use particles::{Face, FaceSpec, PressureTable, SystemError};
+use std::ops::{Deref, DerefMut};
 use std::path::PathBuf;
-use std::sync::Arc;
 use thiserror::Error;
 
 #[derive(Debug, Error)]
@@ -65,16 +63,7 @@ impl DpdRegionSpec {
 
 /// Cache key of the F_p(h) table of a fluid at a time step.
 pub fn pressure_table_key(fluid: &DpdFluid, dt: f64, tp: &TabulationParams) -> String {
-    format!(
-        "{} dt={:?} | fictitious-plane v1 box={:?} equil={} steps={} every={} nbins={}",
-        fluid.key(),
-        dt,
-        tp.box_len,
-        tp.equil_steps,
-        tp.steps,
-        tp.every,
-        tp.nbins
-    )
+    region::pressure_table_key(&fluid.key(), dt, tp)
 }
 
 /// Load (or tabulate and cache) F_p(h) for a fluid. Returns the table and whether it was cached.
@@ -87,108 +76,69 @@ pub fn pressure_table(
     tp: &TabulationParams,
 ) -> Result<(PressureTable, bool), RegionError> {
     fluid.validate().map_err(RegionError::Fluid)?;
-    let dir = cache_dir.unwrap_or_else(PressureTable::default_cache_dir);
-    let key = pressure_table_key(fluid, dt, tp);
-    let cfg = SystemConfig {
-        integrator: GrootWarren::new(dt),
-        seed,
-        threads,
+    let key = fluid.key();
+    let tf = TableFluid {
+        key: &key,
         kbt: fluid.kbt,
         density: fluid.density,
-        ..SystemConfig::default()
     };
-    Ok(PressureTable::load_or_make(&dir, &key, || {
-        PressureTable::measure(&key, fluid.force(), cfg, tp)
-    })?)
+    Ok(region::pressure_table(
+        tf,
+        fluid.force(),
+        dt,
+        seed,
+        threads,
+        cache_dir,
+        tp,
+    )?)
 }
 
-/// A DPD region: the particle system plus its fluid.
+/// A DPD region: the particle region (system, sampling; its calls through `Deref`) plus its
+/// fluid.
 pub struct DpdRegion {
-    pub sys: System<DpdForce>,
+    pub region: ParticleRegion<DpdForce>,
     pub fluid: DpdFluid,
-    pub sample_cell: [f64; 2],
 }
 
 impl DpdRegion {
     /// Build the region and fill it at the fluid's density with a Maxwellian at k_BT.
     pub fn new(spec: DpdRegionSpec) -> Result<Self, RegionError> {
         spec.fluid.validate().map_err(RegionError::Fluid)?;
-        let mut periodic = [true; 3];
-        for f in &spec.faces {
-            periodic[f.face.axis()] = false;
-        }
-        let bx = SimBox::new(spec.box_len, periodic);
-        let cfg = SystemConfig {
-            integrator: GrootWarren::new(spec.dt).with_lambda(spec.lambda),
+        let fl = &spec.fluid;
+        let b = RegionBuild {
+            box_len: spec.box_len,
+            faces: &spec.faces,
             seed: spec.seed,
+            dt: spec.dt,
+            lambda: spec.lambda,
             threads: spec.threads,
-            kbt: spec.fluid.kbt,
-            density: spec.fluid.density,
-            insertion_layer: 0.5 * spec.fluid.rc,
+            kbt: fl.kbt,
+            density: fl.density,
+            insertion_layer: 0.5 * fl.rc,
             sample_res: spec.sample_res,
-            ..SystemConfig::default()
         };
-        let needs_table = spec.faces.iter().any(|f| f.pressure);
-        let mut sys = System::new(spec.fluid.force(), bx, spec.faces.clone(), cfg)?;
-        if needs_table {
-            let (t, _) = pressure_table(
-                &spec.fluid,
-                spec.dt,
-                spec.seed ^ 0x7ab1e,
-                spec.threads,
-                spec.cache_dir.clone(),
-                &spec.tabulation,
-            )?;
-            let t = Arc::new(t);
-            for fb in sys.faces.iter_mut() {
-                if fb.spec.pressure {
-                    fb.pressure = Some(t.clone());
-                }
-            }
-        }
-        sys.fill_density();
+        let mut region = ParticleRegion::build(fl.force(), &b, spec.sample_cell, || {
+            let seed = spec.seed ^ 0x7ab1e;
+            let dir = spec.cache_dir.clone();
+            pressure_table(fl, spec.dt, seed, spec.threads, dir, &spec.tabulation).map(|t| t.0)
+        })?;
+        region.sys.fill_density();
         Ok(Self {
-            sys,
+            region,
             fluid: spec.fluid,
-            sample_cell: spec.sample_cell,
         })
     }
+}
 
-    /// Set the target boundary velocity of every bin of a face.
-    pub fn set_face_bins(
-        &mut self,
-        face: Face,
-        velocities: &[[f64; 3]],
-    ) -> Result<(), RegionError> {
-        Ok(self.sys.set_face_bins(face, velocities)?)
+impl Deref for DpdRegion {
+    type Target = ParticleRegion<DpdForce>;
+    fn deref(&self) -> &Self::Target {
+        &self.region
     }
+}
 
-    /// Adaptive shear state of a face.
-    pub fn shear(&self, face: Face) -> Option<&AdaptiveShear> {
-        self.sys.shear(face)
-    }
-
-    /// Replace the body force.
-    pub fn set_body_force(&mut self, b: BodyForce) {
-        self.sys.set_body_force(b);
-    }
-
-    /// Advance n time steps.
-    pub fn step(&mut self, n: usize) {
-        self.sys.run(n);
-    }
-
-    /// Start a new sampling window.
-    pub fn reset_window(&mut self) {
-        self.sys.reset_window();
-    }
-
-    /// Window statistics at points (x, y) over cells of `sample_cell` size.
-    pub fn sample(&self, points: &[[f64; 2]]) -> Vec<Sample> {
-        self.sys.sample(points, self.sample_cell)
-    }
-
-    pub fn num_particles(&self) -> usize {
-        self.sys.p.len()
+impl DerefMut for DpdRegion {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.region
     }
 }

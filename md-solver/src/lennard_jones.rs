@@ -165,7 +165,7 @@ impl ParticleFluid for MdFluid {
         spec.seed = setup.seed;
         spec.dt = setup.dt;
         spec.threads = setup.threads;
-        Ok(MdRegion::new(spec)?.sys)
+        Ok(MdRegion::new(spec)?.region.sys)
     }
 
     fn pressure_table(

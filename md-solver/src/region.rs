@@ -4,11 +4,10 @@
 use crate::lennard_jones::{LjForce, MdFluid};
 use crate::usher::{Usher, UsherParams, UsherStats};
 use particles::pressure_force::TabulationParams;
+use particles::region::{self, ParticleRegion, RegionBuild, TableFluid};
 use particles::rng::StreamRng;
-use particles::{
-    AdaptiveShear, BodyForce, Face, FaceKind, FaceSpec, GrootWarren, Particles, PressureTable,
-    Sample, SimBox, System, SystemConfig, SystemError,
-};
+use particles::{Face, FaceKind, FaceSpec, Particles, PressureTable, System, SystemError};
+use std::ops::{Deref, DerefMut};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use thiserror::Error;
@@ -82,20 +81,6 @@ pub fn md_tabulation() -> TabulationParams {
     }
 }
 
-/// Cache key of the F_p(h) table of a fluid at a time step.
-pub fn pressure_table_key(fluid: &MdFluid, dt: f64, tp: &TabulationParams) -> String {
-    format!(
-        "{} dt={:?} | fictitious-plane v1 box={:?} equil={} steps={} every={} nbins={}",
-        fluid.key(),
-        dt,
-        tp.box_len,
-        tp.equil_steps,
-        tp.steps,
-        tp.every,
-        tp.nbins
-    )
-}
-
 /// The tabulation box must hold 2 r_c per axis; grow the default box for long cutoffs.
 fn tabulation_for(fluid: &MdFluid, tp: &TabulationParams) -> TabulationParams {
     let mut t = tp.clone();
@@ -115,26 +100,28 @@ pub fn pressure_table(
     tp: &TabulationParams,
 ) -> Result<(PressureTable, bool), RegionError> {
     fluid.validate().map_err(RegionError::Fluid)?;
-    let tp = tabulation_for(fluid, tp);
-    let dir = cache_dir.unwrap_or_else(PressureTable::default_cache_dir);
-    let key = pressure_table_key(fluid, dt, &tp);
-    let cfg = SystemConfig {
-        integrator: GrootWarren::new(dt),
-        seed,
-        threads,
+    let key = fluid.key();
+    let tf = TableFluid {
+        key: &key,
         kbt: fluid.kbt,
         density: fluid.density,
-        ..SystemConfig::default()
     };
-    Ok(PressureTable::load_or_make(&dir, &key, || {
-        PressureTable::measure(&key, fluid.force(), cfg, &tp)
-    })?)
+    let tp = tabulation_for(fluid, tp);
+    Ok(region::pressure_table(
+        tf,
+        fluid.force(),
+        dt,
+        seed,
+        threads,
+        cache_dir,
+        &tp,
+    )?)
 }
 
 /// Path of the cached table for the CLI.
 pub fn pressure_table_path(dir: &std::path::Path, fluid: &MdFluid, dt: f64) -> PathBuf {
     let tp = tabulation_for(fluid, &md_tabulation());
-    PressureTable::cache_path(dir, &pressure_table_key(fluid, dt, &tp))
+    region::pressure_table_path(dir, &fluid.key(), dt, &tp)
 }
 
 /// Fill `sys` with `n` particles on a jittered simple-cubic lattice (random subset of the
@@ -230,11 +217,11 @@ pub fn min_pair_distance(sys: &System<LjForce>) -> f64 {
     m.sqrt()
 }
 
-/// An MD region: the particle system plus its fluid and USHER counters.
+/// An MD region: the particle region (system, sampling; its calls through `Deref`) plus its
+/// fluid and USHER counters.
 pub struct MdRegion {
-    pub sys: System<LjForce>,
+    pub region: ParticleRegion<LjForce>,
     pub fluid: MdFluid,
-    pub sample_cell: [f64; 2],
     usher: Option<Arc<Mutex<UsherStats>>>,
 }
 
@@ -243,93 +230,40 @@ impl MdRegion {
     /// k_BT). Coupled faces get USHER insertion.
     pub fn new(spec: MdRegionSpec) -> Result<Self, RegionError> {
         spec.fluid.validate().map_err(RegionError::Fluid)?;
-        let mut periodic = [true; 3];
-        for f in &spec.faces {
-            periodic[f.face.axis()] = false;
-        }
-        let bx = SimBox::new(spec.box_len, periodic);
-        let cfg = SystemConfig {
-            integrator: GrootWarren::new(spec.dt).with_lambda(spec.lambda),
+        let fl = &spec.fluid;
+        let b = RegionBuild {
+            box_len: spec.box_len,
+            faces: &spec.faces,
             seed: spec.seed,
+            dt: spec.dt,
+            lambda: spec.lambda,
             threads: spec.threads,
-            kbt: spec.fluid.kbt,
-            density: spec.fluid.density,
-            insertion_layer: spec.insertion_layer.unwrap_or(0.5 * spec.fluid.rc),
+            kbt: fl.kbt,
+            density: fl.density,
+            insertion_layer: spec.insertion_layer.unwrap_or(0.5 * fl.rc),
             sample_res: spec.sample_res,
-            ..SystemConfig::default()
         };
-        let needs_table = spec.faces.iter().any(|f| f.pressure);
-        let mut sys = System::new(spec.fluid.force(), bx, spec.faces.clone(), cfg)?;
-        if needs_table {
-            let (t, _) = pressure_table(
-                &spec.fluid,
-                spec.dt,
-                spec.seed ^ 0x7ab1e,
-                spec.threads,
-                spec.cache_dir.clone(),
-                &spec.tabulation,
-            )?;
-            let t = Arc::new(t);
-            for fb in sys.faces.iter_mut() {
-                if fb.spec.pressure {
-                    fb.pressure = Some(t.clone());
-                }
-            }
-        }
+        let mut region = ParticleRegion::build(fl.force(), &b, spec.sample_cell, || {
+            let seed = spec.seed ^ 0x7ab1e;
+            let dir = spec.cache_dir.clone();
+            pressure_table(fl, spec.dt, seed, spec.threads, dir, &spec.tabulation).map(|t| t.0)
+        })?;
+        let sys = &mut region.sys;
         let usher = if spec.faces.iter().any(|f| f.kind == FaceKind::Coupled) {
-            let u = Usher::new(spec.fluid.force(), spec.usher.clone());
+            let u = Usher::new(fl.force(), spec.usher.clone());
             let stats = u.stats();
             sys.placer = Some(Box::new(u));
             Some(stats)
         } else {
             None
         };
-        let n = (spec.fluid.density * bx.volume()).round() as usize;
-        fill_lattice(&mut sys, n, spec.fluid.kbt, spec.seed);
+        let n = (fl.density * sys.bx.volume()).round() as usize;
+        fill_lattice(sys, n, fl.kbt, spec.seed);
         Ok(Self {
-            sys,
+            region,
             fluid: spec.fluid,
-            sample_cell: spec.sample_cell,
             usher,
         })
-    }
-
-    /// Set the target boundary velocity of every bin of a face.
-    pub fn set_face_bins(
-        &mut self,
-        face: Face,
-        velocities: &[[f64; 3]],
-    ) -> Result<(), RegionError> {
-        Ok(self.sys.set_face_bins(face, velocities)?)
-    }
-
-    /// Adaptive shear state of a face.
-    pub fn shear(&self, face: Face) -> Option<&AdaptiveShear> {
-        self.sys.shear(face)
-    }
-
-    /// Replace the body force.
-    pub fn set_body_force(&mut self, b: BodyForce) {
-        self.sys.set_body_force(b);
-    }
-
-    /// Advance n time steps.
-    pub fn step(&mut self, n: usize) {
-        self.sys.run(n);
-    }
-
-    /// Start a new sampling window.
-    pub fn reset_window(&mut self) {
-        self.sys.reset_window();
-    }
-
-    /// Window statistics at points (x, y) over cells of `sample_cell` size.
-    pub fn sample(&self, points: &[[f64; 2]]) -> Vec<Sample> {
-        self.sys.sample(points, self.sample_cell)
-    }
-
-    pub fn num_particles(&self) -> usize {
-        self.sys.p.len()
     }
 
     /// USHER counters (None if the region has no coupled face).
@@ -356,5 +290,18 @@ impl MdRegion {
         0.5 * (0..p.len())
             .map(|i| p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i])
             .sum::<f64>()
+    }
+}
+
+impl Deref for MdRegion {
+    type Target = ParticleRegion<LjForce>;
+    fn deref(&self) -> &Self::Target {
+        &self.region
+    }
+}
+
+impl DerefMut for MdRegion {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.region
     }
 }
