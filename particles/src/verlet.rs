@@ -1,4 +1,4 @@
-//! Verlet neighbour list with a skin (each pair stored once) and the slab-coloured force loop
+//! Verlet neighbour list with a skin (each pair stored once) and the slab-parallel force loop
 //! that uses Newton's third law.
 //!
 //! **List.** Pairs with |r_i − r_j| < r_c + skin are found from a cell list of edge ≥ r_c + skin
