@@ -1,10 +1,10 @@
 //! First half of the Groot–Warren step (see [`crate::integrator`]):
 //! r ← r + dt v + dt²/2 f,  v ← v + dt/2 f,  predicted ṽ = v + λ dt f,
 //! with specular reflection (6) at the faces and wrapping on periodic axes. Particles are
-//! independent here, so the drift runs in parallel over fixed chunks; the particles that left
-//! through a coupled face are reported in index order whatever the thread count. The same sweep
-//! measures the largest displacement since the neighbour list was built, so the list needs no
-//! pass of its own to decide whether to rebuild.
+//! independent here, so the drift runs in parallel over chunks (about four per thread); the
+//! particles that left through a coupled face are reported in index order whatever the thread
+//! count. The same sweep measures the largest displacement since the neighbour list was built,
+//! so the list needs no pass of its own to decide whether to rebuild.
 
 use crate::boundary::{FaceBoundary, FaceKind};
 use crate::reflection::reflect;
@@ -13,8 +13,8 @@ use crate::storage::Particles;
 use crate::verlet::RefPositions;
 use rayon::prelude::*;
 
-/// Particles per parallel task.
-const CHUNK: usize = 2048;
+/// Fewest particles per parallel task.
+const MIN_CHUNK: usize = 256;
 
 /// What the drift needs to know about the region.
 pub(crate) struct DriftCtx<'a> {
@@ -59,30 +59,33 @@ pub(crate) fn drift(
         fz,
         ..
     } = p;
+    // about four tasks per thread (the result does not depend on the split)
+    let threads = rayon::current_num_threads().max(1);
+    let chunk = x.len().div_ceil(4 * threads).max(MIN_CHUNK);
     let mut pvi = pv.map(|[a, b, c]| {
         (
-            a.chunks_mut(CHUNK),
-            b.chunks_mut(CHUNK),
-            c.chunks_mut(CHUNK),
+            a.chunks_mut(chunk),
+            b.chunks_mut(chunk),
+            c.chunks_mut(chunk),
         )
     });
-    let mut chunks = Vec::with_capacity(x.len() / CHUNK + 1);
+    let mut chunks = Vec::with_capacity(x.len() / chunk + 1);
     let it = x
-        .chunks_mut(CHUNK)
-        .zip(y.chunks_mut(CHUNK))
-        .zip(z.chunks_mut(CHUNK))
-        .zip(vx.chunks_mut(CHUNK))
-        .zip(vy.chunks_mut(CHUNK))
-        .zip(vz.chunks_mut(CHUNK))
-        .zip(fx.chunks(CHUNK))
-        .zip(fy.chunks(CHUNK))
-        .zip(fz.chunks(CHUNK));
+        .chunks_mut(chunk)
+        .zip(y.chunks_mut(chunk))
+        .zip(z.chunks_mut(chunk))
+        .zip(vx.chunks_mut(chunk))
+        .zip(vy.chunks_mut(chunk))
+        .zip(vz.chunks_mut(chunk))
+        .zip(fx.chunks(chunk))
+        .zip(fy.chunks(chunk))
+        .zip(fz.chunks(chunk));
     for (k, ((((((((x, y), z), vx), vy), vz), fx), fy), fz)) in it.enumerate() {
         let pv = pvi
             .as_mut()
             .and_then(|(a, b, c)| Some([a.next()?, b.next()?, c.next()?]));
         chunks.push(Chunk {
-            base: k * CHUNK,
+            base: k * chunk,
             r: [x, y, z],
             v: [vx, vy, vz],
             f: [fx, fy, fz],
