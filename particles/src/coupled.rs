@@ -400,8 +400,17 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             })
             .collect();
         let p = dir.join(format!("{}-faces.json", self.name));
-        let text = serde_json::to_string_pretty(&serde_json::json!({ "region": self.name, "particles": self.sys.p.len(), "faces": faces }))
-            .unwrap_or_default();
+        let text = serde_json::to_string_pretty(&serde_json::json!({
+            "region": self.name,
+            "particles": self.sys.p.len(),
+            "steps": self.sys.step,
+            // each insertion moves a particle, which invalidates the neighbour list
+            "neighbour_builds": self.sys.nlist.builds(),
+            "inserted": self.sys.flux.inserted,
+            "deleted": self.sys.flux.deleted,
+            "faces": faces,
+        }))
+        .unwrap_or_default();
         std::fs::write(&p, text).map_err(|e| CoupledError::Exchange {
             region: self.name.clone(),
             reason: format!("cannot write {}: {e}", p.display()),
