@@ -1,19 +1,24 @@
 //! Adaptive shear force, Eq. (5): particles within r_c of a face get a tangential force
-//! F_t = C_k w(h), w(h) = (1 - h/r_c)^4; per bin C_{k+1} = C_k + alpha dv_t with
-//! dv_t = v_BC - v_est, v_est linearly extrapolated to the face from two near-boundary layers
-//! averaged over m steps (the paper's choice, [`Extrapolation::Linear`]), or quadratically from
+//! F_t = C_k w(h), w(h) = (1 - h/r_c)^p (paper: p = 4, [`AdaptiveShearParams::weight_power`]);
+//! per bin C_{k+1} = C_k + alpha dv_t with dv_t = v_BC - v_est, v_est linearly extrapolated to
+//! the face from two near-boundary layers averaged over m steps (the paper's choice,
+//! [`Extrapolation::Linear`], optionally with a known curvature term), or quadratically from
 //! three layers ([`Extrapolation::Quadratic`]).
 //!
-//! Where v_est is estimated matters. Inside the forcing layer (w(h) puts 97% of the force into
-//! h < r_c/2) the mean velocity is not the hydrodynamic profile: for the Table 1 DPD fluid the
-//! layer [0, 0.5] lags the bulk profile by 0.035-0.04 r_c times the wall shear rate (the lag a
-//! layer needs to pass the wall force to its neighbours). Linear extrapolation from [0, 0.5] and
-//! [0.5, 1] weights that layer by 1.5, so the bulk profile extrapolates to the face with a slip
-//! length of 0.05-0.07 r_c (Couette); for u = a y - b y^2 its own curvature
-//! error, v_est - u(0) = +b (y1 y2 - w^2/12), shifts the bulk the other way and cancels ~40% of
-//! it. `Quadratic` with `layer_offset = r_c` estimates from the hydrodynamic profile and removes
-//! the bulk bias, at about 4.5x the noise in dv_t; the forcing-layer lag itself stays. Numbers:
-//! docs/results.md (DPD wall-bounded channel).
+//! How the force is spread matters. The stress the fluid carries across a plane at height y
+//! above a reflecting face grows from 0 at the face to the bulk value at y = r_c (pairs reaching
+//! beyond the face are missing; for the dissipative part of the Table 1 DPD fluid the fraction
+//! is 0.25, 0.48, 0.67, 0.81, 0.90 at y = 0.1 ... 0.5), while w = (1 - h)^p hands the fraction
+//! 1 - (1 - y)^(p+1) of the wall stress to the particles below y (p = 4: 0.41, 0.67, 0.83,
+//! 0.92, 0.97). With p = 4 the forcing layer needs a steeper gradient than the bulk and lags
+//! the hydrodynamic profile (Table 1 DPD, Poiseuille at wall shear rate 2.09: the layer [0, 0.5]
+//! by 0.07); the linear v_est weights that layer by 1.5, so the bulk profile slips by
+//! 0.03-0.07 r_c. p = 3 reduces the lag to 0.02-0.03 (p = 2 overshoots: the layer leads by
+//! 0.06), and then the linear extrapolation's own curvature error, v_est - u(0) = +b (y1 y2 -
+//! w^2/12) for u = a y - b y^2, about cancels what is left in a body-force channel of width 8.
+//! Moving the layers out of the forcing layer (`layer_offset` >= r_c/2, `Quadratic` or
+//! `curvature`) makes the bulk profile right but not the forcing layer, at 2-4.5x the noise in
+//! dv_t. Numbers and commands: docs/results.md (DPD wall-bounded channel).
 
 use crate::boundary::Face;
 use serde::{Deserialize, Serialize};
@@ -65,6 +70,20 @@ pub struct AdaptiveShearParams {
     /// Extrapolation of v_est (default: the paper's linear two-layer one).
     #[serde(default)]
     pub extrapolation: Extrapolation,
+    /// Known curvature d²u/dh² of each tangential velocity component (global frame) along the
+    /// inward normal h, e.g. -g/nu for a body force g along the face in steady parallel flow.
+    /// `Linear` adds (u''/2)(h1 h2 - w^2/12) to v_est, which removes its curvature error; 0
+    /// (default) is the paper's plain first-order extrapolation. `Quadratic` ignores it.
+    #[serde(default)]
+    pub curvature: [f64; 3],
+    /// Exponent p >= 1 of the force weight w(h) = (1 - h/r_c)^p (paper: 4). The force
+    /// integrates to C r_c / (p + 1) per unit density, so the settled C scales with p + 1.
+    #[serde(default = "paper_weight_power")]
+    pub weight_power: i32,
+}
+
+fn paper_weight_power() -> i32 {
+    4
 }
 
 impl Default for AdaptiveShearParams {
@@ -77,17 +96,23 @@ impl Default for AdaptiveShearParams {
             gain_decay: None,
             alpha_min: 0.0,
             extrapolation: Extrapolation::Linear,
+            curvature: [0.0; 3],
+            weight_power: 4,
         }
     }
 }
 
-/// Weight w(h) = (1 - h/r_c)^4 for 0 <= h < r_c.
+/// The paper's weight w(h) = (1 - h/r_c)^4 for 0 <= h < r_c.
 #[inline]
 pub fn weight(h: f64, rc: f64) -> f64 {
+    weight_pow(h, rc, 4)
+}
+
+/// Weight w(h) = (1 - h/r_c)^p for 0 <= h < r_c.
+#[inline]
+pub fn weight_pow(h: f64, rc: f64, p: i32) -> f64 {
     if (0.0..rc).contains(&h) {
-        let s = 1.0 - h / rc;
-        let s2 = s * s;
-        s2 * s2
+        (1.0 - h / rc).powi(p)
     } else {
         0.0
     }
@@ -140,7 +165,7 @@ impl AdaptiveShear {
     /// Tangential force on a particle at distance h in bin b.
     #[inline]
     pub fn force(&self, b: usize, h: f64) -> [f64; 3] {
-        let w = weight(h, self.rc);
+        let w = weight_pow(h, self.rc, self.params.weight_power);
         let c = self.c[b];
         [c[0] * w, c[1] * w, c[2] * w]
     }
@@ -185,7 +210,10 @@ impl AdaptiveShear {
                 let v1 = self.sum[b][0][k] / n[0];
                 let v2 = self.sum[b][1][k] / n[1];
                 let vest = match self.params.extrapolation {
-                    Extrapolation::Linear => v1 - h1 * (v2 - v1) / (h2 - h1),
+                    Extrapolation::Linear => {
+                        v1 - h1 * (v2 - v1) / (h2 - h1)
+                            + 0.5 * self.params.curvature[k] * (h1 * h2 - w * w / 12.0)
+                    }
                     Extrapolation::Quadratic => {
                         let v3 = self.sum[b][2][k] / n[2];
                         let h3 = h2 + w;
@@ -265,6 +293,31 @@ mod tests {
         let v = vest_of(p, |h| 2.0 * h - b * h * h);
         let want = b * (0.25 * 0.75 - 0.25 / 12.0);
         assert!((v - want).abs() < 1e-6, "{v} vs {want}");
+    }
+
+    #[test]
+    fn linear_with_known_curvature_is_exact_for_parabolas() {
+        let b = 0.26;
+        for (off, w) in [(0.0, 0.5), (0.5, 0.5), (0.5, 1.0)] {
+            let p = AdaptiveShearParams {
+                layer_offset: off,
+                layer_width: w,
+                curvature: [-2.0 * b, 0.0, 0.0],
+                ..AdaptiveShearParams::default()
+            };
+            let v = vest_of(p, |h| 0.1 + 2.0 * h - b * h * h);
+            assert!((v - 0.1).abs() < 1e-6, "offset {off} width {w}: {v}");
+        }
+    }
+
+    #[test]
+    fn weight_power_sets_the_force_profile() {
+        let mut sh = AdaptiveShear::new(AdaptiveShearParams::default(), Face::YLo, 1, 1.0);
+        sh.c[0] = [2.0, 0.0, 0.0];
+        assert!((sh.force(0, 0.5)[0] - 2.0 * 0.0625).abs() < 1e-12);
+        sh.params.weight_power = 3;
+        assert!((sh.force(0, 0.5)[0] - 2.0 * 0.125).abs() < 1e-12);
+        assert_eq!(sh.force(0, 1.0)[0], 0.0);
     }
 
     #[test]
