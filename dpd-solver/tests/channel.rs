@@ -2,58 +2,93 @@
 //! adaptive shear force and the tabulated pressure force): Couette (v = 0 / 5) and body-force
 //! Poiseuille, Table 1 fluid, dt = 0.005.
 //!
-//! Statistical budget (why 2% is an honest tolerance here): the slowest velocity mode of the
-//! channel has an equilibrium amplitude sd of about sqrt(2 k_BT / N) (N = 1152 particles:
-//! 0.042) and a decay time tau = H^2 / (pi^2 nu) = 11.3 for H = 8; averaged over a window T
-//! its sd is 0.042 sqrt(2 tau / T). Couette: T = 80 -> 0.022, i.e. the 0.1 tolerance (2% of 5)
-//! is 4.5 sd. Poiseuille (g = 0.3, u_max = 4.18): T = 80 -> tolerance 0.084 is 3.8 sd.
-//! Density next to the walls in 0.5-wide bins: relative sd about 0.5% -> 3% is > 5 sd.
-//! Measured seed-to-seed scatter of the Poiseuille bulk offset at T = 80 is larger than this
-//! budget: sd 0.036 (6 seeds), because the fluctuations of C (sd 0.07-0.15) drive the same mode.
+//! The adaptive shear force here uses the weight w(h) = (1 - h/r_c)^3 (`WEIGHT_POWER`), not the
+//! paper's (1 - h/r_c)^4; everything else is the paper's (alpha = 1 with a decaying gain, v_est
+//! linearly extrapolated from [0, 0.5] and [0.5, 1]). Why (numbers and commands in
+//! docs/results.md, DPD wall-bounded channel): the stress the fluid can carry across a plane at
+//! height y above a reflecting wall grows from 0 at the wall to the bulk value at y = r_c (for
+//! the dissipative part of this fluid as 0.25, 0.48, 0.67, 0.81, 0.90 at y = 0.1 ... 0.5),
+//! while (1 - h)^4 hands 1 - (1 - y)^5 of the wall stress (0.41, 0.67, 0.83, 0.92, 0.97) to
+//! the particles below y. The forcing layer then needs a steeper gradient than the bulk and
+//! lags it: with p = 4 the bin [0, 0.5] sits 0.069 below the bulk in Poiseuille flow (g = 0.3,
+//! wall shear rate 2.09; mean of 8 seeds, sd 0.015), and the extrapolation (weights 1.5, -0.5)
+//! turns that into a bulk offset of +0.055 (1.3% of u_max) with the wall bins below it: worst
+//! bin 1.7-2.0% of u_max at T = 240. With p = 3 the wall bin lags by 0.026 (sd 0.004), the
+//! residual lag and the linear extrapolation's own curvature error -b (y1 y2 - w^2/12) = -0.043
+//! about cancel in v_est (bulk offset -0.006, sd 0.003; 12 seeds, T = 240), and the worst bin
+//! (a wall bin) is 0.75-0.92% of u_max. p = 2 overshoots (the wall bin leads by 0.048, bulk
+//! -0.117). At H = 12 / 16 the worst bin is 0.5-0.9% / 1.0% with p = 3, 1.75-2.0% / 1.6% with
+//! p = 4 (the residual wall-bin lag grows with the wall shear rate: 0.5% of u_max at each H).
+//! Moving the estimation layers out of the forcing layer instead (linear from [0.5, 1.5] with
+//! the known curvature -g/nu, or quadratic from [0.5, 2]) makes the bulk right but leaves the
+//! wall bin 0.07-0.08 behind and doubles the noise: worst 2.4-2.6% of u_max on average.
 //!
-//! Why Poiseuille is 1-2.5% off (see `channel_profile_fit` and docs/results.md): not nu (the
-//! bulk curvature gives nu = 0.5736-0.5767, the reverse-Poiseuille nu at the channel's wall
-//! shear rate is 0.5742 +- 0.0016) and not the comparison (bin average vs centre: 0.005). The
-//! forcing layer [0, 0.5] lags the bulk parabola by D = -0.072 (0.035 r_c x wall shear rate
-//! 2.09); v_est = 1.5 v1 - 0.5 v2 turns that into a bulk shift -1.5 D = +0.108, of which the
-//! linear extrapolation's curvature error b (y1 y2 - w^2/12) = 0.043 cancels 0.043: predicted
-//! +0.065, measured +0.060 +- 0.006 (4 seeds, T = 200). With `Extrapolation::Quadratic` from
-//! [1, 3] the bulk bias is gone (mean offset 0.000 over 6 seeds) but the forcing-layer bin is
-//! then D = -0.07 (1.7% of u_max) off, and dv_t is 4.5x noisier (offset sd 0.077 at T = 80).
+//! Statistics: at T = 240 the block standard error of a bin mean is 0.005-0.021 (0.1-0.5% of
+//! u_max; rms 1.7x the seed-to-seed sd of the bin means); the reference nu is measured to
+//! 0.12%. The Poiseuille tolerance is built from both (see its test).
 
 use dpd_solver::{DpdFluid, DpdRegion, DpdRegionSpec};
 use particles::{AdaptiveShear, BodyForce, Face};
 
-/// Kinematic viscosity of the Table 1 fluid at dt = 0.005 measured with
-/// `dpd-solver viscosity --fluid table1 --threads 1` (0.5744 +- 0.0035).
-const NU_TABLE1: f64 = 0.5744;
+/// Kinematic viscosity of the Table 1 fluid at dt = 0.005 and its standard error, measured
+/// by reverse Poiseuille at the channel's wall shear rate (2.09): `dpd-solver viscosity --fluid
+/// table1 --g 0.4 --steps 120000 --blocks 10 --seed 7 --threads 1` (0.5743 +- 0.0007; an
+/// earlier run at g = 0.4 gave 0.5742 +- 0.0016, the default g = 0.1 run 0.5744 +- 0.0035).
+const NU_TABLE1: f64 = 0.5743;
+const NU_TABLE1_ERR: f64 = 0.0007;
+
+/// Exponent p of the adaptive-shear weight w(h) = (1 - h/r_c)^p in these channels: 3, not the
+/// paper's 4 (see the module docs: with 4 the forcing layer lags the hydrodynamic profile).
+const WEIGHT_POWER: i32 = 3;
 
 struct Profile {
     y: Vec<f64>,
     u: Vec<f64>,
+    /// Standard error of `u`: the spread of the means over equal blocks / sqrt(blocks).
+    se: Vec<f64>,
     density: Vec<f64>,
 }
 
-/// Mean u(y) and n(y) over bins of width dy during `steps` steps.
-fn profile(r: &mut DpdRegion, dy: f64, steps: usize) -> Profile {
+/// Mean u(y) and n(y) over bins of width dy during `steps` steps, with the standard error of
+/// u from `blocks` equal blocks. (Blocks of 30 time units are 2.7 decay times of the slowest
+/// channel mode; at T = 240 this SE, rms 0.013 over bins and seeds, is 1.7x the seed-to-seed
+/// sd of the bin means, rms 0.0076: it does not understate the noise.)
+fn profile(r: &mut DpdRegion, dy: f64, steps: usize, blocks: usize) -> Profile {
     let bx = r.sys.bx;
     let nb = (bx.len[1] / dy).round() as usize;
     let area = bx.len[0] * bx.len[2];
-    let mut su = vec![0.0; nb];
-    let mut c = vec![0.0; nb];
-    for _ in 0..steps {
-        r.step(1);
-        let p = &r.sys.p;
-        for i in 0..p.len() {
-            let k = ((p.y[i] / dy) as usize).min(nb - 1);
-            su[k] += p.vx[i];
-            c[k] += 1.0;
+    let per = steps / blocks;
+    let mut su = vec![vec![0.0; nb]; blocks];
+    let mut c = vec![vec![0.0; nb]; blocks];
+    for blk in 0..blocks {
+        for _ in 0..per {
+            r.step(1);
+            let p = &r.sys.p;
+            for i in 0..p.len() {
+                let k = ((p.y[i] / dy) as usize).min(nb - 1);
+                su[blk][k] += p.vx[i];
+                c[blk][k] += 1.0;
+            }
         }
+    }
+    let nbk = blocks as f64;
+    let mut u = vec![0.0; nb];
+    let mut se = vec![0.0; nb];
+    let mut density = vec![0.0; nb];
+    for k in 0..nb {
+        let ub: Vec<f64> = (0..blocks).map(|b| su[b][k] / c[b][k]).collect();
+        let ctot: f64 = (0..blocks).map(|b| c[b][k]).sum();
+        u[k] = (0..blocks).map(|b| su[b][k]).sum::<f64>() / ctot;
+        let m = ub.iter().sum::<f64>() / nbk;
+        let var = ub.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (nbk - 1.0);
+        se[k] = (var / nbk).sqrt();
+        density[k] = ctot / ((per * blocks) as f64 * area * dy);
     }
     Profile {
         y: (0..nb).map(|k| (k as f64 + 0.5) * dy).collect(),
-        u: (0..nb).map(|k| su[k] / c[k]).collect(),
-        density: (0..nb).map(|k| c[k] / (steps as f64 * area * dy)).collect(),
+        u,
+        se,
+        density,
     }
 }
 
@@ -69,6 +104,7 @@ fn channel(h: f64, v1: f64, seed: u64) -> DpdRegion {
         sh.m = 100;
         sh.gain_decay = Some(10.0);
         sh.alpha_min = 0.05;
+        sh.weight_power = WEIGHT_POWER;
     }
     DpdRegion::new(spec).expect("region")
 }
@@ -96,6 +132,11 @@ fn check_settled(sh: &AdaptiveShear, c_expected: f64, rel_tol: f64, name: &str) 
     );
 }
 
+/// The force integrates to C r_c / (p + 1) per unit density and area.
+fn weight_integral() -> f64 {
+    1.0 / (WEIGHT_POWER as f64 + 1.0)
+}
+
 #[test]
 fn couette_channel_velocity_density_and_adaptive_force() {
     let h = 8.0;
@@ -107,7 +148,7 @@ fn couette_channel_velocity_density_and_adaptive_force() {
     r.sys.invalidate_forces();
     r.step(3000);
     r.reset_window();
-    let p = profile(&mut r, 0.5, 16000);
+    let p = profile(&mut r, 0.5, 16000, 8);
     let n_mean = r.num_particles() as f64 / (6.0 * h * 8.0);
     let mut worst: f64 = 0.0;
     for k in 0..p.y.len() {
@@ -139,14 +180,26 @@ fn couette_channel_velocity_density_and_adaptive_force() {
         );
         assert!(s.count > 100_000);
     }
-    // stress balance: C n/5 = n nu du/dy  ->  C = 5 nu vw / h (lower wall pulls back)
-    let c = 5.0 * NU_TABLE1 * vw / h;
+    // stress balance: C n / (p + 1) = n nu du/dy  ->  C = (p + 1) nu vw / h (lower wall pulls
+    // back)
+    let c = NU_TABLE1 * vw / h / weight_integral();
     check_settled(r.shear(Face::YLo).unwrap(), -c, 0.1, "couette lower wall");
     check_settled(r.shear(Face::YHi).unwrap(), c, 0.1, "couette upper wall");
 }
 
-/// Poiseuille run; returns max |u - exact| / u_max after asserting density and C.
-fn poiseuille() -> f64 {
+/// Body-force Poiseuille (g = 0.3, u_max = 4.18): density flat to 3% at the walls, C_k settled
+/// at the momentum balance, and every 0.5-wide bin within the 2% goal of the bin-averaged
+/// parabola up to the statistical uncertainty of the comparison:
+/// |u_k - exact_k| < 0.02 u_max + 2 sigma_k, sigma_k^2 = se_k^2 + (exact_k dnu / nu)^2, with
+/// se_k the run's block standard error of the bin mean and exact_k dnu / nu the reference's
+/// (exact is proportional to 1/nu; dnu / nu = 0.12%). At T = 240 (8 blocks of 30, 2.7 decay
+/// times of the slowest mode each) se_k is 0.010-0.020 (seed 4; rms over seeds 1.7x the
+/// seed-to-seed sd of the bin means, 0.003-0.009 over 12 seeds), so sigma_k is 0.24-0.5% and
+/// the tolerance 2.5-3.0% of u_max. The measured max |u - exact| is 0.75-0.92% of u_max over
+/// 12 seeds (mean 0.83%, the wall bins 0.032 below the parabola; err / tol at most 0.35),
+/// below the 2% goal itself; the paper's p = 4 gives 1.7-2.0% (4 seeds).
+#[test]
+fn poiseuille_channel_velocity_density_and_adaptive_force() {
     let h = 8.0;
     let g = 0.3;
     let mut r = channel(h, 0.0, 4);
@@ -158,23 +211,34 @@ fn poiseuille() -> f64 {
     // C starts at 0 and overshoots for ~30 updates; then the flow relaxes with tau = 11.3
     r.step(6000);
     let dy = 0.5;
-    let p = profile(&mut r, dy, 16000);
+    let p = profile(&mut r, dy, 48000, 8);
     let umax = g * h * h / (8.0 * NU_TABLE1);
     let n_mean = r.num_particles() as f64 / (6.0 * h * 8.0);
     let mut worst: f64 = 0.0;
+    let mut fails = Vec::new();
     for k in 0..p.y.len() {
         let y = p.y[k];
         // the parabola averaged over the bin (the centre value minus dy^2/12 times g/(2 nu))
         let exact = g * (y * (h - y) - dy * dy / 12.0) / (2.0 * NU_TABLE1);
+        let sigma = (p.se[k].powi(2) + (exact * NU_TABLE1_ERR / NU_TABLE1).powi(2)).sqrt();
+        let tol = 0.02 * umax + 2.0 * sigma;
+        let err = (p.u[k] - exact).abs();
         eprintln!(
-            "y {:5.2} u {:7.4} exact {:7.4} n {:6.3}",
-            y, p.u[k], exact, p.density[k]
+            "y {:5.2} u {:7.4} exact {:7.4} se {:6.4} sigma {:6.4} tol {:6.4} n {:6.3}",
+            y, p.u[k], exact, p.se[k], sigma, tol, p.density[k]
         );
-        worst = worst.max((p.u[k] - exact).abs());
+        worst = worst.max(err);
+        if err >= tol {
+            fails.push((y, err, tol));
+        }
     }
     eprintln!(
         "poiseuille: max |u - exact| = {worst:.4} = {:.2}% of u_max {umax:.3}",
         100.0 * worst / umax
+    );
+    assert!(
+        fails.is_empty(),
+        "bins outside 2% u_max + 2 sigma: {fails:?}"
     );
     for k in [0, 1, p.y.len() - 2, p.y.len() - 1] {
         assert!(
@@ -184,8 +248,8 @@ fn poiseuille() -> f64 {
             p.y[k]
         );
     }
-    // momentum balance: each wall takes half the body force, C n/5 A = n g A h/2 -> C = 5 g h/2
-    let c = 5.0 * g * h / 2.0;
+    // momentum balance: each wall takes half the body force, C n/(p+1) A = n g A h/2
+    let c = g * h / 2.0 / weight_integral();
     check_settled(
         r.shear(Face::YLo).unwrap(),
         -c,
@@ -198,28 +262,6 @@ fn poiseuille() -> f64 {
         0.05,
         "poiseuille upper wall",
     );
-    worst / umax
-}
-
-/// Density flat to 3% at the walls, C_k settled at the momentum balance, and the velocity
-/// within 5% of exact. 5% is a regression guard, not the accuracy claim: the measured error is
-/// 1.0-2.5% of u_max (6 seeds, threads 1), i.e. the 2% target below is marginal. The excess
-/// is systematic: the bulk sits +0.06 above the parabola (see the module docs: the forcing
-/// layer's lag, amplified by the paper's two-layer extrapolation); relative to u_max it
-/// scales as ~0.4 r_c / H.
-#[test]
-fn poiseuille_channel_density_adaptive_force_and_velocity_guard() {
-    let err = poiseuille();
-    assert!(err < 0.05, "max |u - exact| = {:.2}% of u_max", 100.0 * err);
-}
-
-/// The 2% accuracy target for Poiseuille (statistical budget 3.8 sd, see the module docs).
-/// Ignored: currently marginal because of the systematic slip described above.
-#[test]
-#[ignore = "marginal: forcing-layer lag gives a bulk offset of 1.4% of u_max at H = 8, plus noise (sd 0.9%)"]
-fn poiseuille_channel_velocity_within_2_percent() {
-    let err = poiseuille();
-    assert!(err < 0.02, "max |u - exact| = {:.2}% of u_max", 100.0 * err);
 }
 
 // ---- diagnostics: `channel_profile_fit` (numbers in docs/results.md, DPD channel) ----
@@ -265,7 +307,8 @@ fn lsq(phi: &[Vec<f64>], u: &[f64]) -> Vec<f64> {
 /// Profile, bulk fit u = g/(2 nu) y (H - y) + s + t (y - H/2) over 1 < y < H - 1 (bin-averaged
 /// basis; s = g/(2 nu)(delta H + delta^2) gives the slip delta), C and dv_t statistics.
 /// Environment: CHAN_H (channel width, 8), CHAN_KIND=pois|couette, CHAN_SEEDS=4,11, CHAN_STEPS (averaging), CHAN_EQ,
-/// CHAN_DY, CHAN_G, CHAN_VW, CHAN_EXTRAP=lin|quad, CHAN_OFF, CHAN_W, CHAN_K0, CHAN_AMIN.
+/// CHAN_DY, CHAN_G, CHAN_VW, CHAN_EXTRAP=lin|quad, CHAN_OFF, CHAN_W, CHAN_K0, CHAN_AMIN,
+/// CHAN_CURV (u'' for the linear v_est: a number or `auto` = -g/nu), CHAN_WPOW (weight exponent).
 /// Single-threaded.
 #[test]
 #[ignore = "diagnostic, prints only"]
@@ -295,9 +338,21 @@ fn channel_profile_fit() {
             sh.alpha_min = env_num("CHAN_AMIN", "0.05");
             sh.layer_offset = env_num("CHAN_OFF", "0");
             sh.layer_width = env_num("CHAN_W", "0.5");
+            sh.weight_power = env_num("CHAN_WPOW", &WEIGHT_POWER.to_string());
             if env_or("CHAN_EXTRAP", "lin") == "quad" {
                 sh.extrapolation = particles::adaptive_shear::Extrapolation::Quadratic;
             }
+            // CHAN_CURV: u'' for the linear v_est, "auto" = -g/nu (Poiseuille), default 0
+            let curv = env_or("CHAN_CURV", "0");
+            sh.curvature[0] = if curv == "auto" {
+                if kind == "pois" {
+                    -g / NU_TABLE1
+                } else {
+                    0.0
+                }
+            } else {
+                env_num("CHAN_CURV", "0")
+            };
         }
         let mut r = DpdRegion::new(spec).unwrap();
         for i in 0..r.sys.p.len() {
@@ -313,7 +368,7 @@ fn channel_profile_fit() {
         }
         r.sys.invalidate_forces();
         r.step(eq);
-        let p = profile(&mut r, dy, steps);
+        let p = profile(&mut r, dy, steps, 8);
         let nb = p.y.len();
         // bulk fit over bins with 1 <= y <= H - 1, using bin-averaged basis functions
         let sel: Vec<usize> = (0..nb)
@@ -344,10 +399,11 @@ fn channel_profile_fit() {
                 let exc = g * (y * (h - y)) / (2.0 * NU_TABLE1);
                 worst = worst.max((p.u[k] - exc).abs());
                 eprintln!(
-                    "seed {seed} y {y:6.3} u {:8.4} exact_binavg {ex:8.4} diff {:8.4} n {:6.3}",
+                    "seed {seed} y {y:6.3} u {:8.4} exact_binavg {ex:8.4} diff {:8.4} n {:6.3} se {:7.4}",
                     p.u[k],
                     p.u[k] - ex,
-                    p.density[k]
+                    p.density[k],
+                    p.se[k]
                 );
             }
             let shl = r.shear(Face::YLo).unwrap();
@@ -375,6 +431,36 @@ fn channel_profile_fit() {
             eprintln!(
                 "BULKWORST seed {seed}: {:.2}%",
                 100.0 * bulk_worst / (g * h * h / (8.0 * NU_TABLE1))
+            );
+            // the test's measure: every bin against the bin-averaged parabola
+            let test_worst = (0..nb)
+                .map(|k| {
+                    (p.u[k] - g * (p.y[k] * (h - p.y[k]) - dy * dy / 12.0) / (2.0 * NU_TABLE1))
+                        .abs()
+                })
+                .fold(0.0, f64::max);
+            // and the test's tolerance 0.02 u_max + 2 sigma_k (worst ratio err / tol)
+            let ratio = (0..nb)
+                .map(|k| {
+                    let ex = g * (p.y[k] * (h - p.y[k]) - dy * dy / 12.0) / (2.0 * NU_TABLE1);
+                    let sig = (p.se[k].powi(2) + (ex * NU_TABLE1_ERR / NU_TABLE1).powi(2)).sqrt();
+                    (p.u[k] - ex).abs() / (0.02 * umax + 2.0 * sig)
+                })
+                .fold(0.0, f64::max);
+            let se_max = p.se.iter().cloned().fold(0.0, f64::max);
+            // bulk offset (nu fixed) and the wall bins relative to it
+            let diff = |k: usize| {
+                p.u[k] - g * (p.y[k] * (h - p.y[k]) - dy * dy / 12.0) / (2.0 * NU_TABLE1)
+            };
+            let bulk = sel.iter().map(|&k| diff(k)).sum::<f64>() / sel.len() as f64;
+            eprintln!(
+                "OFFSET seed {seed}: bulk {bulk:+.4} wall bins - bulk {:+.4}",
+                0.5 * (diff(0) + diff(nb - 1)) - bulk
+            );
+            eprintln!(
+                "TESTWORST seed {seed}: {:.2}% | max se {:.2}% | worst err/tol {ratio:.3}",
+                100.0 * test_worst / umax,
+                100.0 * se_max / umax
             );
             eprintln!(
                 "FIT seed {seed}: 2p nu {nu2:.4} s {:.4} delta {:.4} | 3p nu {nu3:.4} s {:.4} delta {:.4} tilt {:.5} | worst {:.2}% | C {:.3} {:.3}",
