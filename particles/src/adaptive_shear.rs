@@ -102,6 +102,14 @@ impl Default for AdaptiveShearParams {
     }
 }
 
+impl AdaptiveShearParams {
+    /// Tangential stress (force per area) that C stands for on a fluid of uniform density n:
+    /// n ∫_0^{r_c} C w(h) dh = n r_c C / (p + 1) (p = 4: n r_c C / 5).
+    pub fn stress_per_c(&self, density: f64, rc: f64) -> f64 {
+        density * rc / f64::from(self.weight_power + 1)
+    }
+}
+
 /// The paper's weight w(h) = (1 - h/r_c)^4 for 0 <= h < r_c.
 #[inline]
 pub fn weight(h: f64, rc: f64) -> f64 {

@@ -44,6 +44,7 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
         m: s.m,
         gain_decay: s.gain_decay,
         alpha_min: s.alpha_min,
+        weight_power: s.weight_power,
         ..AdaptiveShearParams::default()
     });
     let mut faces = Vec::new();
@@ -274,7 +275,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             }
             let (face, slot) = self.face_slot(side)?;
             let bins = self.to_bins(face, slot, stress)?;
-            let k = 5.0 / (self.sys.ins.density * self.sys.pf.cutoff());
+            let (n, rc) = (self.sys.ins.density, self.sys.pf.cutoff());
             let a = face.axis();
             let fb = &mut self.sys.faces[slot];
             let Some(sh) = fb.shear.as_mut() else {
@@ -283,6 +284,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
                     reason: "interface face has no adaptive force".into(),
                 });
             };
+            let k = 1.0 / sh.params.stress_per_c(n, rc);
             for (b, t) in bins.into_iter().enumerate() {
                 let mut c = [t[0] * k, t[1] * k, 0.0];
                 c[a] = 0.0; // tangential only
@@ -393,9 +395,11 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
                             m
                         })
                     }),
-                    // the tangential stress that C stands for, n r_c C / 5 (force per area on
-                    // a fluid of uniform density n)
-                    "stress_per_c": self.sys.ins.density * self.sys.pf.cutoff() / 5.0,
+                    // the tangential stress that C stands for, n r_c C / (p + 1) (force per
+                    // area on a fluid of uniform density n)
+                    "stress_per_c": f.shear.as_ref().map(|s| {
+                        s.params.stress_per_c(self.sys.ins.density, self.sys.pf.cutoff())
+                    }),
                 })
             })
             .collect();

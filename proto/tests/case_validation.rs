@@ -206,3 +206,24 @@ fn overrides_set_keys_and_are_validated() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn shear_weight_power_is_range_checked() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/dpd-ns-couette-small.toml");
+    let text = std::fs::read_to_string(&path).expect("case file");
+    let good = text.replace("shear = { ", "shear = { weight_power = 3, ");
+    assert_ne!(good, text, "the case has an adaptive-shear table");
+    let case = Case::from_toml(&good, &path).expect("weight_power = 3 is valid");
+    let p = case.regions[0].particles.as_ref().expect("particles");
+    assert_eq!(p.shear.as_ref().map(|s| s.weight_power), Some(3));
+    for bad in ["0", "9"] {
+        let t = text.replace("shear = { ", &format!("shear = {{ weight_power = {bad}, "));
+        match Case::from_toml(&t, &path) {
+            Err(ProtoError::CaseInvalid { key, reason, .. }) => {
+                assert!(key.ends_with("particles.shear.weight_power"), "{key}");
+                assert!(reason.contains("1 to 8"), "{reason}");
+            }
+            other => panic!("weight_power = {bad} accepted: {:?}", other.map(|c| c.name)),
+        }
+    }
+}

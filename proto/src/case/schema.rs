@@ -414,10 +414,17 @@ pub struct ShearParams {
     /// Floor of the decaying gain.
     #[serde(default)]
     pub alpha_min: f64,
+    /// Exponent p of the force weight w(h) = (1 - h/r_c)^p (paper: 4; 3 keeps the forcing layer
+    /// of the Table 1 DPD fluid with the bulk, see docs/results.md).
+    #[serde(default = "default_weight_power")]
+    pub weight_power: i32,
 }
 
 fn default_m() -> usize {
     100
+}
+fn default_weight_power() -> i32 {
+    4
 }
 fn yes() -> bool {
     true

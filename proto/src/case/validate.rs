@@ -157,6 +157,12 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                     if let Some(k0) = sh.gain_decay {
                         positive(case, &key("particles.shear.gain_decay"), k0)?;
                     }
+                    if !(1..=8).contains(&sh.weight_power) {
+                        return Err(case.invalid(
+                            key("particles.shear.weight_power"),
+                            "must be an integer from 1 to 8 (paper: 4)",
+                        ));
+                    }
                 }
                 if r.ns.is_some() {
                     return Err(case.invalid(key("ns"), "only ns regions take [region.ns]"));
