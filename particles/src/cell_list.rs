@@ -5,6 +5,7 @@
 
 use crate::simbox::SimBox;
 use crate::storage::Particles;
+use rayon::prelude::*;
 
 /// Cell list over a [`SimBox`]; owns its scratch buffers so rebuilding does not allocate once
 /// it has seen the largest particle count.
@@ -108,22 +109,34 @@ impl CellList {
     }
 
     /// Sort particles by cell (stable) and fill the cell ranges. `extra` arrays (e.g. integrator
-    /// state) are permuted along with the particle arrays.
+    /// state) are permuted along with the particle arrays. The cell of each particle and the
+    /// gathers run in parallel (in the caller's thread pool); the counting sort itself is serial.
     pub fn rebuild(&mut self, bx: &SimBox, p: &mut Particles, extra: &mut [&mut Vec<f64>]) {
+        const C: usize = 4096;
         let n = p.len();
         let ncell = self.num_cells();
         self.cell_of.resize(n, 0);
         self.perm.resize(n, 0);
         self.counts.iter_mut().for_each(|c| *c = 0);
-        for i in 0..n {
-            let c = [
-                self.cell_coord(bx, 0, p.x[i]),
-                self.cell_coord(bx, 1, p.y[i]),
-                self.cell_coord(bx, 2, p.z[i]),
-            ];
-            let idx = self.cell_index(c);
-            self.cell_of[i] = idx as u32;
-            self.counts[idx] += 1;
+        {
+            let mut cell_of = std::mem::take(&mut self.cell_of);
+            let this = &*self;
+            let (x, y, z) = (&p.x[..], &p.y[..], &p.z[..]);
+            cell_of.par_chunks_mut(C).enumerate().for_each(|(k, out)| {
+                for (q, c) in out.iter_mut().enumerate() {
+                    let i = k * C + q;
+                    let cc = [
+                        this.cell_coord(bx, 0, x[i]),
+                        this.cell_coord(bx, 1, y[i]),
+                        this.cell_coord(bx, 2, z[i]),
+                    ];
+                    *c = this.cell_index(cc) as u32;
+                }
+            });
+            self.cell_of = cell_of;
+        }
+        for &c in &self.cell_of {
+            self.counts[c as usize] += 1;
         }
         let mut acc = 0;
         for c in 0..ncell {
@@ -140,7 +153,7 @@ impl CellList {
             self.perm[self.counts[c]] = i;
             self.counts[c] += 1;
         }
-        // permute arrays
+        // permute arrays: gather into the scratch buffer, which then becomes the array
         let perm = &self.perm;
         let sf = &mut self.scratch_f;
         let mut permute = |a: &mut Vec<f64>| {
@@ -148,9 +161,12 @@ impl CellList {
                 return;
             }
             sf.resize(n, 0.0);
-            for k in 0..n {
-                sf[k] = a[perm[k]];
-            }
+            let src = &a[..];
+            sf.par_chunks_mut(C).enumerate().for_each(|(k, out)| {
+                for (q, o) in out.iter_mut().enumerate() {
+                    *o = src[perm[k * C + q]];
+                }
+            });
             std::mem::swap(a, sf);
         };
         permute(&mut p.x);
@@ -166,9 +182,15 @@ impl CellList {
             permute(e);
         }
         self.scratch_u.resize(n, 0);
-        for k in 0..n {
-            self.scratch_u[k] = p.tag[perm[k]];
-        }
+        let tag = &p.tag[..];
+        self.scratch_u
+            .par_chunks_mut(C)
+            .enumerate()
+            .for_each(|(k, out)| {
+                for (q, o) in out.iter_mut().enumerate() {
+                    *o = tag[perm[k * C + q]];
+                }
+            });
         std::mem::swap(&mut p.tag, &mut self.scratch_u);
     }
 }
