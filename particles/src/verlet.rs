@@ -13,10 +13,11 @@
 //! one x-slab hold a contiguous range of particles, and the half stencil of a slab only reaches
 //! the slab itself and the next one (the first, across a periodic x). Each pair is evaluated
 //! once (F_ij = −F_ji, exact for an antisymmetric pair force): a slab adds its pairs' forces on
-//! its own particles straight into `p.f*` and those on the next slab's particles into a halo
-//! buffer of its own. Every array is then written by exactly one slab, so all slabs run in one
-//! parallel pass without locks or colours; a second pass ([`VerletList::finish`]) adds each
-//! slab's halo into the next slab's forces, adds the external forces and can apply the second
+//! its own particles and on the next slab's particles into a force buffer of its own (own range
+//! first, then the next slab's, so the slot of a partner j is j − lo or j − lo' + len without a
+//! branch). Every buffer is written by exactly one slab, so all slabs run in one parallel pass
+//! without locks or colours; a second pass ([`VerletList::finish`]) sums the two buffers that
+//! hold each particle's force into `p.f*`, adds the external forces and can apply the second
 //! half kick of the integrator in the same sweep. The order in which contributions are added
 //! to a particle depends on the slabs alone, so forces are bit-identical for any number of
 //! threads.
@@ -46,10 +47,11 @@ struct Slab {
     /// `js[off[k]..off[k + 1]]` are the neighbours of particle `lo + k`.
     off: Vec<u32>,
     js: Vec<u32>,
-    /// First particle of the next slab (whose forces `halo` holds), `usize::MAX` if none.
+    /// First particle of the next slab, `usize::MAX` if none.
     next_lo: usize,
-    /// Forces of this slab's pairs on the next slab's particles.
-    halo: [Vec<f64>; 3],
+    /// Forces of this slab's pairs on its own particles (`0..hi - lo`), then on the next
+    /// slab's particles.
+    buf: [Vec<f64>; 3],
     /// Sum of r_ij · F_ij over this slab's pairs at the last evaluation.
     virial: f64,
 }
@@ -75,11 +77,12 @@ pub struct VerletList {
     keys: Vec<u64>,
     /// ... keyed on this per-evaluation key (None: to be computed).
     keys_for: Option<u64>,
-    /// The halo buffers hold forces not yet added (between the pair pass and `finish`).
+    /// The slab buffers hold forces not yet summed into `p.f*` (between the pair pass and
+    /// `finish`).
     pending: bool,
 }
 
-/// What [`VerletList::finish`] does besides adding the halo forces.
+/// What [`VerletList::finish`] does besides summing the slab buffers.
 #[derive(Clone, Copy, Default)]
 pub struct Finish<'a> {
     /// Force on a particle at a position, added to its pair force (walls, body force).
@@ -172,7 +175,7 @@ impl VerletList {
             .iter()
             .map(|s| {
                 4 * (s.off.capacity() + s.js.capacity())
-                    + 8 * s.halo.iter().map(Vec::capacity).sum::<usize>()
+                    + 8 * s.buf.iter().map(Vec::capacity).sum::<usize>()
             })
             .sum();
         lists
@@ -262,9 +265,9 @@ impl VerletList {
                 None => (usize::MAX, usize::MAX),
             };
             sl.next_lo = nlo;
-            for h in sl.halo.iter_mut() {
-                h.clear();
-                h.resize(nhi.wrapping_sub(nlo), 0.0);
+            for b in sl.buf.iter_mut() {
+                b.clear();
+                b.resize(sl.hi - sl.lo + nhi.wrapping_sub(nlo), 0.0);
             }
             sl.off.clear();
             sl.js.clear();
@@ -372,8 +375,8 @@ impl VerletList {
         self.finish(p, Finish::default());
     }
 
-    /// The parallel pair pass: each slab writes its own particles' forces in `p.f*` and the
-    /// next slab's in its halo; [`VerletList::finish`] must follow before `p.f*` is read.
+    /// The parallel pair pass: each slab writes the forces of its pairs into its own buffer;
+    /// [`VerletList::finish`] must follow to sum them into `p.f*`.
     pub fn pair_pass<F: PairForce>(
         &mut self,
         pf: &F,
@@ -399,105 +402,91 @@ impl VerletList {
                 });
             self.keys_for = Some(step_key);
         }
-        let Particles {
-            x,
-            y,
-            z,
-            fx,
-            fy,
-            fz,
-            tag,
-            ..
-        } = p;
-        let (x, y, z, tag) = (&x[..], &y[..], &z[..], &tag[..]);
+        let (x, y, z, tag) = (&p.x[..], &p.y[..], &p.z[..], &p.tag[..]);
         let keys = &self.keys[..];
         let (h, l) = (self.half_len, self.len);
         let [vx, vy, vz] = vel;
-        let own = split_ranges([&mut fx[..], &mut fy[..], &mut fz[..]], &self.slabs);
-        self.slabs
-            .par_iter_mut()
-            .zip(own.into_par_iter())
-            .for_each(|(sl, [ox, oy, oz])| {
-                let (lo, hi, nlo) = (sl.lo, sl.hi, sl.next_lo);
-                ox.fill(0.0);
-                oy.fill(0.0);
-                oz.fill(0.0);
-                let [hx, hy, hz] = &mut sl.halo;
-                hx.fill(0.0);
-                hy.fill(0.0);
-                hz.fill(0.0);
-                let mut vir = 0.0;
-                // candidates are first filtered into a small buffer without branches,
-                // then the pairs inside r_c are evaluated back to back
-                let mut bj = [0u32; CHUNK];
-                let mut bd = [[0.0f64; 4]; CHUNK];
-                for i in lo..hi {
-                    let k = i - lo;
-                    let (xi, yi, zi) = (x[i], y[i], z[i]);
-                    let (vxi, vyi, vzi) = (vx[i], vy[i], vz[i]);
-                    let (ti, ki) = (tag[i], keys[i]);
-                    let mut acc = [0.0; 3];
-                    let list = &sl.js[sl.off[k] as usize..sl.off[k + 1] as usize];
-                    for chunk in list.chunks(CHUNK) {
-                        let mut m = 0;
-                        for &j in chunk {
-                            let ju = j as usize;
-                            let mut dx = xi - x[ju];
-                            let mut dy = yi - y[ju];
-                            let mut dz = zi - z[ju];
-                            dx += l[0] * (f64::from(dx < -h[0]) - f64::from(dx > h[0]));
-                            dy += l[1] * (f64::from(dy < -h[1]) - f64::from(dy > h[1]));
-                            dz += l[2] * (f64::from(dz < -h[2]) - f64::from(dz > h[2]));
-                            let r2 = dx * dx + dy * dy + dz * dz;
-                            bj[m] = j;
-                            bd[m] = [dx, dy, dz, r2];
-                            m += usize::from(r2 < rc2 && r2 > 0.0);
-                        }
-                        for q in 0..m {
-                            let j = bj[q] as usize;
-                            let [dx, dy, dz, r2] = bd[q];
-                            let tj = tag[j];
-                            let noise = if ti < tj {
-                                PairNoise::from_key(ki, tj)
-                            } else {
-                                PairNoise::from_key(keys[j], ti)
-                            };
-                            let out = pf.pair(
-                                r2,
-                                [dx, dy, dz],
-                                [vxi - vx[j], vyi - vy[j], vzi - vz[j]],
-                                noise,
-                                dt,
-                            );
-                            let f = [out.f_over_r * dx, out.f_over_r * dy, out.f_over_r * dz];
-                            acc[0] += f[0];
-                            acc[1] += f[1];
-                            acc[2] += f[2];
-                            if j >= lo && j < hi {
-                                ox[j - lo] -= f[0];
-                                oy[j - lo] -= f[1];
-                                oz[j - lo] -= f[2];
-                            } else {
-                                let t = j - nlo;
-                                hx[t] -= f[0];
-                                hy[t] -= f[1];
-                                hz[t] -= f[2];
-                            }
-                            vir += out.virial;
-                        }
+        self.slabs.par_iter_mut().for_each(|sl| {
+            let (lo, hi) = (sl.lo, sl.hi);
+            let own = hi - lo;
+            // slot of partner j outside the own range: j - next_lo + own (for a slab
+            // followed by the next one in memory this is j - lo, as inside it)
+            let next_off = own.wrapping_sub(sl.next_lo);
+            let [ox, oy, oz] = &mut sl.buf;
+            ox.fill(0.0);
+            oy.fill(0.0);
+            oz.fill(0.0);
+            let mut vir = 0.0;
+            // candidates are first filtered into a small buffer without branches,
+            // then the pairs inside r_c are evaluated back to back
+            let mut bj = [0u32; CHUNK];
+            let mut bd = [[0.0f64; 4]; CHUNK];
+            for i in lo..hi {
+                let k = i - lo;
+                let (xi, yi, zi) = (x[i], y[i], z[i]);
+                let (vxi, vyi, vzi) = (vx[i], vy[i], vz[i]);
+                let (ti, ki) = (tag[i], keys[i]);
+                let mut acc = [0.0; 3];
+                let list = &sl.js[sl.off[k] as usize..sl.off[k + 1] as usize];
+                for chunk in list.chunks(CHUNK) {
+                    let mut m = 0;
+                    for &j in chunk {
+                        let ju = j as usize;
+                        let mut dx = xi - x[ju];
+                        let mut dy = yi - y[ju];
+                        let mut dz = zi - z[ju];
+                        dx += l[0] * (f64::from(dx < -h[0]) - f64::from(dx > h[0]));
+                        dy += l[1] * (f64::from(dy < -h[1]) - f64::from(dy > h[1]));
+                        dz += l[2] * (f64::from(dz < -h[2]) - f64::from(dz > h[2]));
+                        let r2 = dx * dx + dy * dy + dz * dz;
+                        bj[m] = j;
+                        bd[m] = [dx, dy, dz, r2];
+                        m += usize::from(r2 < rc2 && r2 > 0.0);
                     }
-                    ox[k] += acc[0];
-                    oy[k] += acc[1];
-                    oz[k] += acc[2];
+                    for q in 0..m {
+                        let j = bj[q] as usize;
+                        let [dx, dy, dz, r2] = bd[q];
+                        let tj = tag[j];
+                        let noise = if ti < tj {
+                            PairNoise::from_key(ki, tj)
+                        } else {
+                            PairNoise::from_key(keys[j], ti)
+                        };
+                        let out = pf.pair(
+                            r2,
+                            [dx, dy, dz],
+                            [vxi - vx[j], vyi - vy[j], vzi - vz[j]],
+                            noise,
+                            dt,
+                        );
+                        let f = [out.f_over_r * dx, out.f_over_r * dy, out.f_over_r * dz];
+                        acc[0] += f[0];
+                        acc[1] += f[1];
+                        acc[2] += f[2];
+                        let t = if j >= lo && j < hi {
+                            j - lo
+                        } else {
+                            j.wrapping_add(next_off)
+                        };
+                        ox[t] -= f[0];
+                        oy[t] -= f[1];
+                        oz[t] -= f[2];
+                        vir += out.virial;
+                    }
                 }
-                sl.virial = vir;
-            });
+                ox[k] += acc[0];
+                oy[k] += acc[1];
+                oz[k] += acc[2];
+            }
+            sl.virial = vir;
+        });
         self.pending = true;
     }
 
-    /// Complete a force evaluation in one parallel sweep over the particles: add each slab's
-    /// halo into the next slab's forces, then per particle the external force, the half kick
-    /// v ← v + dt/2 f and the next evaluation's noise keys, as `what` asks.
+    /// Complete a force evaluation in one parallel sweep over the particles: sum each
+    /// particle's pair force from its slab's buffer and the previous slab's into `p.f*`, then
+    /// per particle the external force, the half kick v ← v + dt/2 f and the next evaluation's
+    /// noise keys, as `what` asks.
     pub fn finish(&mut self, p: &mut Particles, what: Finish) {
         let Particles {
             x,
@@ -515,7 +504,7 @@ impl VerletList {
         let (x, y, z, tag) = (&x[..], &y[..], &z[..], &tag[..]);
         let pending = std::mem::take(&mut self.pending);
         let nsl = self.slabs.len();
-        // halo of the slab before each slab (the slab whose `next` it is)
+        // the slab before each slab (the slab whose `next` it is)
         let mut prev = vec![None; nsl];
         for (s, t) in self.next.iter().enumerate() {
             if let Some(t) = *t {
@@ -533,10 +522,15 @@ impl VerletList {
             .for_each(|(s, (([fx, fy, fz], [vx, vy, vz]), keys))| {
                 let lo = slabs[s].lo;
                 if pending {
+                    let [bx, by, bz] = &slabs[s].buf;
+                    for (f, b) in [(&mut *fx, bx), (&mut *fy, by), (&mut *fz, bz)] {
+                        f.copy_from_slice(&b[..f.len()]);
+                    }
                     if let Some(q) = prev[s] {
-                        let [hx, hy, hz] = &slabs[q].halo;
+                        let own = slabs[q].hi - slabs[q].lo;
+                        let [hx, hy, hz] = &slabs[q].buf;
                         for (f, h) in [(&mut *fx, hx), (&mut *fy, hy), (&mut *fz, hz)] {
-                            for (f, h) in f.iter_mut().zip(h) {
+                            for (f, h) in f.iter_mut().zip(&h[own..]) {
                                 *f += h;
                             }
                         }
@@ -553,7 +547,7 @@ impl VerletList {
                 }
                 if let Some(dt) = what.kick_dt {
                     for (v, f) in [(vx, &*fx), (vy, &*fy), (vz, &*fz)] {
-                        for (v, f) in v.iter_mut().zip(f) {
+                        for (v, f) in v.iter_mut().zip(f.iter()) {
                             *v += 0.5 * dt * f;
                         }
                     }
