@@ -212,6 +212,30 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
                         "  {:<16} vs {}: L∞ {:.3e} = {:.3e} U, L2 {:.3e} U",
                         c.name, e.reference, e.linf, e.linf_rel, e.l2_rel
                     );
+                    let f = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.2e}"));
+                    if e.noise_rel.is_some() || e.profile_se_rel.is_some() {
+                        println!(
+                            "  {:<16} statistical error / U: sampling (Eqs. 1-2) {}, averaged profile {} (coupling noise {}) over {} windows",
+                            "",
+                            f(e.noise_rel),
+                            f(e.profile_se_rel),
+                            f(e.coupling_noise_rel),
+                            e.averaged_windows.unwrap_or(0)
+                        );
+                    }
+                    if let Some(m) = e.slow_mode_rel {
+                        println!(
+                            "  {:<16} slow Schwarz mode before averaging: sd {m:.2e} U (not in the two above)",
+                            ""
+                        );
+                    }
+                    if let Some(d) = e.density_dev {
+                        println!(
+                            "  {:<16} density deviation {d:.2e} (standard error {})",
+                            "",
+                            f(e.density_se_rel)
+                        );
+                    }
                 }
             }
             println!("run folder: {}", outcome.out_dir.display());

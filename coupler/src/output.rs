@@ -3,6 +3,7 @@
 
 use crate::error::{CouplerError, Result};
 use crate::reference::CutStations;
+use crate::statistics::AveragedError;
 use proto::case::{Case, Cut, Region};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -91,9 +92,34 @@ pub struct CutErrors {
     /// Largest expected standard error (Eqs. 1–2) of a particle-sampled point / U.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub noise_rel: Option<f64>,
+    /// Coupling-driven noise of the averaged profile within the averaging phase / U: the part
+    /// of the batch-means standard error of the particle-sampled points that the
+    /// window-to-window scatter does not explain, √(max(0, ⟨se_batch²⟩ − ⟨se_window²⟩)) over the
+    /// points (noise correlated over a few windows, e.g. of an interface-stress control; not in
+    /// `noise_rel`). The slow Schwarz mode that the averaging keeps from the transient is
+    /// `slow_mode_rel`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coupling_noise_rel: Option<f64>,
+    /// RMS over the particle-sampled points of the batch-means standard error of the averaged
+    /// value (sampling and coupling noise together) / U.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile_se_rel: Option<f64>,
+    /// Largest standard deviation, over the particle-sampled boundaries, of the slowly wandering
+    /// part of the exchanged values in the windows before the averaging phase / U: the state of
+    /// the slow Schwarz mode that the averaging starts from. The averaging phase sends running
+    /// averages, which keep much of that state, and `profile_se_rel` cannot see it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slow_mode_rel: Option<f64>,
+    /// Windows of the averaging phase behind `profile_se_rel` and `density_se_rel`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub averaged_windows: Option<usize>,
     /// Largest deviation of the particle number density from its mean along the cut, relative.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub density_dev: Option<f64>,
+    /// Largest standard error of a point's density relative to the mean along the cut, from
+    /// the window-to-window scatter of the cell density over the averaging phase.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density_se_rel: Option<f64>,
 }
 
 /// Result along one cut.
@@ -111,6 +137,8 @@ pub struct CutResult {
     pub density: Vec<Option<f64>>,
     /// Expected standard error of particle-sampled values (case units).
     pub se: Vec<Option<f64>>,
+    /// Standard errors from the window series of the averaging phase (case units).
+    pub averaged: Vec<Option<AveragedError>>,
     /// Region the value came from.
     pub region: Vec<usize>,
     /// Errors (None without reference).
@@ -128,6 +156,7 @@ impl CutResult {
             v: vec![0.0; n],
             density: vec![None; n],
             se: vec![None; n],
+            averaged: vec![None; n],
             region: vec![0; n],
             errors: None,
         }
@@ -164,8 +193,40 @@ impl CutResult {
                 .map(|d| (d / mean - 1.0).abs())
                 .fold(0.0, f64::max)
         });
+        let density_se_rel = density_dev.and_then(|_| {
+            let mean = dens.iter().sum::<f64>() / dens.len() as f64;
+            self.density
+                .iter()
+                .zip(&self.averaged)
+                .filter_map(|(d, a)| d.and(a.and_then(|a| a.density)))
+                .map(|se| se / mean)
+                .reduce(f64::max)
+        });
+        let pairs: Vec<(f64, f64)> = self
+            .averaged
+            .iter()
+            .flatten()
+            .filter_map(|a| Some((a.window?, a.batch?)))
+            .collect();
+        let (coupling_noise_rel, profile_se_rel) = if pairs.is_empty() {
+            (None, None)
+        } else {
+            let m = pairs.len() as f64;
+            let w2 = pairs.iter().map(|p| p.0 * p.0).sum::<f64>() / m;
+            let b2 = pairs.iter().map(|p| p.1 * p.1).sum::<f64>() / m;
+            (
+                Some((b2 - w2).max(0.0).sqrt() / u_scale),
+                Some(b2.sqrt() / u_scale),
+            )
+        };
+        let averaged_windows = self.averaged.iter().flatten().map(|a| a.windows).max();
         if n > 0 {
             self.errors = Some(CutErrors {
+                coupling_noise_rel,
+                profile_se_rel,
+                slow_mode_rel: None,
+                averaged_windows,
+                density_se_rel,
                 reference: self.st.label.clone(),
                 l2_rel: (sum2 / n as f64).sqrt() / u_scale,
                 linf,
@@ -305,18 +366,22 @@ pub fn write_all(case: &Case, out: &Path, report: &RunReport) -> Result<()> {
     Ok(())
 }
 
-/// `<cut>.csv`: s,x,y,u,v[,density][,u_ref,v_ref].
+/// `<cut>.csv`: s,x,y,u,v[,density,density_se][,se,se_window,se_batch][,u_ref,v_ref].
 pub fn write_cut_csv(out: &Path, c: &CutResult) -> Result<()> {
     let p = out.join(format!("{}.csv", c.name));
     let mut f = std::fs::File::create(&p).map_err(io_err(&p))?;
     let has_density = c.density.iter().any(Option::is_some);
+    let has_se = c.se.iter().any(Option::is_some);
     let has_ref =
         c.st.reference
             .iter()
             .any(|r| r[0].is_some() || r[1].is_some());
     let mut header = String::from("s,x,y,u,v");
     if has_density {
-        header += ",density";
+        header += ",density,density_se";
+    }
+    if has_se {
+        header += ",se,se_window,se_batch";
     }
     if has_ref {
         header += ",u_ref,v_ref";
@@ -330,7 +395,17 @@ pub fn write_cut_csv(out: &Path, c: &CutResult) -> Result<()> {
             c.st.s[k], p0[0], p0[1], c.u[k], c.v[k]
         );
         if has_density {
-            line += &format!(",{}", opt(c.density[k]));
+            let a = c.averaged[k];
+            line += &format!(",{},{}", opt(c.density[k]), opt(a.and_then(|a| a.density)));
+        }
+        if has_se {
+            let a = c.averaged[k];
+            line += &format!(
+                ",{},{},{}",
+                opt(c.se[k]),
+                opt(a.and_then(|a| a.window)),
+                opt(a.and_then(|a| a.batch))
+            );
         }
         if has_ref {
             line += &format!(
@@ -342,4 +417,56 @@ pub fn write_cut_csv(out: &Path, c: &CutResult) -> Result<()> {
         writeln!(f, "{line}").map_err(io_err(&p))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_combine_the_points_standard_errors() {
+        let n = 4;
+        let st = CutStations {
+            points: (0..n).map(|k| [0.0, k as f64]).collect(),
+            s: (0..n).map(|k| k as f64).collect(),
+            reference: vec![[Some(0.0), Some(0.0)]; n],
+            excluded: vec![false; n],
+            label: "exact".into(),
+        };
+        let mut c = CutResult {
+            name: "profile".into(),
+            st,
+            u: vec![0.1, -0.1, 0.0, 0.0],
+            v: vec![0.0; n],
+            density: vec![Some(3.0), Some(3.0), Some(3.3), None],
+            se: vec![Some(0.01), Some(0.02), Some(0.01), None],
+            averaged: vec![None; n],
+            region: vec![0; n],
+            errors: None,
+        };
+        let a = |w: f64, b: f64, d: f64| AveragedError {
+            windows: 20,
+            density: Some(d),
+            window: Some(w),
+            batch: Some(b),
+        };
+        // ⟨b²⟩ = (0.05² + 0.05² + 0.05²)/3, ⟨w²⟩ = (0.03² + 0.04² + 0.05²)/3 (continuum point 4
+        // has none)
+        c.averaged = vec![
+            Some(a(0.03, 0.05, 0.06)),
+            Some(a(0.04, 0.05, 0.03)),
+            Some(a(0.05, 0.05, 0.03)),
+            None,
+        ];
+        c.compute_errors(2.0);
+        let e = c.errors.unwrap();
+        let (b2, w2): (f64, f64) = (0.0025, (0.0009 + 0.0016 + 0.0025) / 3.0);
+        assert!((e.profile_se_rel.unwrap() - b2.sqrt() / 2.0).abs() < 1e-12);
+        assert!((e.coupling_noise_rel.unwrap() - (b2 - w2).sqrt() / 2.0).abs() < 1e-12);
+        assert!((e.noise_rel.unwrap() - 0.01).abs() < 1e-12);
+        // density mean 3.1: deviation of 3.3 is 0.2/3.1, the largest se 0.06/3.1
+        assert!((e.density_dev.unwrap() - 0.2 / 3.1).abs() < 1e-12);
+        assert!((e.density_se_rel.unwrap() - 0.06 / 3.1).abs() < 1e-12);
+        assert_eq!(e.averaged_windows, Some(20));
+    }
 }

@@ -131,6 +131,8 @@ struct Session<'a> {
     timeout: Duration,
     interrupted: Option<Arc<AtomicBool>>,
     stats: crate::statistics::Tracker,
+    /// per-window samples of the current phase (errors of the final averages)
+    series: crate::statistics::WindowSeries,
     interfaces: crate::interface::Interfaces,
 }
 
@@ -200,6 +202,7 @@ impl<'a> Session<'a> {
             timeout: Duration::from_secs_f64(case.schedule.timeout_s),
             interrupted: opts.interrupted.clone(),
             stats: crate::statistics::Tracker::new(plan),
+            series: crate::statistics::WindowSeries::new(plan),
             interfaces: crate::interface::Interfaces::new(case, plan),
         };
         let mut report = RunReport::empty(case);
@@ -272,6 +275,10 @@ impl<'a> Session<'a> {
             if ph.until == Until::Settled {
                 self.stats.start_phase();
             }
+            self.series.start_phase();
+            if ph.average {
+                self.stats.start_average();
+            }
             for k in 0..ph.max_iterations {
                 iteration += 1;
                 let flags = if ph.average && k > 0 {
@@ -286,6 +293,8 @@ impl<'a> Session<'a> {
                 residual_log.push((iteration, pi, residual, noise));
                 self.stats
                     .record(case, self.plan, &self.latest, flags & FLAG_ACCUMULATE != 0);
+                self.series
+                    .record(case, &self.latest, flags & FLAG_ACCUMULATE != 0);
                 let done = steady.push(residual, noise);
                 if let Some(b) = &bar {
                     b.set_position(k + 1);
@@ -337,6 +346,12 @@ impl<'a> Session<'a> {
         report.residuals = residual_log;
         // 4. cuts
         report.cuts = self.collect_cuts()?;
+        let slow = self.stats.slow_mode(self.plan);
+        for c in report.cuts.iter_mut() {
+            if let Some(e) = c.errors.as_mut() {
+                e.slow_mode_rel = slow.map(|s| s / case.velocity_scale);
+            }
+        }
         report.statistical_error = self.stats.report(case, self.plan);
         report.interfaces = self.interfaces.report(case, self.plan, &self.latest);
         // 5. output by the solvers, then they exit
@@ -699,6 +714,14 @@ impl<'a> Session<'a> {
                 } else {
                     None
                 };
+                res.averaged[k] =
+                    crate::statistics::averaged_error(&self.series.point(r, set as usize, idx))
+                        .map(|a| crate::statistics::AveragedError {
+                            density: a.density.map(|d| d * map.length.powi(3)),
+                            window: a.window.map(|w| w / map.velocity),
+                            batch: a.batch.map(|b| b / map.velocity),
+                            ..a
+                        });
                 res.region[k] = r;
             }
             res.compute_errors(self.case.velocity_scale);

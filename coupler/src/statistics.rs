@@ -49,6 +49,244 @@ pub fn block_drift(history: &VecDeque<Vec<[f64; 2]>>, window: usize) -> Option<(
     Some(((r2 / cnt).sqrt(), (s2 / cnt).sqrt()))
 }
 
+/// Windows kept per boundary for [`slow_mode_sd`].
+const LONG_HISTORY: usize = 2000;
+
+/// Standard deviation of the slowly wandering part of a boundary's window history (oldest
+/// first), from its newer half (the older half may still hold the start-up): per point and
+/// component, the variance of the residuals about a straight line fitted over that half (the
+/// start-up's remaining decay, to first order) minus their successive-difference (fast)
+/// variance; the larger component per point, RMS over the points. With x_k = s_k + e_k, e
+/// independent from window to window and s correlated over τ_s windows, this is the part of the
+/// variance of s that varies faster than the line: all of it for L ≫ τ_s windows, roughly
+/// 1 − 6τ_s/L of it for L > 6τ_s, and much less for a half-history shorter than that (then a
+/// lower bound). None with fewer than 40 windows.
+pub fn slow_mode_sd(history: &VecDeque<Vec<[f64; 2]>>) -> Option<f64> {
+    if history.len() < 40 {
+        return None;
+    }
+    let n = history.len() / 2;
+    let recent: Vec<&Vec<[f64; 2]>> = history.iter().skip(history.len() - n).collect();
+    let npts = recent[0].len();
+    let tm = (n - 1) as f64 / 2.0;
+    let stt: f64 = (0..n).map(|k| (k as f64 - tm).powi(2)).sum();
+    let mut acc = 0.0;
+    for i in 0..npts {
+        let mut excess: f64 = 0.0;
+        for c in 0..2 {
+            let x: Vec<f64> = recent
+                .iter()
+                .map(|w| w.get(i).map_or(0.0, |p| p[c]))
+                .collect();
+            let m = x.iter().sum::<f64>() / n as f64;
+            let slope = x
+                .iter()
+                .enumerate()
+                .map(|(k, v)| (k as f64 - tm) * (v - m))
+                .sum::<f64>()
+                / stt;
+            let r: Vec<f64> = x
+                .iter()
+                .enumerate()
+                .map(|(k, v)| v - m - slope * (k as f64 - tm))
+                .collect();
+            let tot = r.iter().map(|v| v * v).sum::<f64>() / (n - 2) as f64;
+            let fast =
+                r.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / (2.0 * (n - 1) as f64);
+            excess = excess.max(tot - fast);
+        }
+        acc += excess.max(0.0);
+    }
+    Some((acc / npts.max(1) as f64).sqrt())
+}
+
+/// Blocks of the batch-means standard error of an averaged value ([`batch_se`]).
+pub const BLOCKS: usize = 4;
+
+/// Standard error of the mean of `xs` as if the values were independent, from their
+/// successive-difference (von Neumann) variance σ² = Σ (x_{k+1} − x_k)² / (2 (n − 1)):
+/// √(σ²/n). A slow drift or a slowly wandering component cancels to first order, so this is the
+/// error of the window-to-window noise alone. None with fewer than 3 values.
+pub fn successive_se(xs: &[f64]) -> Option<f64> {
+    let n = xs.len();
+    if n < 3 {
+        return None;
+    }
+    let d2: f64 = xs.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum();
+    Some((d2 / (2.0 * (n - 1) as f64) / n as f64).sqrt())
+}
+
+/// Batch-means standard error of the mean of `xs`: the last `blocks` · ⌊n/blocks⌋ values in
+/// `blocks` consecutive blocks of equal length, se² = Σ_b (m_b − m̄)² / (blocks (blocks − 1)).
+/// Correlations shorter than a block are included (unlike [`successive_se`]); with few blocks
+/// the estimate itself is uncertain (blocks − 1 degrees of freedom). None with fewer than two
+/// values per block.
+pub fn batch_se(xs: &[f64], blocks: usize) -> Option<f64> {
+    let b = xs.len() / blocks.max(1);
+    if blocks < 2 || b < 2 {
+        return None;
+    }
+    let used = &xs[xs.len() - blocks * b..];
+    let means: Vec<f64> = used
+        .chunks(b)
+        .map(|c| c.iter().sum::<f64>() / b as f64)
+        .collect();
+    let m = means.iter().sum::<f64>() / blocks as f64;
+    let ss: f64 = means.iter().map(|x| (x - m).powi(2)).sum();
+    Some((ss / (blocks * (blocks - 1)) as f64).sqrt())
+}
+
+/// The values of one sampling window alone, from the records a particle region sent after it
+/// (`now`: steps averaged, records) and after the window before (`prev`) when the samples were
+/// accumulated over both: u and v weighted by the particle counts, the density by the steps.
+/// Without `prev`, or when `now` averages no more steps than `prev` (a new window), `now`
+/// itself. Variances are left as sent (those of the running average).
+pub fn window_values(
+    prev: Option<(u64, &[SampleRecord])>,
+    now: (u64, &[SampleRecord]),
+) -> Vec<SampleRecord> {
+    let (w1, r1) = now;
+    let Some((w0, r0)) = prev.filter(|(w0, r0)| *w0 < w1 && r0.len() == r1.len()) else {
+        return r1.to_vec();
+    };
+    let dw = (w1 - w0) as f64;
+    r1.iter()
+        .zip(r0)
+        .map(|(a, b)| {
+            let dc = a.count - b.count;
+            let mut s = *a;
+            if dc > 0.0 {
+                s.u = (a.u * a.count - b.u * b.count) / dc;
+                s.v = (a.v * a.count - b.v * b.count) / dc;
+            }
+            s.count = dc.max(0.0);
+            s.density = (a.density * w1 as f64 - b.density * w0 as f64) / dw;
+            s
+        })
+        .collect()
+}
+
+/// Records as a region sent them, with the steps they average.
+type Sent = (u64, Vec<SampleRecord>);
+
+/// Per-window values of every particle region's probe sets: the windows that the latest
+/// samples average (all of an averaging phase so far, else the last window alone).
+pub struct WindowSeries {
+    /// [region][set] → windows (oldest first) of records of that window alone.
+    windows: Vec<Vec<Vec<Vec<SampleRecord>>>>,
+    /// [region][set] → (steps, records) as last sent.
+    last: Vec<Vec<Option<Sent>>>,
+    /// [region][set] → command sequence number of the last recorded samples.
+    seq: Vec<Vec<Option<u64>>>,
+}
+
+impl WindowSeries {
+    /// Empty series for every probe set of the plan.
+    pub fn new(plan: &Plan) -> Self {
+        WindowSeries {
+            windows: plan
+                .regions
+                .iter()
+                .map(|p| vec![Vec::new(); p.probe_sets.len()])
+                .collect(),
+            last: plan
+                .regions
+                .iter()
+                .map(|p| vec![None; p.probe_sets.len()])
+                .collect(),
+            seq: plan
+                .regions
+                .iter()
+                .map(|p| vec![None; p.probe_sets.len()])
+                .collect(),
+        }
+    }
+
+    /// Forget the windows (at the start of every phase: the final cuts average the last one).
+    pub fn start_phase(&mut self) {
+        self.windows.iter_mut().flatten().for_each(|w| w.clear());
+        self.last.iter_mut().flatten().for_each(|l| *l = None);
+    }
+
+    /// Record the samples of every particle region after an iteration; `accumulated`: they
+    /// average this window together with the earlier ones of the phase.
+    pub fn record(
+        &mut self,
+        case: &Case,
+        latest: &[Vec<Option<SampleMessage>>],
+        accumulated: bool,
+    ) {
+        for (r, sets) in latest.iter().enumerate() {
+            if !case.regions[r].solver.is_particle() {
+                continue;
+            }
+            for (set, msg) in sets.iter().enumerate() {
+                let Some(msg) = msg else { continue };
+                if self.seq[r][set] == Some(msg.header.seq) {
+                    continue; // not sampled again since the last record
+                }
+                self.seq[r][set] = Some(msg.header.seq);
+                let now = (msg.header.window_steps, msg.records.as_slice());
+                let prev = if accumulated {
+                    self.last[r][set].as_ref().map(|(w, v)| (*w, v.as_slice()))
+                } else {
+                    None
+                };
+                let win = window_values(prev, now);
+                if prev.is_none() {
+                    // a new window: the samples no longer average the earlier ones
+                    self.windows[r][set].clear();
+                }
+                self.windows[r][set].push(win);
+                self.last[r][set] = Some((msg.header.window_steps, msg.records.clone()));
+            }
+        }
+    }
+
+    /// Series of point `idx` of probe set `set` of region `r` over the phase's windows.
+    pub fn point(&self, r: usize, set: usize, idx: usize) -> Vec<SampleRecord> {
+        self.windows
+            .get(r)
+            .and_then(|s| s.get(set))
+            .map(|w| w.iter().filter_map(|rec| rec.get(idx).copied()).collect())
+            .unwrap_or_default()
+    }
+}
+
+/// Standard errors of a particle-sampled point's average over a phase, from its window series.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AveragedError {
+    /// Windows in the series.
+    pub windows: usize,
+    /// Of the mean number density, from the window-to-window scatter ([`successive_se`]).
+    pub density: Option<f64>,
+    /// Of the mean velocity (larger of u and v) as if the windows were independent
+    /// ([`successive_se`]).
+    pub window: Option<f64>,
+    /// Of the mean velocity (larger of u and v) from [`BLOCKS`] block means ([`batch_se`]):
+    /// includes what is correlated from window to window, such as the slow Schwarz mode.
+    pub batch: Option<f64>,
+}
+
+/// [`AveragedError`] of a point from its window records (None for continuum values).
+pub fn averaged_error(series: &[SampleRecord]) -> Option<AveragedError> {
+    if series.is_empty() || series.iter().any(|r| r.count <= 0.0) {
+        return None;
+    }
+    let col = |f: fn(&SampleRecord) -> f64| series.iter().map(f).collect::<Vec<f64>>();
+    let (u, v, d) = (col(|r| r.u), col(|r| r.v), col(|r| r.density));
+    let both = |f: &dyn Fn(&[f64]) -> Option<f64>| match (f(&u), f(&v)) {
+        (Some(a), Some(b)) => Some(a.max(b)),
+        _ => None,
+    };
+    Some(AveragedError {
+        windows: series.len(),
+        density: successive_se(&d),
+        window: both(&successive_se),
+        batch: both(&|x| batch_se(x, BLOCKS)),
+    })
+}
+
 /// Correlation factor 2τ_v/δt of Eq. (2) for a particle region (1 when τ_v is not given).
 pub fn correlation_factor(case: &Case, region: usize) -> f64 {
     let r = &case.regions[region];
@@ -73,6 +311,10 @@ pub fn standard_error(rec: &SampleRecord, factor: f64) -> Option<[f64; 2]> {
 /// Per-boundary bookkeeping.
 pub struct Tracker {
     history: Vec<VecDeque<Vec<[f64; 2]>>>,
+    /// longer window history for [`slow_mode_sd`], and as it was when the last averaging
+    /// phase began
+    long: Vec<VecDeque<Vec<[f64; 2]>>>,
+    before_average: Vec<Option<VecDeque<Vec<[f64; 2]>>>>,
     last_window: Vec<Option<Vec<SampleRecord>>>,
     last: Vec<Option<Vec<SampleRecord>>>,
 }
@@ -83,6 +325,8 @@ impl Tracker {
         let n = plan.exchanges.len();
         Tracker {
             history: vec![VecDeque::new(); n],
+            long: vec![VecDeque::new(); n],
+            before_average: vec![None; n],
             last_window: vec![None; n],
             last: vec![None; n],
         }
@@ -110,12 +354,37 @@ impl Tracker {
                 if h.len() > HISTORY {
                     h.pop_front();
                 }
+                let l = &mut self.long[e];
+                l.push_back(msg.records.iter().map(|r| [r.u, r.v]).collect());
+                if l.len() > LONG_HISTORY {
+                    l.pop_front();
+                }
                 self.last_window[e] = Some(msg.records.clone());
             } else {
                 // a new accumulated phase: the earlier scatter no longer describes the flow
             }
             self.last[e] = Some(msg.records.clone());
         }
+    }
+
+    /// Keep the window history as it is at the start of an averaging phase: the state of the
+    /// slow Schwarz mode there is what the average keeps ([`slow_mode_sd`]).
+    pub fn start_average(&mut self) {
+        self.before_average = self.long.iter().map(|h| Some(h.clone())).collect();
+    }
+
+    /// Largest [`slow_mode_sd`] (case units) over the particle-sampled boundaries before the
+    /// last averaging phase.
+    pub fn slow_mode(&self, plan: &Plan) -> Option<f64> {
+        plan.exchanges
+            .iter()
+            .enumerate()
+            .filter(|(e, _)| self.last_window[*e].is_some())
+            .filter_map(|(e, x)| {
+                let h = self.before_average[e].as_ref()?;
+                Some(slow_mode_sd(h)? / plan.regions[x.source].map.velocity)
+            })
+            .reduce(f64::max)
     }
 
     /// Forget the window history (at the start of a phase judged by [`Tracker::settled`]).
@@ -206,6 +475,8 @@ impl Tracker {
                     "se_measured": measured.map(|m| m / vel),
                     "e_v_measured": measured.map(|m| rel(m, vbar)),
                     "windows_measured": h.len(),
+                    "slow_mode_sd": self.before_average[e].as_ref().and_then(slow_mode_sd).map(|m| m / vel),
+                    "slow_mode_windows": self.before_average[e].as_ref().map(VecDeque::len),
                     "se_final_expected": se_mean(last) / vel,
                     "e_v_final_expected": rel(se_mean(last), mean_abs(last)),
                 }),
@@ -239,6 +510,175 @@ mod tests {
                     .collect()
             })
             .collect()
+    }
+
+    /// `reps` series of `n` values of an AR(1) process x_k = ρ x_{k−1} + √(1−ρ²) ε_k (unit
+    /// variance, started stationary), `seed` selecting the noise.
+    fn ar1(reps: usize, n: usize, rho: f64, seed: u64) -> Vec<Vec<f64>> {
+        let c = (1.0 - rho * rho).sqrt();
+        (0..reps)
+            .map(|r| {
+                let base = seed * 1_000_000_007 + (r * n) as u64 * 2;
+                let mut x = noise(base);
+                (0..n)
+                    .map(|k| {
+                        if k > 0 {
+                            x = rho * x + c * noise(base + 2 * k as u64 + 1);
+                        }
+                        x
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Variance of the series means across the replicates, and the mean of se² of an estimator.
+    fn compare(series: &[Vec<f64>], se: impl Fn(&[f64]) -> Option<f64>) -> (f64, f64) {
+        let m = series.len() as f64;
+        let means: Vec<f64> = series
+            .iter()
+            .map(|s| s.iter().sum::<f64>() / s.len() as f64)
+            .collect();
+        let mu = means.iter().sum::<f64>() / m;
+        let var = means.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / (m - 1.0);
+        let se2 = series.iter().map(|s| se(s).unwrap().powi(2)).sum::<f64>() / m;
+        (var, se2)
+    }
+
+    #[test]
+    fn successive_se_predicts_the_scatter_of_independent_window_means() {
+        // 2000 series of 20 independent windows (the test-sized averaging phase): the variance
+        // of the means across series is 1/20 and known to ±√(2/1999) ≈ 3.2%; the mean of se²
+        // averages 2000 estimates of ~25% relative scatter each, ±0.6%. 10% allows 3σ of both.
+        let series = ar1(2000, 20, 0.0, 1);
+        let (var, se2) = compare(&series, successive_se);
+        assert!((var * 20.0 - 1.0).abs() < 0.1, "scatter {var}");
+        assert!((se2 / var - 1.0).abs() < 0.1, "se² {se2} vs var {var}");
+        // and the batch means estimate the same, with more scatter of their own (3 dof: the mean
+        // of 2000 of them ±1.8%)
+        let (_, b2) = compare(&series, |x| batch_se(x, BLOCKS));
+        assert!((b2 / var - 1.0).abs() < 0.12, "batch se² {b2} vs var {var}");
+        assert!(successive_se(&[1.0, 2.0]).is_none());
+    }
+
+    #[test]
+    fn successive_se_ignores_a_drift_and_batch_se_sees_correlation() {
+        // a linear drift of 3 sd over the series barely changes the successive-difference se
+        let flat = ar1(1, 400, 0.0, 2).remove(0);
+        let drift: Vec<f64> = flat
+            .iter()
+            .enumerate()
+            .map(|(k, x)| x + 3.0 * k as f64 / 400.0)
+            .collect();
+        let (a, b) = (
+            successive_se(&flat).unwrap(),
+            successive_se(&drift).unwrap(),
+        );
+        assert!((b / a - 1.0).abs() < 0.01, "{a} vs {b}");
+        // windows correlated with ρ = 0.8 (correlation time ~4.5 windows): the mean of 200
+        // windows scatters (1 + ρ)/(1 − ρ) = 9 times more in variance than independent windows
+        // would; successive differences see (1 − ρ) of the variance, batch means of 50-window
+        // blocks all but ~2τ/50 of it. 1000 replicates: the scatter known to ±4.5%, the mean
+        // batch se² to ±1.8%.
+        let series = ar1(1000, 200, 0.8, 3);
+        let (var, w2) = compare(&series, successive_se);
+        let (_, b2) = compare(&series, |x| batch_se(x, BLOCKS));
+        assert!((var * 200.0 / 9.0 - 1.0).abs() < 0.2, "scatter {var}");
+        assert!(w2 / var < 0.05, "successive se² {w2} vs var {var}");
+        assert!(
+            b2 / var > 0.75 && b2 / var < 1.1,
+            "batch se² {b2} vs var {var}"
+        );
+    }
+
+    fn rec(u: f64, v: f64, count: f64, density: f64) -> SampleRecord {
+        SampleRecord {
+            u,
+            v,
+            count,
+            density,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn window_values_undo_the_running_average() {
+        // three windows of 100 steps, known window means; the solver sends running averages
+        let win = [
+            (1.0, -0.5, 300.0, 3.0),
+            (2.0, 0.5, 330.0, 3.3),
+            (0.5, 0.0, 270.0, 2.7),
+        ];
+        let (mut su, mut sv, mut c, mut d) = (0.0, 0.0, 0.0, 0.0);
+        let mut prev: Option<(u64, Vec<SampleRecord>)> = None;
+        for (k, &(u, v, n, rho)) in win.iter().enumerate() {
+            su += u * n;
+            sv += v * n;
+            c += n;
+            d += rho;
+            let steps = 100 * (k as u64 + 1);
+            let cum = vec![rec(su / c, sv / c, c, d / (k + 1) as f64)];
+            let got = window_values(
+                prev.as_ref().map(|(w, r)| (*w, r.as_slice())),
+                (steps, &cum),
+            );
+            let g = got[0];
+            assert!((g.u - u).abs() < 1e-12 && (g.v - v).abs() < 1e-12, "{g:?}");
+            assert!(
+                (g.count - n).abs() < 1e-9 && (g.density - rho).abs() < 1e-12,
+                "{g:?}"
+            );
+            prev = Some((steps, cum));
+        }
+        // a new window (fewer steps than the last record) is taken as it is
+        let fresh = vec![rec(7.0, 0.0, 10.0, 1.0)];
+        let prev = prev.unwrap();
+        assert_eq!(window_values(Some((prev.0, &prev.1)), (100, &fresh)), fresh);
+    }
+
+    #[test]
+    fn averaged_error_needs_particle_samples() {
+        let s: Vec<SampleRecord> = (0..20)
+            .map(|k| {
+                rec(
+                    noise(2 * k),
+                    noise(2 * k + 1),
+                    100.0,
+                    3.0 + 0.1 * noise(k + 99),
+                )
+            })
+            .collect();
+        let a = averaged_error(&s).unwrap();
+        assert_eq!(a.windows, 20);
+        assert!(a.window.is_some() && a.batch.is_some() && a.density.is_some());
+        let continuum: Vec<SampleRecord> = s.iter().map(|r| rec(r.u, r.v, 0.0, 0.0)).collect();
+        assert!(averaged_error(&continuum).is_none());
+    }
+
+    #[test]
+    fn slow_mode_sd_separates_a_wandering_mean_from_window_noise() {
+        // window noise of sd 2 on top of an AR(1) mode of sd 1 and correlation time 50 windows,
+        // 4000 windows, a start-up decay in the older half: the newer 2000 about their line
+        // keep ≈ 1 − 6·50/2000 = 0.85 of the mode's variance (sd 0.92), the estimate (one
+        // realisation of ~20 independent mode values) uncertain by ~√(2/20) ≈ 32% in variance,
+        // ~16% in sd; the fast part subtracts to ~1%.
+        let rho = (-1.0f64 / 50.0).exp();
+        let slow = ar1(1, 4000, rho, 4).remove(0);
+        let fast = ar1(1, 4000, 0.0, 5).remove(0);
+        let h: VecDeque<Vec<[f64; 2]>> = slow
+            .iter()
+            .zip(&fast)
+            .enumerate()
+            .map(|(k, (s, f))| vec![[s + 2.0 * f - 20.0 * (-(k as f64) / 200.0).exp(), 0.0]])
+            .collect();
+        let sd = slow_mode_sd(&h).unwrap();
+        assert!((sd - 0.92).abs() < 0.3, "slow mode sd {sd}");
+        // window noise alone: nothing slow (the two variance estimates of 4 differ by ~4/√2000
+        // ≈ 0.09, so an excess of 0.36 = sd 0.6 is a 4σ event)
+        let white: VecDeque<Vec<[f64; 2]>> = fast.iter().map(|f| vec![[2.0 * f, 0.0]]).collect();
+        let sd = slow_mode_sd(&white).unwrap();
+        assert!(sd < 0.6, "white noise: {sd}");
+        assert!(slow_mode_sd(&white.iter().take(39).cloned().collect()).is_none());
     }
 
     #[test]

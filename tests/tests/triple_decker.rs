@@ -2,22 +2,60 @@
 //! at rest, DPD in the middle, NS up to the other wall, all three real solver binaries spawned by
 //! the coupler; and the zero-overlap MD | DPD interface (item 4).
 //!
-//! Tolerances: the issue's 2% of the velocity scale for the averaged profile (its systematic
-//! part) plus 4 expected standard errors of the worst particle-sampled point (Eqs. 1–2, reported
-//! by the coupler as `noise_rel`), because these runs average 5× less than the paper's 1e5
-//! steps; density flat within the issue's ±3% plus 2 standard deviations of the wall-cell
-//! density of these short runs (`DENSITY_NOISE`).
+//! Tolerances: the issue's 2% (triple-decker) or 3% (zero-overlap) of the velocity scale for the
+//! averaged profile (its systematic part) plus 4 standard errors of the worst particle-sampled
+//! point, because these runs average 5× less than the paper's 1e5 steps; density flat within the
+//! issue's ±3% plus [`DENSITY_K`] standard errors of the worst cell, as the run reports them.
+//!
+//! The standard error of the profile: for the zero-overlap cases the expected sampling error
+//! (Eqs. 1–2, `noise_rel`) and the coupling noise measured from the averaging phase
+//! (`coupling_noise_rel`) in quadrature: over 10 seeds of `couette-zero-overlap-unequal-small`
+//! the averaged profile scattered by 0.62% of U (RMS over the points), twice `noise_rel`, and
+//! the runs' batch-means error `profile_se_rel` said 0.63%.
+//!
+//! For the triple-decker channels that estimate is blind to what dominates (docs/results.md):
+//! the averaging phase feeds the running averages back, which freezes the slow Schwarz mode in
+//! the state it had when averaging began. `slow_mode_rel` (its sd in the transient's last
+//! windows) predicts the resulting run-to-run scatter: 2.2% of U for `couette-small` (6 seeds:
+//! the averaged profile scattered by 2.1–2.2% of U at the coupled boundaries) and 4.6% of u_max
+//! for `poiseuille-small` (10 seeds: 3.8–5.7%), against `noise_rel` 0.3% and 0.7%. A 4σ
+//! tolerance from it (11% and 21%) would test nothing, so `check_profile` keeps
+//! 0.02 + 4 `noise_rel`: a regression check that holds for the cases' fixed seeds (over those
+//! seeds 1 of 6 Couette and 6 of 10 Poiseuille runs exceed it), not a statistical bound.
 
 use tests::*;
 
-/// Run-to-run standard deviation of the density in the MD cell next to a wall or interface in
-/// these test-sized runs: 1.0% over 6 seeds of `couette-zero-overlap-unequal-small` (first-cell
-/// densities 3.011–3.098 of 3; `--set region.md.particles.seed=S`), where the bulk cells scatter
-/// by ~0.3%. The paper-size runs are flat to 0.5–0.7%.
-const DENSITY_NOISE: f64 = 0.01;
+/// Standard errors allowed on the density deviation. `density_dev` is the largest |ρ_i/ρ̄ − 1|
+/// over the cut's ~20 independent sampling cells (points 0.25 apart, cells 0.5 thick); with
+/// `density_se_rel` the largest standard error of a cell, a flat-within-3% profile exceeds
+/// 0.03 + k·se with probability ≤ 20 · 2Φ(−k): 1.3e-3 for k = 4, and about 1% if the worst
+/// cell's error is 16% above the largest reported one, as the wall cell's was (10 seeds of
+/// `couette-zero-overlap-unequal-small`: sd 0.79% against 0.59% reported for that cell and 0.68%
+/// the largest; all cells: RMS sd 0.38% against 0.37% reported).
+const DENSITY_K: f64 = 4.0;
 
-/// The issue's ±3% plus 2 run-to-run standard deviations of a test-sized run.
-const DENSITY_BOUND: f64 = 0.03 + 2.0 * DENSITY_NOISE;
+/// The issue's ±3% plus [`DENSITY_K`] standard errors of the worst cell of this run.
+fn density_bound(e: &serde_json::Value) -> f64 {
+    let se = e["density_se_rel"].as_f64().expect("density_se_rel");
+    assert!(
+        se > 0.0 && se < 0.02,
+        "implausible density standard error {se}: {e}"
+    );
+    0.03 + DENSITY_K * se
+}
+
+/// `tolerance` plus 4 standard errors of the averaged profile: the sampling error and the
+/// coupling noise of the averaging phase in quadrature (zero-overlap cases, see above). The
+/// coupling noise must itself be small, so that a coupling gone wrong cannot widen its own
+/// tolerance.
+fn profile_bound(e: &serde_json::Value, tolerance: f64) -> f64 {
+    let noise = e["noise_rel"].as_f64().expect("noise_rel");
+    let coupling = e["coupling_noise_rel"]
+        .as_f64()
+        .expect("coupling_noise_rel");
+    assert!(coupling < 0.02, "coupling noise {coupling} of U: {e}");
+    tolerance + 4.0 * noise.hypot(coupling)
+}
 
 fn run(case_file: &str, tag: &str) -> serde_json::Value {
     let out = out_dir(tag);
@@ -33,15 +71,23 @@ fn check_profile(s: &serde_json::Value, name: &str) {
     let linf = e["linf_rel"].as_f64().expect("linf_rel");
     let noise = e["noise_rel"].as_f64().expect("noise_rel");
     let dens = e["density_dev"].as_f64().expect("density_dev");
+    let dens_bound = density_bound(e);
     let bound = 0.02 + 4.0 * noise;
     println!(
-        "{name}: linf_rel {linf:.4} (bound {bound:.4}), density deviation {dens:.4}, iterations {}",
-        s["iterations"]
+        "{name}: linf_rel {linf:.4} (bound {bound:.4}), density deviation {dens:.4} (bound \
+         {dens_bound:.4}), iterations {}; profile_se_rel {}, coupling_noise_rel {}, \
+         slow_mode_rel {}",
+        s["iterations"], e["profile_se_rel"], e["coupling_noise_rel"], e["slow_mode_rel"]
     );
     assert!(linf <= bound, "{name}: L∞ {linf} > {bound}: {s:#}");
+    let slow = e["slow_mode_rel"].as_f64().expect("slow_mode_rel");
     assert!(
-        dens <= DENSITY_BOUND,
-        "{name}: density deviates by {dens} along the channel (bound {DENSITY_BOUND})"
+        slow > 0.0 && slow < 0.2,
+        "{name}: implausible slow-mode sd {slow}: {e}"
+    );
+    assert!(
+        dens <= dens_bound,
+        "{name}: density deviates by {dens} along the channel (bound {dens_bound})"
     );
     for (k, v) in s["statistical_error"]
         .as_object()
@@ -115,26 +161,25 @@ fn check_continuity(s: &serde_json::Value, name: &str) {
 
 /// Zero-overlap MD | DPD interface with (about) equal viscosities (issue 4, item 4): velocity
 /// continuous across the interface within the statistical error, density flat, and the profile
-/// within the issue's 3% plus 4 expected standard errors of the worst particle-sampled point
-/// (shorter averaging than the paper, as above).
+/// within the issue's 3% plus 4 standard errors (sampling and coupling noise, see the top).
 #[test]
 fn zero_overlap_interface_equal_viscosity() {
     let s = run("couette-zero-overlap-small.toml", "zero-overlap");
     check_continuity(&s, "zero-overlap");
     let e = &s["errors"]["profile"];
     assert!(
-        e["density_dev"].as_f64().unwrap_or(1.0) <= DENSITY_BOUND,
+        e["density_dev"].as_f64().unwrap_or(1.0) <= density_bound(e),
         "{e}"
     );
     let linf = e["linf_rel"].as_f64().expect("linf_rel");
-    let bound = 0.03 + 4.0 * e["noise_rel"].as_f64().expect("noise_rel");
-    println!("zero-overlap: linf_rel {linf:.4} (bound {bound:.4})");
+    let bound = profile_bound(e, 0.03);
+    println!("zero-overlap: linf_rel {linf:.4} (bound {bound:.4}): {e}");
     assert!(linf <= bound, "L∞ {linf} > {bound}");
 }
 
 /// Zero-overlap MD | DPD with an MD fluid of lower viscosity (ε = 0.1, γ = 1: ν = 0.440 against
 /// the DPD's 0.571): the profile must follow the exact two-layer Couette solution (continuous
-/// velocity and stress) within the issue's 3% plus 4 expected standard errors, and the velocity
+/// velocity and stress) within the issue's 3% plus 4 standard errors (as above), and the velocity
 /// be continuous across the interface within the statistical error as with equal viscosities.
 #[test]
 fn zero_overlap_interface_lower_md_viscosity() {
@@ -145,11 +190,11 @@ fn zero_overlap_interface_lower_md_viscosity() {
     check_continuity(&s, "zero-overlap unequal");
     let e = &s["errors"]["profile"];
     let linf = e["linf_rel"].as_f64().expect("linf_rel");
-    let bound = 0.03 + 4.0 * e["noise_rel"].as_f64().expect("noise_rel");
-    println!("zero-overlap unequal: linf_rel {linf:.4} (bound {bound:.4})");
+    let bound = profile_bound(e, 0.03);
+    println!("zero-overlap unequal: linf_rel {linf:.4} (bound {bound:.4}): {e}");
     assert!(linf <= bound, "L∞ {linf} > {bound}");
     assert!(
-        e["density_dev"].as_f64().unwrap_or(1.0) <= DENSITY_BOUND,
+        e["density_dev"].as_f64().unwrap_or(1.0) <= density_bound(e),
         "{e}"
     );
     assert!(
