@@ -20,8 +20,10 @@
 //! the averaged profile scattered by 2.1–2.2% of U at the coupled boundaries) and 4.6% of u_max
 //! for `poiseuille-small` (10 seeds: 3.8–5.7%), against `noise_rel` 0.3% and 0.7%. A 4σ
 //! tolerance from it (11% and 21%) would test nothing, so `check_profile` keeps
-//! 0.02 + 4 `noise_rel`: a regression check that holds for the cases' fixed seeds (over those
-//! seeds 1 of 6 Couette and 6 of 10 Poiseuille runs exceed it), not a statistical bound.
+//! 0.02 + 4 `noise_rel`: a regression check that holds for the cases' fixed seeds (over the
+//! other seeds 1 of 6 Couette and 6 of 10 Poiseuille runs exceed it; `poiseuille-small` itself
+//! passes by a hair, 4.65% against 4.67%), not a statistical bound. Any change of the particle
+//! trajectories draws another realisation and may fail it without a defect.
 
 use tests::*;
 
