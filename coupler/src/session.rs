@@ -7,7 +7,7 @@ use crate::output::{self, CutResult, RegionReport, RunReport};
 use crate::plan::Plan;
 use crate::steady::Steadiness;
 use indicatif::{ProgressBar, ProgressStyle};
-use proto::case::{Case, Mode, Until};
+use proto::case::{BoundaryValues, Case, Mode, Until};
 use proto::channel::{create_node, CouplerWake, RegionLink, SampleMessage};
 use proto::payload::*;
 use std::path::{Path, PathBuf};
@@ -295,6 +295,9 @@ impl<'a> Session<'a> {
                     .record(case, self.plan, &self.latest, flags & FLAG_ACCUMULATE != 0);
                 self.series
                     .record(case, &self.latest, flags & FLAG_ACCUMULATE != 0);
+                if ph.average && ph.boundary_values == BoundaryValues::Window {
+                    self.series.record_continuum(case, &self.latest);
+                }
                 let done = steady.push(residual, noise);
                 if let Some(b) = &bar {
                     b.set_position(k + 1);
@@ -384,17 +387,28 @@ impl<'a> Session<'a> {
             self.interfaces.update(case, self.plan, &self.latest, phase);
             self.send_interface_stress(iteration)?;
         }
+        // an averaging phase with `boundary_values = "window"` sends each window's own values of
+        // the particle regions, recovered from the running averages as they arrive
+        let windows = case.phases[phase].average
+            && case.phases[phase].boundary_values == BoundaryValues::Window;
+        let accumulated = flags & FLAG_ACCUMULATE != 0;
         match case.schedule.mode {
             Mode::Sequential => {
                 for &r in &order {
-                    self.send_boundaries(r, iteration)?;
+                    if windows {
+                        self.series.record(case, &self.latest, accumulated);
+                    }
+                    self.send_boundaries(r, iteration, windows)?;
                     let seq = self.advance(r, phase, iteration, flags)?;
                     self.wait_for(&[r], StatusKind::Done, &[seq], self.timeout)?;
                 }
             }
             Mode::Concurrent => {
+                if windows {
+                    self.series.record(case, &self.latest, accumulated);
+                }
                 for &r in &order {
-                    self.send_boundaries(r, iteration)?;
+                    self.send_boundaries(r, iteration, windows)?;
                 }
                 let mut seqs = Vec::new();
                 for &r in &order {
@@ -486,8 +500,9 @@ impl<'a> Session<'a> {
     }
 
     /// Map the latest source samples onto region `r`'s coupled sides (units, relaxation,
-    /// mass flux) and send them.
-    fn send_boundaries(&mut self, r: usize, iteration: u64) -> Result<()> {
+    /// mass flux) and send them; with `windows`, a particle source's values of its last window
+    /// alone (recorded in `series`) instead of its running averages.
+    fn send_boundaries(&mut self, r: usize, iteration: u64, windows: bool) -> Result<()> {
         let case = self.case;
         let omega = case.schedule.relaxation;
         let ex: Vec<usize> = (0..self.plan.exchanges.len())
@@ -514,8 +529,14 @@ impl<'a> Session<'a> {
                     x.points.len()
                 ))));
             }
-            let sampled: Vec<[f64; 2]> = msg
-                .records
+            let records = if windows {
+                self.series
+                    .last_window(x.source, x.source_set as usize)
+                    .unwrap_or(&msg.records)
+            } else {
+                &msg.records
+            };
+            let sampled: Vec<[f64; 2]> = records
                 .iter()
                 .map(|s| [s.u / src_map.velocity, s.v / src_map.velocity])
                 .collect();
@@ -702,8 +723,14 @@ impl<'a> Session<'a> {
                             self.case.regions[r].name
                         ),
                     })?;
-                res.u[k] = s.u / map.velocity;
-                res.v[k] = s.v / map.velocity;
+                // a continuum region that followed window boundary values: its mean over the
+                // averaging phase (None otherwise)
+                let (u, v) = match self.series.continuum_mean(r, set as usize, idx) {
+                    Some([u, v]) => (u, v),
+                    None => (s.u, s.v),
+                };
+                res.u[k] = u / map.velocity;
+                res.v[k] = v / map.velocity;
                 res.se[k] = crate::statistics::standard_error(
                     s,
                     crate::statistics::correlation_factor(self.case, r),

@@ -1,6 +1,6 @@
 //! Load-time validation: every malformed case is rejected with its key and reason.
 
-use proto::case::{Boundary, Case};
+use proto::case::{Boundary, BoundaryValues, Case};
 use proto::ProtoError;
 use std::path::Path;
 
@@ -225,5 +225,50 @@ fn shear_weight_power_is_range_checked() {
             }
             other => panic!("weight_power = {bad} accepted: {:?}", other.map(|c| c.name)),
         }
+    }
+}
+
+#[test]
+fn boundary_values_of_a_phase() {
+    // default: the running averages (the behaviour before the key existed)
+    let c = load(GOOD).expect("valid");
+    assert_eq!(c.phases[0].boundary_values, BoundaryValues::Running);
+    // "window" in an averaging phase, also set from the command line by the phase's name
+    let avg = GOOD.replace(
+        "max_iterations = 10\n",
+        "max_iterations = 10\naverage = true\n",
+    );
+    let c = load(&avg.replace(
+        "average = true\n",
+        "average = true\nboundary_values = \"window\"\n",
+    ))
+    .expect("window in an averaging phase");
+    assert_eq!(c.phases[0].boundary_values, BoundaryValues::Window);
+    let dir = std::env::temp_dir().join(format!("td-bv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let p = dir.join("c.toml");
+    std::fs::write(&p, &avg).expect("write");
+    let c = Case::load_with(&p, &["phase.p.boundary_values=window".into()]).expect("valid");
+    assert_eq!(c.phases[0].boundary_values, BoundaryValues::Window);
+    let _ = std::fs::remove_dir_all(&dir);
+    // "window" needs `average = true`
+    let (key, reason) = invalid(&GOOD.replace(
+        "max_iterations = 10\n",
+        "max_iterations = 10\nboundary_values = \"window\"\n",
+    ));
+    assert_eq!(key, "phase[0] (p).boundary_values");
+    assert!(reason.contains("average = true"), "{reason}");
+    // an unknown value is a parse error naming the variants
+    match load(&avg.replace(
+        "average = true\n",
+        "average = true\nboundary_values = \"windows\"\n",
+    )) {
+        Err(ProtoError::CaseParse { message, .. }) => {
+            assert!(
+                message.contains("running") && message.contains("window"),
+                "{message}"
+            )
+        }
+        other => panic!("unknown value accepted: {:?}", other.map(|c| c.name)),
     }
 }

@@ -153,6 +153,25 @@ pub struct Phase {
     /// Accumulate samples across the iterations of this phase (final averaging).
     #[serde(default)]
     pub average: bool,
+    /// What an averaging phase sends the neighbouring regions as boundary values taken from
+    /// particle regions (only with `average = true`).
+    #[serde(default)]
+    pub boundary_values: BoundaryValues,
+}
+
+/// Boundary values an averaging phase sends from particle regions to their neighbours.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BoundaryValues {
+    /// The running averages since the start of the phase, as the regions send them: the
+    /// boundary values settle with the average, and the slow Schwarz mode stays in the state
+    /// the phase started from.
+    #[default]
+    Running,
+    /// Each exchange window's own values (recovered from consecutive running averages), as
+    /// outside averaging: the Schwarz iteration goes on as before and the average over the
+    /// windows averages its slow mode down too. The final profile is still the running average.
+    Window,
 }
 
 fn default_until() -> Until {

@@ -1,6 +1,6 @@
 //! Load-time validation: every rule names the key it checks and says how to fix it.
 
-use super::{Boundary, Case, Reference, SolverKind, Until, CASE_VERSION, SIDES};
+use super::{Boundary, BoundaryValues, Case, Reference, SolverKind, Until, CASE_VERSION, SIDES};
 use crate::error::Result;
 use std::collections::HashSet;
 
@@ -347,6 +347,13 @@ pub(super) fn validate(case: &Case) -> Result<()> {
         }
         if ph.window == 0 {
             return Err(case.invalid(key("window"), "must be at least 1"));
+        }
+        if ph.boundary_values != BoundaryValues::Running && !ph.average {
+            return Err(case.invalid(
+                key("boundary_values"),
+                "only for an averaging phase (`average = true`): without it every window's \
+                 values are sent anyway",
+            ));
         }
         if ph.until == Until::Settled && !(2..=100).contains(&ph.window) {
             return Err(case.invalid(
