@@ -16,6 +16,9 @@ use rayon::prelude::*;
 /// Fewest particles per parallel task.
 const MIN_CHUNK: usize = 256;
 
+/// A particle that left through a coupled face: (particle, face slot, bin).
+type Exit = (usize, usize, usize);
+
 /// What the drift needs to know about the region.
 pub(crate) struct DriftCtx<'a> {
     pub bx: &'a SimBox,
@@ -45,7 +48,7 @@ pub(crate) fn drift(
     ctx: &DriftCtx,
     p: &mut Particles,
     pv: Option<&mut [Vec<f64>; 3]>,
-    exits: &mut Vec<(usize, usize, usize)>,
+    exits: &mut Vec<Exit>,
 ) -> Option<f64> {
     let Particles {
         x,
@@ -92,7 +95,7 @@ pub(crate) fn drift(
             pv,
         });
     }
-    let out: Vec<(Vec<(usize, usize, usize)>, f64)> = chunks
+    let out: Vec<(Vec<Exit>, f64)> = chunks
         .into_par_iter()
         .map(|c| drift_chunk(ctx, c))
         .collect();
@@ -105,7 +108,7 @@ pub(crate) fn drift(
     ctx.reference.as_ref().map(|_| moved2)
 }
 
-fn drift_chunk(ctx: &DriftCtx, mut c: Chunk) -> (Vec<(usize, usize, usize)>, f64) {
+fn drift_chunk(ctx: &DriftCtx, mut c: Chunk) -> (Vec<Exit>, f64) {
     let (bx, dt, lam) = (ctx.bx, ctx.dt, ctx.lambda);
     let mut exits = Vec::new();
     let mut moved2: f64 = 0.0;
