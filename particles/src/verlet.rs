@@ -66,6 +66,8 @@ pub struct VerletList {
     slabs: Vec<Slab>,
     /// Next slab of each slab (wrapping on a periodic x), None for the last of a wall-bounded x.
     next: Vec<Option<usize>>,
+    /// The slab whose next slab each slab is (the inverse of `next`).
+    prev: Vec<Option<usize>>,
     /// Positions at the last build.
     x0: [Vec<f64>; 3],
     built_for: Option<usize>,
@@ -118,13 +120,20 @@ impl VerletList {
                     None
                 }
             })
-            .collect();
+            .collect::<Vec<_>>();
+        let mut prev = vec![None; nsl];
+        for (s, t) in next.iter().enumerate() {
+            if let Some(t) = *t {
+                prev[t] = Some(s);
+            }
+        }
         Self {
             rc,
             skin,
             cells,
             slabs: vec![Slab::default(); nsl],
             next,
+            prev,
             x0: [Vec::new(), Vec::new(), Vec::new()],
             built_for: None,
             dirty: true,
@@ -503,15 +512,7 @@ impl VerletList {
         } = p;
         let (x, y, z, tag) = (&x[..], &y[..], &z[..], &tag[..]);
         let pending = std::mem::take(&mut self.pending);
-        let nsl = self.slabs.len();
-        // the slab before each slab (the slab whose `next` it is)
-        let mut prev = vec![None; nsl];
-        for (s, t) in self.next.iter().enumerate() {
-            if let Some(t) = *t {
-                prev[t] = Some(s);
-            }
-        }
-        let slabs = &self.slabs;
+        let (slabs, prev) = (&self.slabs, &self.prev);
         let f = split_ranges([&mut fx[..], &mut fy[..], &mut fz[..]], slabs);
         let v = split_ranges([&mut vx[..], &mut vy[..], &mut vz[..]], slabs);
         let k = split_keys(&mut self.keys, slabs, what.next_step_key.is_some());
