@@ -17,6 +17,7 @@ mod plot;
 mod reference;
 mod reference_run;
 mod session;
+mod slow_mode;
 mod statistics;
 mod steady;
 
@@ -224,8 +225,18 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
                         );
                     }
                     if let Some(m) = e.slow_mode_rel {
+                        let t = e
+                            .slow_mode_time
+                            .map_or("unknown".to_string(), |t| format!("{t:.1}"));
                         println!(
-                            "  {:<16} slow Schwarz mode before averaging: sd {m:.2e} U (not in the two above)",
+                            "  {:<16} slow Schwarz mode: sd {m:.2e} U before averaging, relaxation time {t}, kept by the average {}",
+                            "",
+                            f(e.slow_mode_se_rel)
+                        );
+                    }
+                    if let Some(t) = e.total_se_rel {
+                        println!(
+                            "  {:<16} standard error of the averaged profile, all sources: {t:.2e} U",
                             ""
                         );
                     }

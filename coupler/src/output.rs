@@ -105,11 +105,26 @@ pub struct CutErrors {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub profile_se_rel: Option<f64>,
     /// Largest standard deviation, over the particle-sampled boundaries, of the slowly wandering
-    /// part of the exchanged values in the windows before the averaging phase / U: the state of
-    /// the slow Schwarz mode that the averaging starts from. The averaging phase sends running
-    /// averages, which keep much of that state, and `profile_se_rel` cannot see it.
+    /// part of the exchanged values in the windows before the averaging phase / U: the slow
+    /// Schwarz mode, σ_s (`slow_mode::slow_mode_sd`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub slow_mode_rel: Option<f64>,
+    /// Relaxation time τ_s of the slow Schwarz mode (case time units), fitted to the start-up
+    /// of the same boundary's history (`slow_mode::relaxation_windows` × the exchange
+    /// interval of the phase before averaging). For a channel ≈ H²/(π²ν).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slow_mode_time: Option<f64>,
+    /// What the averaged profile keeps of the slow mode / U: σ_s · √(2x(1 − x(1 − e^(−1/x)))),
+    /// x = τ_s / T_avg, when the averaging phase sends each window's values
+    /// (`boundary_values = "window"`); σ_s with running averages (the mode stays in its state
+    /// at the start of averaging) or when τ_s is unknown.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slow_mode_se_rel: Option<f64>,
+    /// Standard error of the averaged profile at its worst particle-sampled point / U, all
+    /// sources together: √(noise_rel² + max(coupling_noise_rel, slow_mode_se_rel)²) (the two
+    /// correlated parts are estimates of overlapping things, so the larger of them counts).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total_se_rel: Option<f64>,
     /// Windows of the averaging phase behind `profile_se_rel` and `density_se_rel`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub averaged_windows: Option<usize>,
@@ -225,6 +240,9 @@ impl CutResult {
                 coupling_noise_rel,
                 profile_se_rel,
                 slow_mode_rel: None,
+                slow_mode_time: None,
+                slow_mode_se_rel: None,
+                total_se_rel: None,
                 averaged_windows,
                 density_se_rel,
                 reference: self.st.label.clone(),

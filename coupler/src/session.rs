@@ -114,6 +114,17 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunOutcome> {
     }
 }
 
+/// [`Session::slow_mode_estimate`], case units.
+#[derive(Debug, Clone, Copy)]
+struct SlowModeEstimate {
+    /// sd of the mode before averaging
+    sd: f64,
+    /// relaxation time τ_s
+    time: Option<f64>,
+    /// what the average keeps of it
+    se: f64,
+}
+
 struct Session<'a> {
     case: &'a Case,
     plan: &'a Plan,
@@ -295,7 +306,7 @@ impl<'a> Session<'a> {
                     .record(case, self.plan, &self.latest, flags & FLAG_ACCUMULATE != 0);
                 self.series
                     .record(case, &self.latest, flags & FLAG_ACCUMULATE != 0);
-                if ph.average && ph.boundary_values == BoundaryValues::Window {
+                if ph.average && ph.boundary_values() == BoundaryValues::Window {
                     self.series.record_continuum(case, &self.latest);
                 }
                 let done = steady.push(residual, noise);
@@ -349,10 +360,14 @@ impl<'a> Session<'a> {
         report.residuals = residual_log;
         // 4. cuts
         report.cuts = self.collect_cuts()?;
-        let slow = self.stats.slow_mode(self.plan);
+        let slow = self.slow_mode_estimate(&report.phases);
         for c in report.cuts.iter_mut() {
             if let Some(e) = c.errors.as_mut() {
-                e.slow_mode_rel = slow.map(|s| s / case.velocity_scale);
+                e.slow_mode_rel = slow.map(|s| s.sd / case.velocity_scale);
+                e.slow_mode_time = slow.and_then(|s| s.time);
+                e.slow_mode_se_rel = slow.map(|s| s.se / case.velocity_scale);
+                let correlated = e.coupling_noise_rel.into_iter().chain(e.slow_mode_se_rel);
+                e.total_se_rel = e.noise_rel.map(|n| n.hypot(correlated.fold(0.0, f64::max)));
             }
         }
         report.statistical_error = self.stats.report(case, self.plan);
@@ -368,6 +383,28 @@ impl<'a> Session<'a> {
             Duration::from_secs(120).max(self.timeout),
         )?;
         Ok(())
+    }
+
+    /// The slow Schwarz mode behind the last averaging phase ([`crate::slow_mode`]): its sd
+    /// before the phase, its relaxation time (the windows fitted to the start-up × the
+    /// exchange interval of the phase before, where that history was recorded) and what the
+    /// phase's average keeps of it. None without an averaging phase or a particle-sampled
+    /// exchange.
+    fn slow_mode_estimate(&self, phases: &[output::PhaseReport]) -> Option<SlowModeEstimate> {
+        let case = self.case;
+        let last = case.phases.iter().rposition(|p| p.average)?;
+        let (sd, windows) = self.stats.slow_mode(self.plan)?;
+        let time = windows
+            .zip(last.checked_sub(1))
+            .map(|(w, p)| w * case.phases[p].tau);
+        let t_avg = phases.get(last).map_or(0.0, |p| p.iterations as f64) * case.phases[last].tau;
+        let se = match (case.phases[last].boundary_values(), time) {
+            (BoundaryValues::Window, Some(t)) if t_avg > 0.0 => {
+                sd * crate::slow_mode::averaged_fraction(t / t_avg)
+            }
+            _ => sd,
+        };
+        Some(SlowModeEstimate { sd, time, se })
     }
 
     /// One Schwarz iteration; returns (residual, noise, compute seconds on the critical path).
@@ -390,7 +427,7 @@ impl<'a> Session<'a> {
         // an averaging phase with `boundary_values = "window"` sends each window's own values of
         // the particle regions, recovered from the running averages as they arrive
         let windows = case.phases[phase].average
-            && case.phases[phase].boundary_values == BoundaryValues::Window;
+            && case.phases[phase].boundary_values() == BoundaryValues::Window;
         let accumulated = flags & FLAG_ACCUMULATE != 0;
         match case.schedule.mode {
             Mode::Sequential => {

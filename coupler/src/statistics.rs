@@ -10,6 +10,7 @@
 //! to the next while the flow is steady (windows that are not accumulated).
 
 use crate::plan::Plan;
+use crate::slow_mode::{relaxation_windows, slow_mode_sd, LONG_HISTORY};
 use proto::case::Case;
 use proto::channel::SampleMessage;
 use proto::payload::SampleRecord;
@@ -47,57 +48,6 @@ pub fn block_drift(history: &VecDeque<Vec<[f64; 2]>>, window: usize) -> Option<(
         return None;
     }
     Some(((r2 / cnt).sqrt(), (s2 / cnt).sqrt()))
-}
-
-/// Windows kept per boundary for [`slow_mode_sd`].
-const LONG_HISTORY: usize = 2000;
-
-/// Standard deviation of the slowly wandering part of a boundary's window history (oldest
-/// first), from its newer half (the older half may still hold the start-up): per point and
-/// component, the variance of the residuals about a straight line fitted over that half (the
-/// start-up's remaining decay, to first order) minus their successive-difference (fast)
-/// variance; the larger component per point, RMS over the points. With x_k = s_k + e_k, e
-/// independent from window to window and s correlated over τ_s windows, this is the part of the
-/// variance of s that varies faster than the line: all of it for L ≫ τ_s windows, roughly
-/// 1 − 6τ_s/L of it for L > 6τ_s, and much less for a half-history shorter than that (then a
-/// lower bound). None with fewer than 40 windows.
-pub fn slow_mode_sd(history: &VecDeque<Vec<[f64; 2]>>) -> Option<f64> {
-    if history.len() < 40 {
-        return None;
-    }
-    let n = history.len() / 2;
-    let recent: Vec<&Vec<[f64; 2]>> = history.iter().skip(history.len() - n).collect();
-    let npts = recent[0].len();
-    let tm = (n - 1) as f64 / 2.0;
-    let stt: f64 = (0..n).map(|k| (k as f64 - tm).powi(2)).sum();
-    let mut acc = 0.0;
-    for i in 0..npts {
-        let mut excess: f64 = 0.0;
-        for c in 0..2 {
-            let x: Vec<f64> = recent
-                .iter()
-                .map(|w| w.get(i).map_or(0.0, |p| p[c]))
-                .collect();
-            let m = x.iter().sum::<f64>() / n as f64;
-            let slope = x
-                .iter()
-                .enumerate()
-                .map(|(k, v)| (k as f64 - tm) * (v - m))
-                .sum::<f64>()
-                / stt;
-            let r: Vec<f64> = x
-                .iter()
-                .enumerate()
-                .map(|(k, v)| v - m - slope * (k as f64 - tm))
-                .collect();
-            let tot = r.iter().map(|v| v * v).sum::<f64>() / (n - 2) as f64;
-            let fast =
-                r.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / (2.0 * (n - 1) as f64);
-            excess = excess.max(tot - fast);
-        }
-        acc += excess.max(0.0);
-    }
-    Some((acc / npts.max(1) as f64).sqrt())
 }
 
 /// Blocks of the batch-means standard error of an averaged value ([`batch_se`]).
@@ -433,18 +383,23 @@ impl Tracker {
         self.before_average = self.long.iter().map(|h| Some(h.clone())).collect();
     }
 
-    /// Largest [`slow_mode_sd`] (case units) over the particle-sampled boundaries before the
-    /// last averaging phase.
-    pub fn slow_mode(&self, plan: &Plan) -> Option<f64> {
+    /// The slow Schwarz mode before the last averaging phase at the particle-sampled boundary
+    /// where it is largest: its [`slow_mode_sd`] (case units) and the
+    /// [`relaxation_windows`] of that boundary's history (exchange windows), if it shows a
+    /// start-up.
+    pub fn slow_mode(&self, plan: &Plan) -> Option<(f64, Option<f64>)> {
         plan.exchanges
             .iter()
             .enumerate()
             .filter(|(e, _)| self.last_window[*e].is_some())
             .filter_map(|(e, x)| {
                 let h = self.before_average[e].as_ref()?;
-                Some(slow_mode_sd(h)? / plan.regions[x.source].map.velocity)
+                Some((
+                    slow_mode_sd(h)? / plan.regions[x.source].map.velocity,
+                    relaxation_windows(h),
+                ))
             })
-            .reduce(f64::max)
+            .reduce(|a, b| if b.0 > a.0 { b } else { a })
     }
 
     /// Forget the window history (at the start of a phase judged by [`Tracker::settled`]).
@@ -537,6 +492,7 @@ impl Tracker {
                     "windows_measured": h.len(),
                     "slow_mode_sd": self.before_average[e].as_ref().and_then(slow_mode_sd).map(|m| m / vel),
                     "slow_mode_windows": self.before_average[e].as_ref().map(VecDeque::len),
+                    "slow_mode_relaxation_windows": self.before_average[e].as_ref().and_then(relaxation_windows),
                     "se_final_expected": se_mean(last) / vel,
                     "e_v_final_expected": rel(se_mean(last), mean_abs(last)),
                 }),
@@ -547,11 +503,11 @@ impl Tracker {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// Deterministic noise with zero mean and unit variance (a hash of the index).
-    fn noise(k: u64) -> f64 {
+    pub(crate) fn noise(k: u64) -> f64 {
         let mut z = k.wrapping_mul(0x9e37_79b9_7f4a_7c15);
         z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
@@ -574,7 +530,7 @@ mod tests {
 
     /// `reps` series of `n` values of an AR(1) process x_k = ρ x_{k−1} + √(1−ρ²) ε_k (unit
     /// variance, started stationary), `seed` selecting the noise.
-    fn ar1(reps: usize, n: usize, rho: f64, seed: u64) -> Vec<Vec<f64>> {
+    pub(crate) fn ar1(reps: usize, n: usize, rho: f64, seed: u64) -> Vec<Vec<f64>> {
         let c = (1.0 - rho * rho).sqrt();
         (0..reps)
             .map(|r| {
@@ -713,32 +669,6 @@ mod tests {
         assert!(a.window.is_some() && a.batch.is_some() && a.density.is_some());
         let continuum: Vec<SampleRecord> = s.iter().map(|r| rec(r.u, r.v, 0.0, 0.0)).collect();
         assert!(averaged_error(&continuum).is_none());
-    }
-
-    #[test]
-    fn slow_mode_sd_separates_a_wandering_mean_from_window_noise() {
-        // window noise of sd 2 on top of an AR(1) mode of sd 1 and correlation time 50 windows,
-        // 4000 windows, a start-up decay in the older half: the newer 2000 about their line
-        // keep ≈ 1 − 6·50/2000 = 0.85 of the mode's variance (sd 0.92), the estimate (one
-        // realisation of ~20 independent mode values) uncertain by ~√(2/20) ≈ 32% in variance,
-        // ~16% in sd; the fast part subtracts to ~1%.
-        let rho = (-1.0f64 / 50.0).exp();
-        let slow = ar1(1, 4000, rho, 4).remove(0);
-        let fast = ar1(1, 4000, 0.0, 5).remove(0);
-        let h: VecDeque<Vec<[f64; 2]>> = slow
-            .iter()
-            .zip(&fast)
-            .enumerate()
-            .map(|(k, (s, f))| vec![[s + 2.0 * f - 20.0 * (-(k as f64) / 200.0).exp(), 0.0]])
-            .collect();
-        let sd = slow_mode_sd(&h).unwrap();
-        assert!((sd - 0.92).abs() < 0.3, "slow mode sd {sd}");
-        // window noise alone: nothing slow (the two variance estimates of 4 differ by ~4/√2000
-        // ≈ 0.09, so an excess of 0.36 = sd 0.6 is a 4σ event)
-        let white: VecDeque<Vec<[f64; 2]>> = fast.iter().map(|f| vec![[2.0 * f, 0.0]]).collect();
-        let sd = slow_mode_sd(&white).unwrap();
-        assert!(sd < 0.6, "white noise: {sd}");
-        assert!(slow_mode_sd(&white.iter().take(39).cloned().collect()).is_none());
     }
 
     #[test]

@@ -230,34 +230,38 @@ fn shear_weight_power_is_range_checked() {
 
 #[test]
 fn boundary_values_of_a_phase() {
-    // default: the running averages (the behaviour before the key existed)
+    // default: each window's values
     let c = load(GOOD).expect("valid");
-    assert_eq!(c.phases[0].boundary_values, BoundaryValues::Running);
-    // "window" in an averaging phase, also set from the command line by the phase's name
+    assert_eq!(c.phases[0].boundary_values(), BoundaryValues::Window);
+    // "running" in an averaging phase, also set from the command line by the phase's name
     let avg = GOOD.replace(
         "max_iterations = 10\n",
         "max_iterations = 10\naverage = true\n",
     );
     let c = load(&avg.replace(
         "average = true\n",
-        "average = true\nboundary_values = \"window\"\n",
+        "average = true\nboundary_values = \"running\"\n",
     ))
-    .expect("window in an averaging phase");
-    assert_eq!(c.phases[0].boundary_values, BoundaryValues::Window);
+    .expect("running in an averaging phase");
+    assert_eq!(c.phases[0].boundary_values(), BoundaryValues::Running);
+    let c = load(&avg).expect("valid");
+    assert_eq!(c.phases[0].boundary_values(), BoundaryValues::Window);
     let dir = std::env::temp_dir().join(format!("td-bv-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
     let p = dir.join("c.toml");
     std::fs::write(&p, &avg).expect("write");
-    let c = Case::load_with(&p, &["phase.p.boundary_values=window".into()]).expect("valid");
-    assert_eq!(c.phases[0].boundary_values, BoundaryValues::Window);
+    let c = Case::load_with(&p, &["phase.p.boundary_values=running".into()]).expect("valid");
+    assert_eq!(c.phases[0].boundary_values(), BoundaryValues::Running);
     let _ = std::fs::remove_dir_all(&dir);
-    // "window" needs `average = true`
-    let (key, reason) = invalid(&GOOD.replace(
-        "max_iterations = 10\n",
-        "max_iterations = 10\nboundary_values = \"window\"\n",
-    ));
-    assert_eq!(key, "phase[0] (p).boundary_values");
-    assert!(reason.contains("average = true"), "{reason}");
+    // the key, either value, needs `average = true`
+    for v in ["window", "running"] {
+        let (key, reason) = invalid(&GOOD.replace(
+            "max_iterations = 10\n",
+            &format!("max_iterations = 10\nboundary_values = \"{v}\"\n"),
+        ));
+        assert_eq!(key, "phase[0] (p).boundary_values");
+        assert!(reason.contains("average = true"), "{reason}");
+    }
     // an unknown value is a parse error naming the variants
     match load(&avg.replace(
         "average = true\n",

@@ -118,3 +118,44 @@ pub fn alive(pid: u32) -> bool {
             .map(|s| !s.contains(") Z "))
             .unwrap_or(false)
 }
+
+/// Standard errors allowed on an averaged profile.
+pub const PROFILE_K: f64 = 4.0;
+
+/// Largest plausible `total_se_rel` of a test-sized coupled case: the largest measured is 3.3%
+/// of u_max (`poiseuille-small`); a coupling gone wrong must not widen its own tolerance.
+pub const MAX_TOTAL_SE: f64 = 0.05;
+
+/// Tolerance on the L∞ error of an averaged profile (`errors.<cut>` of summary.json): the
+/// systematic allowance `tolerance` (the 2% or 3% of U) plus [`PROFILE_K`] standard
+/// errors of the worst point, `total_se_rel`: the sampling error (Eqs. 1–2), the coupling
+/// noise of the averaging phase and what the average keeps of the slow Schwarz mode, as the run
+/// measured them (README, "errors.<cut>"). The slow-mode part is in effect one Gaussian
+/// variable with the mode's shape, so 4 of its standard errors leave room for the ~25%
+/// uncertainty of the estimate itself (σ_s from ~100 windows, τ_s from one start-up).
+pub fn profile_bound(e: &serde_json::Value, tolerance: f64) -> f64 {
+    let se = e["total_se_rel"].as_f64().expect("total_se_rel");
+    assert!(
+        se > 0.0 && se < MAX_TOTAL_SE,
+        "implausible standard error of the averaged profile {se} of U: {e}"
+    );
+    tolerance + PROFILE_K * se
+}
+
+/// The slow Schwarz mode's relaxation time of a channel of width `h` and viscosity `nu` must be
+/// found and lie within [0.5, 3] × H²/(π²ν), the channel's slowest diffusive mode: the coupled
+/// start-up relaxes at that pace, slowed by the particle boundaries' adaptive forces
+/// (measured 1.1× for the Couette cases, 1.4–2.1× for the Poiseuille ones). Outside it the
+/// estimate behind `total_se_rel` is not to be trusted.
+pub fn check_slow_mode_time(e: &serde_json::Value, h: f64, nu: f64) {
+    let t = e["slow_mode_time"].as_f64().expect("slow_mode_time");
+    let diffusive = h * h / (std::f64::consts::PI.powi(2) * nu);
+    println!(
+        "slow mode: relaxation time {t:.1} = {:.2} H²/(π²ν)",
+        t / diffusive
+    );
+    assert!(
+        t > 0.5 * diffusive && t < 3.0 * diffusive,
+        "slow-mode relaxation time {t} against H²/(π²ν) = {diffusive}: {e}"
+    );
+}

@@ -4,9 +4,11 @@
 //! match the exact solution.
 //!
 //! Tolerance: the issue's 2% of the velocity scale for the averaged profile (the systematic part:
-//! slip at the particle boundaries, ν_DPD vs ν_NS) plus 4 expected standard errors of the worst
-//! particle-sampled point of the cut (Eqs. 1–2 with the paper's τ_v, as the coupler reports it in
-//! `errors.profile.noise_rel`), because these runs average 5× less than the paper's 1e5 steps.
+//! slip at the particle boundaries, ν_DPD vs ν_NS) plus 4 standard errors of the worst
+//! particle-sampled point ([`profile_bound`]: the sampling error of Eqs. 1–2 and what the
+//! average keeps of the slow Schwarz mode, as the run reports them in
+//! `errors.profile.total_se_rel`; see tests/triple_decker.rs), because these runs average 5× less
+//! than the paper's 1e5 steps on a smaller box.
 
 use tests::*;
 
@@ -26,13 +28,15 @@ fn run(case_file: &str, tag: &str) -> serde_json::Value {
 fn check(s: &serde_json::Value, name: &str) {
     let e = &s["errors"]["profile"];
     let linf = e["linf_rel"].as_f64().expect("linf_rel");
-    let noise = e["noise_rel"]
-        .as_f64()
-        .expect("noise_rel: the cut has particle-sampled points");
     let dens = e["density_dev"].as_f64().expect("density_dev");
-    let bound = 0.02 + 4.0 * noise;
-    println!("{name}: linf_rel {linf:.4} (bound {bound:.4}, noise_rel {noise:.4}), density deviation {dens:.4}");
+    let bound = profile_bound(e, 0.02);
+    println!(
+        "{name}: linf_rel {linf:.4} (bound {bound:.4}; noise_rel {}, slow_mode_se_rel {}), \
+         density deviation {dens:.4}",
+        e["noise_rel"], e["slow_mode_se_rel"]
+    );
     assert!(linf <= bound, "{name}: L∞ error {linf} > {bound}: {s:#}");
+    check_slow_mode_time(e, 10.0, 0.576);
     // density flat within ±3% along the cut (next to the wall included: the first point is the
     // first full sampling cell)
     assert!(dens <= 0.03, "{name}: density deviates by {dens}");

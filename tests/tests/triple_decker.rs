@@ -4,26 +4,23 @@
 //!
 //! Tolerances: the issue's 2% (triple-decker) or 3% (zero-overlap) of the velocity scale for the
 //! averaged profile (its systematic part) plus 4 standard errors of the worst particle-sampled
-//! point, because these runs average 5× less than the paper's 1e5 steps; density flat within the
-//! issue's ±3% plus [`DENSITY_K`] standard errors of the worst cell, as the run reports them.
+//! point ([`profile_bound`]), because these runs average 5× less than the paper's 1e5 steps on
+//! a box 4× smaller; density flat within the issue's ±3% plus [`DENSITY_K`] standard errors of
+//! the worst cell, as the run reports them.
 //!
-//! The standard error of the profile: for the zero-overlap cases the expected sampling error
-//! (Eqs. 1–2, `noise_rel`) and the coupling noise measured from the averaging phase
-//! (`coupling_noise_rel`) in quadrature: over 10 seeds of `couette-zero-overlap-unequal-small`
-//! the averaged profile scattered by 0.62% of U (RMS over the points), twice `noise_rel`, and
-//! the runs' batch-means error `profile_se_rel` said 0.63%.
-//!
-//! For the triple-decker channels that estimate is blind to what dominates (docs/results.md):
-//! the averaging phase feeds the running averages back, which freezes the slow Schwarz mode in
-//! the state it had when averaging began. `slow_mode_rel` (its sd in the transient's last
-//! windows) predicts the resulting run-to-run scatter: 2.2% of U for `couette-small` (6 seeds:
-//! the averaged profile scattered by 2.1–2.2% of U at the coupled boundaries) and 4.6% of u_max
-//! for `poiseuille-small` (10 seeds: 3.8–5.7%), against `noise_rel` 0.3% and 0.7%. A 4σ
-//! tolerance from it (11% and 21%) would test nothing, so `check_profile` keeps
-//! 0.02 + 4 `noise_rel`: a regression check that holds for the cases' fixed seeds (over the
-//! other seeds 1 of 6 Couette and 6 of 10 Poiseuille runs exceed it; `poiseuille-small` itself
-//! passes by a hair, 4.65% against 4.67%), not a statistical bound. Any change of the particle
-//! trajectories draws another realisation and may fail it without a defect.
+//! The standard error of the profile is `total_se_rel`, from the run: the expected sampling
+//! error (Eqs. 1–2, `noise_rel`), the coupling noise within the averaging phase
+//! (`coupling_noise_rel`) and what the average keeps of the slow Schwarz mode
+//! (`slow_mode_se_rel`). For the zero-overlap cases the coupling noise is what counts: over 10
+//! seeds of `couette-zero-overlap-unequal-small` the averaged profile scattered by 0.62% of U
+//! (RMS over the points), twice `noise_rel`, and the runs' batch-means error said 0.63%. For the
+//! triple-decker channels the slow mode dominates: it wanders with an sd of 2–5% of U at these
+//! sizes and relaxes over τ_s ≈ 10–36 time units, longer than a quarter of the 100-unit
+//! averaging phase, so the phase's own block means miss most of it; the averaging phase's
+//! boundary values follow the windows (`boundary_values = "window"`, the default), and the
+//! average keeps σ_s √(2x(1 − x(1 − e^(−1/x)))), x = τ_s/T. Over 8 seeds (docs/results.md) that
+//! predicts the averaged profiles' scatter: Couette 1.3% of U against 1.05% RMS and 1.28% at
+//! the worst point, Poiseuille 3.1% against 2.45% and 3.32%.
 
 use tests::*;
 
@@ -46,19 +43,6 @@ fn density_bound(e: &serde_json::Value) -> f64 {
     0.03 + DENSITY_K * se
 }
 
-/// `tolerance` plus 4 standard errors of the averaged profile: the sampling error and the
-/// coupling noise of the averaging phase in quadrature (zero-overlap cases, see above). The
-/// coupling noise must itself be small, so that a coupling gone wrong cannot widen its own
-/// tolerance.
-fn profile_bound(e: &serde_json::Value, tolerance: f64) -> f64 {
-    let noise = e["noise_rel"].as_f64().expect("noise_rel");
-    let coupling = e["coupling_noise_rel"]
-        .as_f64()
-        .expect("coupling_noise_rel");
-    assert!(coupling < 0.02, "coupling noise {coupling} of U: {e}");
-    tolerance + 4.0 * noise.hypot(coupling)
-}
-
 fn run(case_file: &str, tag: &str) -> serde_json::Value {
     let out = out_dir(tag);
     let o = coupler_run(&case(case_file), &out, &[]);
@@ -71,22 +55,23 @@ fn run(case_file: &str, tag: &str) -> serde_json::Value {
 fn check_profile(s: &serde_json::Value, name: &str) {
     let e = &s["errors"]["profile"];
     let linf = e["linf_rel"].as_f64().expect("linf_rel");
-    let noise = e["noise_rel"].as_f64().expect("noise_rel");
     let dens = e["density_dev"].as_f64().expect("density_dev");
     let dens_bound = density_bound(e);
-    let bound = 0.02 + 4.0 * noise;
+    let bound = profile_bound(e, 0.02);
     println!(
         "{name}: linf_rel {linf:.4} (bound {bound:.4}), density deviation {dens:.4} (bound \
-         {dens_bound:.4}), iterations {}; profile_se_rel {}, coupling_noise_rel {}, \
-         slow_mode_rel {}",
-        s["iterations"], e["profile_se_rel"], e["coupling_noise_rel"], e["slow_mode_rel"]
+         {dens_bound:.4}), iterations {}; noise_rel {}, coupling_noise_rel {}, slow_mode_rel \
+         {}, slow_mode_se_rel {}, total_se_rel {}",
+        s["iterations"],
+        e["noise_rel"],
+        e["coupling_noise_rel"],
+        e["slow_mode_rel"],
+        e["slow_mode_se_rel"],
+        e["total_se_rel"]
     );
     assert!(linf <= bound, "{name}: L∞ {linf} > {bound}: {s:#}");
-    let slow = e["slow_mode_rel"].as_f64().expect("slow_mode_rel");
-    assert!(
-        slow > 0.0 && slow < 0.2,
-        "{name}: implausible slow-mode sd {slow}: {e}"
-    );
+    // channel H = 10, ν = 0.576 (the NS region's; both particle fluids are within 1% of it)
+    check_slow_mode_time(e, 10.0, 0.576);
     assert!(
         dens <= dens_bound,
         "{name}: density deviates by {dens} along the channel (bound {dens_bound})"

@@ -154,9 +154,22 @@ pub struct Phase {
     #[serde(default)]
     pub average: bool,
     /// What an averaging phase sends the neighbouring regions as boundary values taken from
-    /// particle regions (only with `average = true`).
-    #[serde(default)]
-    pub boundary_values: BoundaryValues,
+    /// particle regions (only with `average = true`; default `"window"`, see
+    /// [`Phase::boundary_values`]).
+    #[serde(
+        default,
+        rename = "boundary_values",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub boundary_values_key: Option<BoundaryValues>,
+}
+
+impl Phase {
+    /// The boundary values of the phase: the `boundary_values` key, else
+    /// [`BoundaryValues::Window`] (what a phase without averaging sends anyway).
+    pub fn boundary_values(&self) -> BoundaryValues {
+        self.boundary_values_key.unwrap_or_default()
+    }
 }
 
 /// Boundary values an averaging phase sends from particle regions to their neighbours.
@@ -165,12 +178,15 @@ pub struct Phase {
 pub enum BoundaryValues {
     /// The running averages since the start of the phase, as the regions send them: the
     /// boundary values settle with the average, and the slow Schwarz mode stays in the state
-    /// the phase started from.
-    #[default]
+    /// the phase started from, and the averaged profile with it (its run-to-run scatter is
+    /// the mode's sd, `slow_mode_rel`).
     Running,
     /// Each exchange window's own values (recovered from consecutive running averages), as
     /// outside averaging: the Schwarz iteration goes on as before and the average over the
     /// windows averages its slow mode down too. The final profile is still the running average.
+    /// The default: over 8 seeds of the test-sized channels it gave 0.61–0.68 of the RMS error
+    /// of `Running` (docs/results.md).
+    #[default]
     Window,
 }
 

@@ -1,6 +1,6 @@
 //! Load-time validation: every rule names the key it checks and says how to fix it.
 
-use super::{Boundary, BoundaryValues, Case, Reference, SolverKind, Until, CASE_VERSION, SIDES};
+use super::{Boundary, Case, Reference, SolverKind, Until, CASE_VERSION, SIDES};
 use crate::error::Result;
 use std::collections::HashSet;
 
@@ -348,7 +348,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
         if ph.window == 0 {
             return Err(case.invalid(key("window"), "must be at least 1"));
         }
-        if ph.boundary_values != BoundaryValues::Running && !ph.average {
+        if ph.boundary_values_key.is_some() && !ph.average {
             return Err(case.invalid(
                 key("boundary_values"),
                 "only for an averaging phase (`average = true`): without it every window's \
