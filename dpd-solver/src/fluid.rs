@@ -214,7 +214,7 @@ impl PairForce for DpdForce {
     }
 
     #[inline]
-    fn pair(&self, r2: f64, dr: [f64; 3], dv: [f64; 3], noise: PairNoise, dt: f64) -> PairOut {
+    fn pair(&self, r2: f64, dr: [f64; 3], dv: [f64; 3], noise: PairNoise, sqrt_dt: f64) -> PairOut {
         let r = r2.sqrt();
         let inv_r = 1.0 / r;
         let s = 1.0 - r * self.inv_rc;
@@ -222,7 +222,7 @@ impl PairForce for DpdForce {
         let fc = self.a * s;
         let vr = (dv[0] * dr[0] + dv[1] * dr[1] + dv[2] * dr[2]) * inv_r;
         let fd = -self.gamma * wr * wr * vr;
-        let frnd = self.sigma * wr * noise.xi() / dt.sqrt();
+        let frnd = self.sigma * wr * noise.xi() / sqrt_dt;
         PairOut {
             f_over_r: (fc + fd + frnd) * inv_r,
             virial: fc * r,

@@ -57,12 +57,12 @@ fn temperature_within_one_percent_at_dt_0005_and_001() {
 #[test]
 fn dpd_force_law_matches_equations_8_to_11() {
     let f = DpdFluid::table1().force();
-    let dt = 0.005;
+    let dt: f64 = 0.005;
     let r = 0.6f64;
     let dr = [r, 0.0, 0.0];
     let dv = [-0.4, 0.7, 0.0];
     let noise = PairNoise::new(1, 2, 3, 4);
-    let out = f.pair(r * r, dr, dv, noise, dt);
+    let out = f.pair(r * r, dr, dv, noise, dt.sqrt());
     let s: f64 = 1.0 - r;
     let wr = s.powf(0.221);
     let expect = 25.0 * s - 4.5 * wr * wr * (-0.4) + 3.0 * wr * noise.xi() / dt.sqrt();

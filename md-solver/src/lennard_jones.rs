@@ -283,7 +283,7 @@ impl PairForce for LjForce {
     }
 
     #[inline]
-    fn pair(&self, r2: f64, dr: [f64; 3], dv: [f64; 3], noise: PairNoise, dt: f64) -> PairOut {
+    fn pair(&self, r2: f64, dr: [f64; 3], dv: [f64; 3], noise: PairNoise, sqrt_dt: f64) -> PairOut {
         let fc_r = self.lj_f_over_r(r2);
         let virial = fc_r * r2;
         if !self.thermostat {
@@ -297,7 +297,7 @@ impl PairForce for LjForce {
         let wr = 1.0 - r * self.inv_rc;
         let vr = (dv[0] * dr[0] + dv[1] * dr[1] + dv[2] * dr[2]) * inv_r;
         let fd = -self.gamma * wr * wr * vr;
-        let frnd = self.sigma * wr * noise.xi() / dt.sqrt();
+        let frnd = self.sigma * wr * noise.xi() / sqrt_dt;
         PairOut {
             f_over_r: fc_r + (fd + frnd) * inv_r,
             virial,

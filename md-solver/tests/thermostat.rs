@@ -85,9 +85,9 @@ fn lj_force_law() {
         let r2: f64 = dr.iter().map(|x| x * x).sum();
         let nz = PairNoise::new(3, 9, 4, 17);
         let nz2 = PairNoise::new(3, 9, 17, 4);
-        let f1 = lj.pair(r2, dr, dv, nz, 0.005).f_over_r;
+        let f1 = lj.pair(r2, dr, dv, nz, 0.005f64.sqrt()).f_over_r;
         let f2 = lj
-            .pair(r2, dr.map(|x| -x), dv.map(|x| -x), nz2, 0.005)
+            .pair(r2, dr.map(|x| -x), dv.map(|x| -x), nz2, 0.005f64.sqrt())
             .f_over_r;
         // F_i = f_over_r * dr: F_j = f2 * (-dr) = -F_i iff f2 == f1
         assert_eq!(f1, f2);

@@ -7,6 +7,9 @@ use crate::simbox::SimBox;
 use crate::storage::Particles;
 use rayon::prelude::*;
 
+/// Smallest number of particles per parallel task of the cell sort.
+const MIN_TASK: usize = 256;
+
 /// Cell list over a [`SimBox`]; owns its scratch buffers so rebuilding does not allocate once
 /// it has seen the largest particle count.
 #[derive(Clone, Debug, Default)]
@@ -112,8 +115,11 @@ impl CellList {
     /// state) are permuted along with the particle arrays. The cell of each particle and the
     /// gathers run in parallel (in the caller's thread pool); the counting sort itself is serial.
     pub fn rebuild(&mut self, bx: &SimBox, p: &mut Particles, extra: &mut [&mut Vec<f64>]) {
-        const C: usize = 4096;
         let n = p.len();
+        // about four tasks per thread, so that a small box's sort is parallel too (one task
+        // would run serially while the other workers go to sleep)
+        let threads = rayon::current_num_threads().max(1);
+        let c_len = n.div_ceil(4 * threads).max(MIN_TASK);
         let ncell = self.num_cells();
         self.cell_of.resize(n, 0);
         self.perm.resize(n, 0);
@@ -122,17 +128,20 @@ impl CellList {
             let mut cell_of = std::mem::take(&mut self.cell_of);
             let this = &*self;
             let (x, y, z) = (&p.x[..], &p.y[..], &p.z[..]);
-            cell_of.par_chunks_mut(C).enumerate().for_each(|(k, out)| {
-                for (q, c) in out.iter_mut().enumerate() {
-                    let i = k * C + q;
-                    let cc = [
-                        this.cell_coord(bx, 0, x[i]),
-                        this.cell_coord(bx, 1, y[i]),
-                        this.cell_coord(bx, 2, z[i]),
-                    ];
-                    *c = this.cell_index(cc) as u32;
-                }
-            });
+            cell_of
+                .par_chunks_mut(c_len)
+                .enumerate()
+                .for_each(|(k, out)| {
+                    for (q, c) in out.iter_mut().enumerate() {
+                        let i = k * c_len + q;
+                        let cc = [
+                            this.cell_coord(bx, 0, x[i]),
+                            this.cell_coord(bx, 1, y[i]),
+                            this.cell_coord(bx, 2, z[i]),
+                        ];
+                        *c = this.cell_index(cc) as u32;
+                    }
+                });
             self.cell_of = cell_of;
         }
         for &c in &self.cell_of {
@@ -162,9 +171,9 @@ impl CellList {
             }
             sf.resize(n, 0.0);
             let src = &a[..];
-            sf.par_chunks_mut(C).enumerate().for_each(|(k, out)| {
+            sf.par_chunks_mut(c_len).enumerate().for_each(|(k, out)| {
                 for (q, o) in out.iter_mut().enumerate() {
-                    *o = src[perm[k * C + q]];
+                    *o = src[perm[k * c_len + q]];
                 }
             });
             std::mem::swap(a, sf);
@@ -184,11 +193,11 @@ impl CellList {
         self.scratch_u.resize(n, 0);
         let tag = &p.tag[..];
         self.scratch_u
-            .par_chunks_mut(C)
+            .par_chunks_mut(c_len)
             .enumerate()
             .for_each(|(k, out)| {
                 for (q, o) in out.iter_mut().enumerate() {
-                    *o = tag[perm[k * C + q]];
+                    *o = tag[perm[k * c_len + q]];
                 }
             });
         std::mem::swap(&mut p.tag, &mut self.scratch_u);

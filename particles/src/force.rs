@@ -55,8 +55,9 @@ pub trait PairForce: Send + Sync {
     /// Interaction cutoff r_c.
     fn cutoff(&self) -> f64;
     /// Force on i from j, only called for 0 < r2 < r_c^2.
-    /// `dr = r_i - r_j`, `dv = v_i - v_j`, `dt` the time step (for random forces).
-    fn pair(&self, r2: f64, dr: [f64; 3], dv: [f64; 3], noise: PairNoise, dt: f64) -> PairOut;
+    /// `dr = r_i - r_j`, `dv = v_i - v_j`, `sqrt_dt` = √δt of the time step, for a random
+    /// force σ ω_R ξ / √δt (Eq. 11; computed once per evaluation, not per pair).
+    fn pair(&self, r2: f64, dr: [f64; 3], dv: [f64; 3], noise: PairNoise, sqrt_dt: f64) -> PairOut;
     /// Conservative part only, as F/r (for the boundary pressure-force tabulation).
     fn conservative_f_over_r(&self, r2: f64) -> f64;
 }
@@ -102,7 +103,7 @@ pub fn direct_force_on<F: PairForce>(
                 dr,
                 dv,
                 PairNoise::new(gp.seed, gp.step, p.tag[i], p.tag[j]),
-                gp.dt,
+                gp.dt.sqrt(),
             );
             for a in 0..3 {
                 f[a] += out.f_over_r * dr[a];

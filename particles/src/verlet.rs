@@ -35,8 +35,8 @@ pub const DEFAULT_SKIN: f64 = 0.3;
 /// Candidates filtered per batch in the force loop and the list build.
 const CHUNK: usize = 64;
 
-/// Particles per task of the per-particle parallel passes.
-const PASS_CHUNK: usize = 4096;
+/// Smallest number of particles per task of the per-particle parallel passes.
+const MIN_TASK: usize = 256;
 
 /// Neighbour list of one x-slab of cells.
 #[derive(Clone, Debug, Default)]
@@ -401,9 +401,13 @@ impl VerletList {
         if self.keys_for != Some(step_key) || self.keys.len() != n {
             self.keys.resize(n, 0);
             let tag = &p.tag;
+            // about four tasks per thread (see the cell sort)
+            let c = n
+                .div_ceil(4 * rayon::current_num_threads().max(1))
+                .max(MIN_TASK);
             self.keys
-                .par_chunks_mut(PASS_CHUNK)
-                .zip(tag.par_chunks(PASS_CHUNK))
+                .par_chunks_mut(c)
+                .zip(tag.par_chunks(c))
                 .for_each(|(k, t)| {
                     for (k, &t) in k.iter_mut().zip(t) {
                         *k = tag_key(step_key, t);
@@ -411,10 +415,18 @@ impl VerletList {
                 });
             self.keys_for = Some(step_key);
         }
-        let (x, y, z, tag) = (&p.x[..], &p.y[..], &p.z[..], &p.tag[..]);
-        let keys = &self.keys[..];
+        let (x, y, z, tag) = (&p.x[..n], &p.y[..n], &p.z[..n], &p.tag[..n]);
+        let keys = &self.keys[..n];
         let (h, l) = (self.half_len, self.len);
         let [vx, vy, vz] = vel;
+        let (vx, vy, vz) = (&vx[..n], &vy[..n], &vz[..n]);
+        let sqrt_dt = dt.sqrt();
+        // The unchecked indexing below relies on two invariants of `build` for `n` particles,
+        // checked here once per evaluation instead of at every access: every neighbour index
+        // j < n (the list holds sorted particle indices), and a slab's buffers hold its own
+        // particles then the next slab's, so the slot of j is below their length. Every array
+        // indexed by j has been cut to length n above (a shorter one panics there).
+        assert_eq!(self.built_for, Some(n), "pair pass on a stale Verlet list");
         self.slabs.par_iter_mut().for_each(|sl| {
             let (lo, hi) = (sl.lo, sl.hi);
             let own = hi - lo;
@@ -425,6 +437,8 @@ impl VerletList {
             ox.fill(0.0);
             oy.fill(0.0);
             oz.fill(0.0);
+            let slots = ox.len();
+            debug_assert!(oy.len() == slots && oz.len() == slots && own <= slots);
             let mut vir = 0.0;
             // candidates are first filtered into a small buffer without branches,
             // then the pairs inside r_c are evaluated back to back
@@ -441,9 +455,18 @@ impl VerletList {
                     let mut m = 0;
                     for &j in chunk {
                         let ju = j as usize;
-                        let mut dx = xi - x[ju];
-                        let mut dy = yi - y[ju];
-                        let mut dz = zi - z[ju];
+                        debug_assert!(ju < n);
+                        // SAFETY: ju < n = x.len() = y.len() = z.len() (invariant above)
+                        let (xj, yj, zj) = unsafe {
+                            (
+                                *x.get_unchecked(ju),
+                                *y.get_unchecked(ju),
+                                *z.get_unchecked(ju),
+                            )
+                        };
+                        let mut dx = xi - xj;
+                        let mut dy = yi - yj;
+                        let mut dz = zi - zj;
                         dx += l[0] * (f64::from(dx < -h[0]) - f64::from(dx > h[0]));
                         dy += l[1] * (f64::from(dy < -h[1]) - f64::from(dy > h[1]));
                         dz += l[2] * (f64::from(dz < -h[2]) - f64::from(dz > h[2]));
@@ -455,32 +478,41 @@ impl VerletList {
                     for q in 0..m {
                         let j = bj[q] as usize;
                         let [dx, dy, dz, r2] = bd[q];
-                        let tj = tag[j];
-                        let noise = if ti < tj {
-                            PairNoise::from_key(ki, tj)
-                        } else {
-                            PairNoise::from_key(keys[j], ti)
-                        };
-                        let out = pf.pair(
-                            r2,
-                            [dx, dy, dz],
-                            [vxi - vx[j], vyi - vy[j], vzi - vz[j]],
-                            noise,
-                            dt,
-                        );
-                        let f = [out.f_over_r * dx, out.f_over_r * dy, out.f_over_r * dz];
-                        acc[0] += f[0];
-                        acc[1] += f[1];
-                        acc[2] += f[2];
                         let t = if j >= lo && j < hi {
                             j - lo
                         } else {
                             j.wrapping_add(next_off)
                         };
-                        ox[t] -= f[0];
-                        oy[t] -= f[1];
-                        oz[t] -= f[2];
-                        vir += out.virial;
+                        debug_assert!(j < n && t < slots);
+                        // SAFETY: j < n, the length of tag, keys, vx, vy, vz; t < slots, the
+                        // length of ox, oy, oz (invariants above)
+                        unsafe {
+                            let tj = *tag.get_unchecked(j);
+                            let noise = if ti < tj {
+                                PairNoise::from_key(ki, tj)
+                            } else {
+                                PairNoise::from_key(*keys.get_unchecked(j), ti)
+                            };
+                            let out = pf.pair(
+                                r2,
+                                [dx, dy, dz],
+                                [
+                                    vxi - vx.get_unchecked(j),
+                                    vyi - vy.get_unchecked(j),
+                                    vzi - vz.get_unchecked(j),
+                                ],
+                                noise,
+                                sqrt_dt,
+                            );
+                            let f = [out.f_over_r * dx, out.f_over_r * dy, out.f_over_r * dz];
+                            acc[0] += f[0];
+                            acc[1] += f[1];
+                            acc[2] += f[2];
+                            *ox.get_unchecked_mut(t) -= f[0];
+                            *oy.get_unchecked_mut(t) -= f[1];
+                            *oz.get_unchecked_mut(t) -= f[2];
+                            vir += out.virial;
+                        }
                     }
                 }
                 ox[k] += acc[0];

@@ -88,8 +88,8 @@ fn pair_force_is_antisymmetric_exactly() {
     let r2 = dr.iter().map(|x| x * x).sum::<f64>();
     let nij = PairNoise::new(5, 9, 11, 4);
     let nji = PairNoise::new(5, 9, 4, 11);
-    let a = f.pair(r2, dr, dv, nij, 0.005);
-    let b = f.pair(r2, dr.map(|x| -x), dv.map(|x| -x), nji, 0.005);
+    let a = f.pair(r2, dr, dv, nij, 0.005f64.sqrt());
+    let b = f.pair(r2, dr.map(|x| -x), dv.map(|x| -x), nji, 0.005f64.sqrt());
     for d in dr {
         assert_eq!((a.f_over_r * d).to_bits(), (-(b.f_over_r * -d)).to_bits());
     }

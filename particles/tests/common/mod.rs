@@ -24,11 +24,11 @@ impl PairForce for TestDpd {
     fn cutoff(&self) -> f64 {
         1.0
     }
-    fn pair(&self, r2: f64, dr: [f64; 3], dv: [f64; 3], noise: PairNoise, dt: f64) -> PairOut {
+    fn pair(&self, r2: f64, dr: [f64; 3], dv: [f64; 3], noise: PairNoise, sqrt_dt: f64) -> PairOut {
         let r = r2.sqrt();
         let w = 1.0 - r;
         let vr = (dv[0] * dr[0] + dv[1] * dr[1] + dv[2] * dr[2]) / r;
-        let f = self.a * w - self.gamma * w * w * vr + self.sigma * w * noise.xi() / dt.sqrt();
+        let f = self.a * w - self.gamma * w * w * vr + self.sigma * w * noise.xi() / sqrt_dt;
         PairOut {
             f_over_r: f / r,
             virial: self.a * w * r,
