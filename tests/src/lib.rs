@@ -143,10 +143,10 @@ pub fn profile_bound(e: &serde_json::Value, tolerance: f64) -> f64 {
 }
 
 /// The slow Schwarz mode's relaxation time of a channel of width `h` and viscosity `nu` must be
-/// found and lie within [0.5, 3] × H²/(π²ν), the channel's slowest diffusive mode: the coupled
-/// start-up relaxes at that pace, slowed by the particle boundaries' adaptive forces
-/// (measured 1.1× for the Couette cases, 1.4–2.1× for the Poiseuille ones). Outside it the
-/// estimate behind `total_se_rel` is not to be trusted.
+/// found and lie within [0.25, 4] × H²/(π²ν), the channel's slowest diffusive mode, at whose pace
+/// the coupled start-up relaxes. Over 8 seeds each of `couette-small` and `poiseuille-small` the
+/// fit gave 1.19 ± 0.43 and 1.14 ± 0.49 times it (range 0.56–2.14: one start-up per run, with
+/// the wandering mode on its tail), so the bounds catch a fit gone wrong, not the scatter.
 pub fn check_slow_mode_time(e: &serde_json::Value, h: f64, nu: f64) {
     let t = e["slow_mode_time"].as_f64().expect("slow_mode_time");
     let diffusive = h * h / (std::f64::consts::PI.powi(2) * nu);
@@ -155,7 +155,7 @@ pub fn check_slow_mode_time(e: &serde_json::Value, h: f64, nu: f64) {
         t / diffusive
     );
     assert!(
-        t > 0.5 * diffusive && t < 3.0 * diffusive,
+        t > 0.25 * diffusive && t < 4.0 * diffusive,
         "slow-mode relaxation time {t} against H²/(π²ν) = {diffusive}: {e}"
     );
 }

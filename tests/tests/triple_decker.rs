@@ -18,9 +18,10 @@
 //! sizes and relaxes over τ_s ≈ 10–36 time units, longer than a quarter of the 100-unit
 //! averaging phase, so the phase's own block means miss most of it; the averaging phase's
 //! boundary values follow the windows (`boundary_values = "window"`, the default), and the
-//! average keeps σ_s √(2x(1 − x(1 − e^(−1/x)))), x = τ_s/T. Over 8 seeds (docs/results.md) that
-//! predicts the averaged profiles' scatter: Couette 1.3% of U against 1.05% RMS and 1.28% at
-//! the worst point, Poiseuille 3.1% against 2.45% and 3.32%.
+//! average keeps σ_s √(2x(1 − x(1 − e^(−1/x)))), x = τ_s/T. Over 8 seeds (docs/results.md) the
+//! runs' own σ_s and τ_s predict the averaged profiles' scatter: Couette 1.37% of U against
+//! 1.05% RMS over the points and 1.28% at the worst one, Poiseuille 2.53% against 2.45% and
+//! 3.32% (and 1.39% against 1.55% and 2.06% with 4× the averaging).
 
 use tests::*;
 
