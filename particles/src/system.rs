@@ -37,10 +37,6 @@ pub enum SystemError {
 }
 
 /// Run-time configuration of a [`System`].
-/// How long an idle polling worker spins before it yields to the OS ([`System::poll_workers`]):
-/// longer than the gaps between the parallel passes of a step (tens of µs).
-pub const POLL_SPIN: std::time::Duration = std::time::Duration::from_micros(100);
-
 #[derive(Clone, Debug)]
 pub struct SystemConfig {
     pub integrator: GrootWarren,
@@ -90,13 +86,6 @@ pub struct System<F: PairForce> {
     pub grid: SampleGrid,
     /// Accumulate the sampling grid every step.
     pub sampling: bool,
-    /// While [`System::run`] advances steps, keep the worker threads other than the stepping one
-    /// polling for the steps' parallel work ([`POLL_SPIN`] of spinning after each task, then
-    /// yielding to the OS) instead of letting them sleep between the passes of a step: on a
-    /// dedicated core the wake-ups cost ~10% of a 2,400-particle step. Default true; set false
-    /// when other processes compete for the cores (the coupled solvers do so for
-    /// `schedule.mode = "concurrent"`: two such benches on 2 cores lost 25% with it).
-    pub poll_workers: bool,
     pub flux: FluxBalance,
     pub ins: InsertionParams,
     /// Region-chosen insertion positions (None: uniform random in the layer).
@@ -175,7 +164,6 @@ impl<F: PairForce> System<F> {
             faces: fb,
             body: BodyForce::None,
             sampling: true,
-            poll_workers: true,
             flux: FluxBalance::new(&bins),
             ins: InsertionParams {
                 layer: cfg.insertion_layer,
@@ -308,52 +296,12 @@ impl<F: PairForce> System<F> {
 
     /// Advance `n` steps. The steps run on the region's worker threads (one hand-over per
     /// call, not one per parallel pass: the calling thread would otherwise sleep and wake
-    /// several times a step); with [`System::poll_workers`] the workers other than the
-    /// stepping one poll for work meanwhile instead of sleeping. Results do not depend on it.
+    /// several times a step).
     pub fn run(&mut self, n: usize) {
         let pool = std::sync::Arc::clone(&self.pool);
-        let poll = self.poll_workers
-            && pool.current_num_threads() > 1
-            && pool.current_thread_index().is_none();
-        if !poll {
-            pool.install(|| {
-                for _ in 0..n {
-                    self.step_once();
-                }
-            });
-            return;
-        }
-        // worker 0 steps; the others poll for the work its parallel passes split off (the
-        // broadcast holds every worker, so no other job can nest inside a poller)
-        let stop = std::sync::atomic::AtomicBool::new(false);
-        let me = std::sync::Mutex::new(Some(self));
-        pool.broadcast(|ctx| {
-            if ctx.index() == 0 {
-                // the pollers stop when this ends, also by a panic (which the broadcast then
-                // passes on to the caller)
-                struct Stop<'a>(&'a std::sync::atomic::AtomicBool);
-                impl Drop for Stop<'_> {
-                    fn drop(&mut self) {
-                        self.0.store(true, std::sync::atomic::Ordering::Release);
-                    }
-                }
-                let _stop = Stop(&stop);
-                if let Some(sys) = me.lock().ok().and_then(|mut m| m.take()) {
-                    for _ in 0..n {
-                        sys.step_once();
-                    }
-                }
-            } else {
-                let mut last = std::time::Instant::now();
-                while !stop.load(std::sync::atomic::Ordering::Acquire) {
-                    if rayon::yield_now() == Some(rayon::Yield::Executed) {
-                        last = std::time::Instant::now();
-                    } else if last.elapsed() < POLL_SPIN {
-                        std::hint::spin_loop();
-                    } else {
-                        std::thread::yield_now();
-                    }
-                }
+        pool.install(|| {
+            for _ in 0..n {
+                self.step_once();
             }
         });
     }

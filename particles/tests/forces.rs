@@ -147,24 +147,15 @@ fn state_bits(s: &System<TestDpd>) -> Vec<(u64, [u64; 6])> {
 
 #[test]
 fn deterministic_for_seed_and_across_thread_counts() {
-    let run_polled = |threads, seed, poll| {
+    let run = |threads, seed| {
         let mut s = periodic_system([5.0, 5.0, 4.0], threads, seed);
-        s.poll_workers = poll;
-        // several calls: the pollers start and stop with each
-        for _ in 0..3 {
-            s.run(50);
-        }
+        s.run(150);
         state_bits(&s)
     };
-    let run = |threads, seed| run_polled(threads, seed, true);
     let a = run(1, 5);
     assert!(a == run(1, 5), "same seed, same threads");
     assert!(a == run(2, 5), "1 vs 2 threads");
     assert!(a == run(3, 5), "1 vs 3 threads");
-    assert!(
-        a == run_polled(2, 5, false),
-        "2 threads, workers sleeping between passes"
-    );
     assert!(a != run(1, 6), "different seed must differ");
 }
 

@@ -32,9 +32,6 @@ pub fn build<F: ParticleFluid>(
     let mut sys = fluid
         .build_system(&spec)
         .map_err(|e| setup(e.to_string()))?;
-    // in a sequential schedule only this region computes while it runs: its idle workers may
-    // poll; concurrent regions share the cores and must let them sleep
-    sys.poll_workers = ctx.case.schedule.mode == proto::case::Mode::Sequential;
     let acc = ctx.units.velocity / ctx.units.time();
     if r.body_force != [0.0, 0.0] {
         sys.set_body_force(BodyForce::Uniform([
