@@ -137,6 +137,23 @@ pub struct CutErrors {
     pub density_se_rel: Option<f64>,
 }
 
+impl CutErrors {
+    /// Enter the slow Schwarz mode of the run, (sd, relaxation time, what the average keeps),
+    /// case units, relative to `u_scale`, and the total standard error it gives with the
+    /// sampling and coupling noise (see the fields).
+    pub fn set_slow_mode(&mut self, slow: Option<(f64, Option<f64>, f64)>, u_scale: f64) {
+        self.slow_mode_rel = slow.map(|s| s.0 / u_scale);
+        self.slow_mode_time = slow.and_then(|s| s.1);
+        self.slow_mode_se_rel = slow.map(|s| s.2 / u_scale);
+        let correlated = self
+            .coupling_noise_rel
+            .into_iter()
+            .chain(self.slow_mode_se_rel)
+            .fold(0.0, f64::max);
+        self.total_se_rel = self.noise_rel.map(|n| n.hypot(correlated));
+    }
+}
+
 /// Result along one cut.
 #[derive(Debug, Clone)]
 pub struct CutResult {
@@ -486,5 +503,14 @@ mod tests {
         assert!((e.density_dev.unwrap() - 0.2 / 3.1).abs() < 1e-12);
         assert!((e.density_se_rel.unwrap() - 0.06 / 3.1).abs() < 1e-12);
         assert_eq!(e.averaged_windows, Some(20));
+        // the slow mode: the larger of it and the coupling noise, with the sampling error
+        let mut e2 = e.clone();
+        e2.set_slow_mode(Some((0.08, Some(20.0), 0.04)), 2.0);
+        assert!((e2.slow_mode_rel.unwrap() - 0.04).abs() < 1e-12);
+        assert_eq!(e2.slow_mode_time, Some(20.0));
+        assert!((e2.total_se_rel.unwrap() - 0.01f64.hypot(0.02)).abs() < 1e-12);
+        e2.set_slow_mode(None, 2.0);
+        let c = e.coupling_noise_rel.unwrap();
+        assert!((e2.total_se_rel.unwrap() - 0.01f64.hypot(c)).abs() < 1e-12);
     }
 }

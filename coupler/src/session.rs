@@ -363,11 +363,7 @@ impl<'a> Session<'a> {
         let slow = self.slow_mode_estimate(&report.phases);
         for c in report.cuts.iter_mut() {
             if let Some(e) = c.errors.as_mut() {
-                e.slow_mode_rel = slow.map(|s| s.sd / case.velocity_scale);
-                e.slow_mode_time = slow.and_then(|s| s.time);
-                e.slow_mode_se_rel = slow.map(|s| s.se / case.velocity_scale);
-                let correlated = e.coupling_noise_rel.into_iter().chain(e.slow_mode_se_rel);
-                e.total_se_rel = e.noise_rel.map(|n| n.hypot(correlated.fold(0.0, f64::max)));
+                e.set_slow_mode(slow.map(|s| (s.sd, s.time, s.se)), case.velocity_scale);
             }
         }
         report.statistical_error = self.stats.report(case, self.plan);

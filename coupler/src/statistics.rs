@@ -141,32 +141,18 @@ pub struct WindowSeries {
 impl WindowSeries {
     /// Empty series for every probe set of the plan.
     pub fn new(plan: &Plan) -> Self {
+        fn per_set<T: Clone>(plan: &Plan, empty: T) -> Vec<Vec<T>> {
+            plan.regions
+                .iter()
+                .map(|p| vec![empty.clone(); p.probe_sets.len()])
+                .collect()
+        }
         WindowSeries {
-            windows: plan
-                .regions
-                .iter()
-                .map(|p| vec![Vec::new(); p.probe_sets.len()])
-                .collect(),
-            last: plan
-                .regions
-                .iter()
-                .map(|p| vec![None; p.probe_sets.len()])
-                .collect(),
-            seq: plan
-                .regions
-                .iter()
-                .map(|p| vec![None; p.probe_sets.len()])
-                .collect(),
-            current: plan
-                .regions
-                .iter()
-                .map(|p| vec![None; p.probe_sets.len()])
-                .collect(),
-            continuum: plan
-                .regions
-                .iter()
-                .map(|p| vec![None; p.probe_sets.len()])
-                .collect(),
+            windows: per_set(plan, Vec::new()),
+            last: per_set(plan, None),
+            seq: per_set(plan, None),
+            current: per_set(plan, None),
+            continuum: per_set(plan, None),
         }
     }
 
