@@ -3,6 +3,7 @@
 
 use crate::region::{pressure_table, pressure_table_key, DpdRegion, DpdRegionSpec, RegionError};
 use particles::cli::{ParticleFluid, Preset, SharedParams, SystemSetup};
+use particles::force::{BatchOut, PairBatch, BATCH};
 use particles::pressure_force::TabulationParams;
 use particles::{PairForce, PairNoise, PairOut, PressureTable, System};
 use proto::case::FluidParams;
@@ -197,7 +198,7 @@ impl DpdForce {
     }
 
     /// omega_R(s) with s = 1 - r/r_c in (0, 1].
-    #[inline]
+    #[inline(always)]
     pub fn omega_r(&self, s: f64) -> f64 {
         match self.kind {
             WeightKind::One => s,
@@ -208,17 +209,77 @@ impl DpdForce {
     }
 }
 
-impl PairForce for DpdForce {
-    fn cutoff(&self) -> f64 {
-        self.rc
-    }
+/// A weight function ω_R(s), s = 1 − r/r_c (inlined into the pair loops: closures holding
+/// the polynomial of [`pow_unit`] were not).
+trait Weight: Copy {
+    fn at(self, s: f64) -> f64;
+}
 
-    #[inline]
-    fn pair(&self, r2: f64, dr: [f64; 3], dv: [f64; 3], noise: PairNoise, sqrt_dt: f64) -> PairOut {
+/// ω_R of the force's own kind, branching per pair (the scalar `pair`).
+#[derive(Clone, Copy)]
+struct WeightOf<'a>(&'a DpdForce);
+/// ω_R = s (k = 1).
+#[derive(Clone, Copy)]
+struct WeightOne;
+/// ω_R = s^(1/2).
+#[derive(Clone, Copy)]
+struct WeightHalf;
+/// ω_R = s^(1/4).
+#[derive(Clone, Copy)]
+struct WeightQuarter;
+/// ω_R = s^k by [`pow_unit_weight`].
+#[derive(Clone, Copy)]
+struct WeightPow(f64);
+
+impl Weight for WeightOf<'_> {
+    #[inline(always)]
+    fn at(self, s: f64) -> f64 {
+        self.0.omega_r(s)
+    }
+}
+impl Weight for WeightOne {
+    #[inline(always)]
+    fn at(self, s: f64) -> f64 {
+        s
+    }
+}
+impl Weight for WeightHalf {
+    #[inline(always)]
+    fn at(self, s: f64) -> f64 {
+        s.sqrt()
+    }
+}
+impl Weight for WeightQuarter {
+    #[inline(always)]
+    fn at(self, s: f64) -> f64 {
+        s.sqrt().sqrt()
+    }
+}
+impl Weight for WeightPow {
+    #[inline(always)]
+    fn at(self, s: f64) -> f64 {
+        pow_unit_weight(s, self.0)
+    }
+}
+
+impl DpdForce {
+    /// Eqs. (8)–(11) for one pair with weight ω_R = `wr(s)`, s = 1 − r/r_c: F_ij / r_ij =
+    /// [a s − γ ω_R² (v_ij · r̂_ij) + σ ω_R ξ_ij / √δt] / r_ij (force per unit mass in DPD
+    /// units), and the conservative virial a s r_ij.
+    #[inline(always)]
+    fn pair_with(
+        &self,
+        wr: impl Weight,
+        r2: f64,
+        dr: [f64; 3],
+        dv: [f64; 3],
+        noise: PairNoise,
+        sqrt_dt: f64,
+    ) -> PairOut {
         let r = r2.sqrt();
         let inv_r = 1.0 / r;
         let s = 1.0 - r * self.inv_rc;
-        let wr = self.omega_r(s);
+        let wr = wr.at(s);
         let fc = self.a * s;
         let vr = (dv[0] * dr[0] + dv[1] * dr[1] + dv[2] * dr[2]) * inv_r;
         let fd = -self.gamma * wr * wr * vr;
@@ -226,6 +287,39 @@ impl PairForce for DpdForce {
         PairOut {
             f_over_r: (fc + fd + frnd) * inv_r,
             virial: fc * r,
+        }
+    }
+
+    #[inline(always)]
+    fn batch_with(&self, wr: impl Weight, b: &PairBatch, sqrt_dt: f64, out: &mut BatchOut) {
+        for q in 0..b.lanes.min(BATCH) {
+            let (r2, dr, dv, noise) = b.pair_inputs(q);
+            let o = self.pair_with(wr, r2, dr, dv, noise, sqrt_dt);
+            out.f_over_r[q] = o.f_over_r;
+            out.virial[q] = o.virial;
+        }
+    }
+}
+
+impl PairForce for DpdForce {
+    fn cutoff(&self) -> f64 {
+        self.rc
+    }
+
+    #[inline(always)]
+    fn pair(&self, r2: f64, dr: [f64; 3], dv: [f64; 3], noise: PairNoise, sqrt_dt: f64) -> PairOut {
+        self.pair_with(WeightOf(self), r2, dr, dv, noise, sqrt_dt)
+    }
+
+    /// As `pair` slot by slot, with the weight's branch taken once per batch so that the loop
+    /// compiles to vector code.
+    #[inline(always)]
+    fn pair_batch(&self, b: &PairBatch, sqrt_dt: f64, out: &mut BatchOut) {
+        match self.kind {
+            WeightKind::One => self.batch_with(WeightOne, b, sqrt_dt, out),
+            WeightKind::Half => self.batch_with(WeightHalf, b, sqrt_dt, out),
+            WeightKind::Quarter => self.batch_with(WeightQuarter, b, sqrt_dt, out),
+            WeightKind::General => self.batch_with(WeightPow(self.k), b, sqrt_dt, out),
         }
     }
 
@@ -260,18 +354,37 @@ pub fn pow_unit(s: f64, k: f64) -> f64 {
     if s <= 0.0 {
         return 0.0;
     }
-    // s = m 2^e with m in [sqrt(1/2), sqrt(2))
-    let bits = s.to_bits();
-    let mut e = ((bits >> 52) & 0x7ff) as i64 - 1023;
-    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
-    if e == -1023 {
+    if s < f64::MIN_POSITIVE {
         // subnormal: fall back
         return (k * s.ln()).exp();
     }
-    if m > std::f64::consts::SQRT_2 {
-        m *= 0.5;
-        e += 1;
+    pow_unit_normal(s, k)
+}
+
+/// [`pow_unit`] for the weights of a batch of pairs, without branches (so that a loop of it
+/// compiles to vector code) and bit for bit equal to it for every s it is given there:
+/// s = 1 − r/r_c is 0 or at least 2⁻⁵³ (1 − x is exact for x ≥ 1/2), never subnormal.
+#[inline(always)]
+pub fn pow_unit_weight(s: f64, k: f64) -> f64 {
+    debug_assert!(s <= 0.0 || s >= f64::MIN_POSITIVE);
+    let w = pow_unit_normal(s, k);
+    if s <= 0.0 {
+        0.0
+    } else {
+        w
     }
+}
+
+/// [`pow_unit`] for a normal s > 0, branch-free.
+#[inline(always)]
+fn pow_unit_normal(s: f64, k: f64) -> f64 {
+    // s = m 2^e with m in [sqrt(1/2), sqrt(2))
+    let bits = s.to_bits();
+    let e0 = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let m0 = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    let big = m0 > std::f64::consts::SQRT_2;
+    let m = if big { m0 * 0.5 } else { m0 };
+    let e = if big { e0 + 1 } else { e0 };
     // ln m = 2 atanh z, z = (m - 1)/(m + 1), |z| < 0.1716
     let z = (m - 1.0) / (m + 1.0);
     let z2 = z * z;
@@ -283,9 +396,6 @@ pub fn pow_unit(s: f64, k: f64) -> f64 {
     let ln_s = 2.0 * z * series + e as f64 * std::f64::consts::LN_2;
     // exp(y), y = k ln s <= 0: y = n ln2 + f, |f| <= ln2/2
     let y = k * ln_s;
-    if y < -700.0 {
-        return 0.0;
-    }
     // round to nearest without a libm call (baseline x86-64 has no SSE4.1 round)
     const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
     let n = (y * std::f64::consts::LOG2_E + MAGIC) - MAGIC;
@@ -295,5 +405,12 @@ pub fn pow_unit(s: f64, k: f64) -> f64 {
     for inv in INV_FACT {
         p = p * f + inv;
     }
-    p * f64::from_bits(((n as i64 + 1023) as u64) << 52)
+    // below e^-700 the result is 0 (and the exponent bits would wrap)
+    let n = if y < -700.0 { 0.0 } else { n };
+    let r = p * f64::from_bits(((n as i64 + 1023) as u64) << 52);
+    if y < -700.0 {
+        0.0
+    } else {
+        r
+    }
 }

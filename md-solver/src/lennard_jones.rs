@@ -282,7 +282,7 @@ impl PairForce for LjForce {
         self.rc
     }
 
-    #[inline]
+    #[inline(always)]
     fn pair(&self, r2: f64, dr: [f64; 3], dv: [f64; 3], noise: PairNoise, sqrt_dt: f64) -> PairOut {
         let fc_r = self.lj_f_over_r(r2);
         let virial = fc_r * r2;

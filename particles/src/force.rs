@@ -49,6 +49,77 @@ pub struct PairOut {
     pub virial: f64,
 }
 
+/// Slots of a [`PairBatch`]: the candidates one filter call looks at, plus one vector of spill.
+pub const BATCH: usize = crate::simd::BATCH;
+
+/// Pairs of one particle i inside r_c, as structure of arrays, for [`PairForce::pair_batch`]:
+/// pair q is (i, `j[q]`) with r_i − r_j = (`dx`, `dy`, `dz`)[q], r² = `r2[q]`, v_i − v_j =
+/// (`dvx`, `dvy`, `dvz`)[q] and noise `PairNoise::from_key(key[q], other[q])`.
+pub struct PairBatch {
+    /// Number of pairs.
+    pub len: usize,
+    /// Slots to evaluate, ≥ `len`: the vector kernels round up to whole vectors of 8 (the
+    /// slots past `len` hold inputs of no pair, whose results are ignored).
+    pub lanes: usize,
+    pub j: [u32; BATCH],
+    pub dx: [f64; BATCH],
+    pub dy: [f64; BATCH],
+    pub dz: [f64; BATCH],
+    pub r2: [f64; BATCH],
+    pub dvx: [f64; BATCH],
+    pub dvy: [f64; BATCH],
+    pub dvz: [f64; BATCH],
+    pub key: [u64; BATCH],
+    pub other: [u64; BATCH],
+}
+
+impl Default for PairBatch {
+    fn default() -> Self {
+        Self {
+            len: 0,
+            lanes: 0,
+            j: [0; BATCH],
+            dx: [0.0; BATCH],
+            dy: [0.0; BATCH],
+            dz: [0.0; BATCH],
+            r2: [0.0; BATCH],
+            dvx: [0.0; BATCH],
+            dvy: [0.0; BATCH],
+            dvz: [0.0; BATCH],
+            key: [0; BATCH],
+            other: [0; BATCH],
+        }
+    }
+}
+
+impl PairBatch {
+    /// The arguments of [`PairForce::pair`] for slot q: r², r_i − r_j, v_i − v_j, ξ_ij.
+    #[inline(always)]
+    pub fn pair_inputs(&self, q: usize) -> (f64, [f64; 3], [f64; 3], PairNoise) {
+        (
+            self.r2[q],
+            [self.dx[q], self.dy[q], self.dz[q]],
+            [self.dvx[q], self.dvy[q], self.dvz[q]],
+            PairNoise::from_key(self.key[q], self.other[q]),
+        )
+    }
+}
+
+/// Results of [`PairForce::pair_batch`], slot by slot.
+pub struct BatchOut {
+    pub f_over_r: [f64; BATCH],
+    pub virial: [f64; BATCH],
+}
+
+impl Default for BatchOut {
+    fn default() -> Self {
+        Self {
+            f_over_r: [0.0; BATCH],
+            virial: [0.0; BATCH],
+        }
+    }
+}
+
 /// A pairwise-additive force, evaluated as the force on i from j. Implementations must be
 /// antisymmetric: swapping (i, j) negates `dr` and `dv` and must negate the force.
 pub trait PairForce: Send + Sync {
@@ -60,6 +131,23 @@ pub trait PairForce: Send + Sync {
     fn pair(&self, r2: f64, dr: [f64; 3], dv: [f64; 3], noise: PairNoise, sqrt_dt: f64) -> PairOut;
     /// Conservative part only, as F/r (for the boundary pressure-force tabulation).
     fn conservative_f_over_r(&self, r2: f64) -> f64;
+    /// [`PairForce::pair`] on every pair of a batch (all with 0 < r² < r_c²), bit for bit.
+    /// The default calls `pair` slot by slot; a force whose `pair` has branches the compiler
+    /// cannot turn into vector code overrides this with a loop chosen outside the branches.
+    #[inline(always)]
+    fn pair_batch(&self, b: &PairBatch, sqrt_dt: f64, out: &mut BatchOut) {
+        for q in 0..b.lanes.min(BATCH) {
+            let o = self.pair(
+                b.r2[q],
+                [b.dx[q], b.dy[q], b.dz[q]],
+                [b.dvx[q], b.dvy[q], b.dvz[q]],
+                PairNoise::from_key(b.key[q], b.other[q]),
+                sqrt_dt,
+            );
+            out.f_over_r[q] = o.f_over_r;
+            out.virial[q] = o.virial;
+        }
+    }
 }
 
 /// Per-call parameters of a force evaluation.

@@ -2,7 +2,7 @@
 //! (seed, step, lower tag, higher tag), so xi_ij = xi_ji and nothing depends on thread scheduling.
 
 /// SplitMix64 finaliser (a bijective 64-bit mixer).
-#[inline]
+#[inline(always)]
 pub fn mix64(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
@@ -23,7 +23,7 @@ pub fn tag_key(step_key: u64, tag: u64) -> u64 {
 
 /// 64-bit hash of the pair (lower tag, higher tag) from the lower tag's key: one mixing per
 /// pair in the force loop.
-#[inline]
+#[inline(always)]
 pub fn pair_hash(lower_key: u64, higher_tag: u64) -> u64 {
     mix64(lower_key ^ higher_tag.wrapping_mul(0xe703_7ed1_a0b4_28db))
 }
@@ -35,13 +35,13 @@ pub fn hash4(seed: u64, step: u64, a: u64, b: u64) -> u64 {
 }
 
 /// Uniform in [0, 1) from the top 53 bits.
-#[inline]
+#[inline(always)]
 pub fn to_unit(h: u64) -> f64 {
     (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
 /// Uniform on [-sqrt 3, sqrt 3): zero mean, unit variance.
-#[inline]
+#[inline(always)]
 pub fn unit_uniform(h: u64) -> f64 {
     const S3: f64 = 1.732_050_807_568_877_2;
     S3 * (2.0 * to_unit(h) - 1.0)

@@ -23,37 +23,37 @@
 //! threads.
 
 use crate::cell_list::CellList;
-use crate::force::{PairForce, PairNoise};
+use crate::force::PairForce;
+use crate::list_build::{build_slab, BuildInputs};
+use crate::pair_pass::{slab_pairs, PassInputs};
 use crate::rng::{pair_step_key, tag_key};
 use crate::simbox::SimBox;
+use crate::simd::{Frame, Kernel};
 use crate::storage::Particles;
 use rayon::prelude::*;
 
 /// Default Verlet skin (reduced units), as LAMMPS' `neighbor 0.3 bin`.
 pub const DEFAULT_SKIN: f64 = 0.3;
 
-/// Candidates filtered per batch in the force loop and the list build.
-const CHUNK: usize = 64;
-
 /// Smallest number of particles per task of the per-particle parallel passes.
 const MIN_TASK: usize = 256;
 
 /// Neighbour list of one x-slab of cells.
 #[derive(Clone, Debug, Default)]
-struct Slab {
+pub(crate) struct Slab {
     /// Particle range `lo..hi` of the slab (sorted order at the last build).
-    lo: usize,
-    hi: usize,
+    pub lo: usize,
+    pub hi: usize,
     /// `js[off[k]..off[k + 1]]` are the neighbours of particle `lo + k`.
-    off: Vec<u32>,
-    js: Vec<u32>,
+    pub off: Vec<u32>,
+    pub js: Vec<u32>,
     /// First particle of the next slab, `usize::MAX` if none.
-    next_lo: usize,
+    pub next_lo: usize,
     /// Forces of this slab's pairs on its own particles (`0..hi - lo`), then on the next
     /// slab's particles.
-    buf: [Vec<f64>; 3],
+    pub buf: [Vec<f64>; 3],
     /// Sum of r_ij · F_ij over this slab's pairs at the last evaluation.
-    virial: f64,
+    pub virial: f64,
 }
 
 /// Verlet list with skin and its cell list.
@@ -82,6 +82,8 @@ pub struct VerletList {
     /// The slab buffers hold forces not yet summed into `p.f*` (between the pair pass and
     /// `finish`).
     pending: bool,
+    /// Version of the candidate filters (bit-identical results either way).
+    kernel: Kernel,
 }
 
 /// What [`VerletList::finish`] does besides summing the slab buffers.
@@ -143,7 +145,23 @@ impl VerletList {
             keys: Vec::new(),
             keys_for: None,
             pending: false,
+            kernel: Kernel::detect(),
         }
+    }
+
+    /// The version of the candidate filters in use ([`Kernel::detect`] at construction).
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
+    /// Use the scalar filters (`false`) or the fastest this CPU runs (`true`); forces and
+    /// trajectories are bit-identical either way.
+    pub fn set_vector_kernel(&mut self, on: bool) {
+        self.kernel = if on {
+            Kernel::best_available()
+        } else {
+            Kernel::Scalar
+        };
     }
 
     /// The skin in use.
@@ -256,71 +274,21 @@ impl VerletList {
     fn build(&mut self, bx: &SimBox, p: &mut Particles, extra: &mut [&mut Vec<f64>]) {
         self.cells.rebuild(bx, p, extra);
         let n = p.len();
-        let cells = &self.cells;
-        let nc = cells.nc;
-        let per_slab = nc[1] * nc[2];
-        let cut2 = (self.rc + self.skin) * (self.rc + self.skin);
-        let stencil = half_stencil();
-        let (x, y, z) = (&p.x[..], &p.y[..], &p.z[..]);
-        let next = &self.next;
-        self.slabs.par_iter_mut().enumerate().for_each(|(s, sl)| {
-            sl.lo = cells.cell_start[s * per_slab];
-            sl.hi = cells.cell_start[(s + 1) * per_slab];
-            let (nlo, nhi) = match next[s] {
-                Some(t) => (
-                    cells.cell_start[t * per_slab],
-                    cells.cell_start[(t + 1) * per_slab],
-                ),
-                None => (usize::MAX, usize::MAX),
-            };
-            sl.next_lo = nlo;
-            for b in sl.buf.iter_mut() {
-                b.clear();
-                b.resize(sl.hi - sl.lo + nhi.wrapping_sub(nlo), 0.0);
-            }
-            sl.off.clear();
-            sl.js.clear();
-            sl.off.push(0);
-            let mut nbr = [(0usize, [0.0f64; 3]); 14];
-            let mut buf = [0u32; CHUNK];
-            for cy in 0..nc[1] {
-                for cz in 0..nc[2] {
-                    let c = cells.cell_index([s, cy, cz]);
-                    let mut nn = 0;
-                    for d in &stencil {
-                        if let Some(nb) = cells.offset_cell(bx, [s, cy, cz], *d) {
-                            nbr[nn] = nb;
-                            nn += 1;
-                        }
-                    }
-                    let (clo, chi) = (cells.cell_start[c], cells.cell_start[c + 1]);
-                    for i in clo..chi {
-                        let (xi, yi, zi) = (x[i], y[i], z[i]);
-                        for (q, &(nb, sh)) in nbr[..nn].iter().enumerate() {
-                            // the own cell (first in the stencil) holds each pair once: j > i
-                            let lo = if q == 0 { i + 1 } else { cells.cell_start[nb] };
-                            let hi = cells.cell_start[nb + 1];
-                            let (sx, sy, sz) = (xi - sh[0], yi - sh[1], zi - sh[2]);
-                            let mut j0 = lo;
-                            while j0 < hi {
-                                let j1 = hi.min(j0 + CHUNK);
-                                let mut m = 0;
-                                for j in j0..j1 {
-                                    let dx = sx - x[j];
-                                    let dy = sy - y[j];
-                                    let dz = sz - z[j];
-                                    buf[m] = j as u32;
-                                    m += usize::from(dx * dx + dy * dy + dz * dz < cut2);
-                                }
-                                sl.js.extend_from_slice(&buf[..m]);
-                                j0 = j1;
-                            }
-                        }
-                        sl.off.push(sl.js.len() as u32);
-                    }
-                }
-            }
-        });
+        let inputs = BuildInputs {
+            bx,
+            cells: &self.cells,
+            next: &self.next,
+            stencil: half_stencil(),
+            x: &p.x[..n],
+            y: &p.y[..n],
+            z: &p.z[..n],
+            cut2: (self.rc + self.skin) * (self.rc + self.skin),
+        };
+        let kernel = self.kernel;
+        self.slabs
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(s, sl)| build_slab(kernel, &inputs, s, sl));
         for a in 0..3 {
             self.x0[a].clear();
             self.x0[a].extend_from_slice(p.coord(a));
@@ -415,111 +383,32 @@ impl VerletList {
                 });
             self.keys_for = Some(step_key);
         }
-        let (x, y, z, tag) = (&p.x[..n], &p.y[..n], &p.z[..n], &p.tag[..n]);
-        let keys = &self.keys[..n];
-        let (h, l) = (self.half_len, self.len);
         let [vx, vy, vz] = vel;
-        let (vx, vy, vz) = (&vx[..n], &vy[..n], &vz[..n]);
-        let sqrt_dt = dt.sqrt();
-        // The unchecked indexing below relies on two invariants of `build` for `n` particles,
-        // checked here once per evaluation instead of at every access: every neighbour index
-        // j < n (the list holds sorted particle indices), and a slab's buffers hold its own
-        // particles then the next slab's, so the slot of j is below their length. Every array
-        // indexed by j has been cut to length n above (a shorter one panics there).
+        let inputs = PassInputs {
+            pf,
+            frame: Frame {
+                x: &p.x[..n],
+                y: &p.y[..n],
+                z: &p.z[..n],
+                h: self.half_len,
+                l: self.len,
+            },
+            v: [&vx[..n], &vy[..n], &vz[..n]],
+            tag: &p.tag[..n],
+            keys: &self.keys[..n],
+            rc2,
+            sqrt_dt: dt.sqrt(),
+        };
+        // The unchecked indexing of the pass relies on two invariants of `build` for `n`
+        // particles, checked here once per evaluation instead of at every access: every
+        // neighbour index j < n (the list holds sorted particle indices), and a slab's buffers
+        // hold its own particles then the next slab's, so the slot of j is below their length.
+        // Every array indexed by j has been cut to length n above (a shorter one panics there).
         assert_eq!(self.built_for, Some(n), "pair pass on a stale Verlet list");
+        let kernel = self.kernel;
         self.slabs.par_iter_mut().for_each(|sl| {
-            let (lo, hi) = (sl.lo, sl.hi);
-            let own = hi - lo;
-            // slot of partner j outside the own range: j - next_lo + own (for a slab
-            // followed by the next one in memory this is j - lo, as inside it)
-            let next_off = own.wrapping_sub(sl.next_lo);
-            let [ox, oy, oz] = &mut sl.buf;
-            ox.fill(0.0);
-            oy.fill(0.0);
-            oz.fill(0.0);
-            let slots = ox.len();
-            debug_assert!(oy.len() == slots && oz.len() == slots && own <= slots);
-            let mut vir = 0.0;
-            // candidates are first filtered into a small buffer without branches,
-            // then the pairs inside r_c are evaluated back to back
-            let mut bj = [0u32; CHUNK];
-            let mut bd = [[0.0f64; 4]; CHUNK];
-            for i in lo..hi {
-                let k = i - lo;
-                let (xi, yi, zi) = (x[i], y[i], z[i]);
-                let (vxi, vyi, vzi) = (vx[i], vy[i], vz[i]);
-                let (ti, ki) = (tag[i], keys[i]);
-                let mut acc = [0.0; 3];
-                let list = &sl.js[sl.off[k] as usize..sl.off[k + 1] as usize];
-                for chunk in list.chunks(CHUNK) {
-                    let mut m = 0;
-                    for &j in chunk {
-                        let ju = j as usize;
-                        debug_assert!(ju < n);
-                        // SAFETY: ju < n = x.len() = y.len() = z.len() (invariant above)
-                        let (xj, yj, zj) = unsafe {
-                            (
-                                *x.get_unchecked(ju),
-                                *y.get_unchecked(ju),
-                                *z.get_unchecked(ju),
-                            )
-                        };
-                        let mut dx = xi - xj;
-                        let mut dy = yi - yj;
-                        let mut dz = zi - zj;
-                        dx += l[0] * (f64::from(dx < -h[0]) - f64::from(dx > h[0]));
-                        dy += l[1] * (f64::from(dy < -h[1]) - f64::from(dy > h[1]));
-                        dz += l[2] * (f64::from(dz < -h[2]) - f64::from(dz > h[2]));
-                        let r2 = dx * dx + dy * dy + dz * dz;
-                        bj[m] = j;
-                        bd[m] = [dx, dy, dz, r2];
-                        m += usize::from(r2 < rc2 && r2 > 0.0);
-                    }
-                    for q in 0..m {
-                        let j = bj[q] as usize;
-                        let [dx, dy, dz, r2] = bd[q];
-                        let t = if j >= lo && j < hi {
-                            j - lo
-                        } else {
-                            j.wrapping_add(next_off)
-                        };
-                        debug_assert!(j < n && t < slots);
-                        // SAFETY: j < n, the length of tag, keys, vx, vy, vz; t < slots, the
-                        // length of ox, oy, oz (invariants above)
-                        unsafe {
-                            let tj = *tag.get_unchecked(j);
-                            let noise = if ti < tj {
-                                PairNoise::from_key(ki, tj)
-                            } else {
-                                PairNoise::from_key(*keys.get_unchecked(j), ti)
-                            };
-                            let out = pf.pair(
-                                r2,
-                                [dx, dy, dz],
-                                [
-                                    vxi - vx.get_unchecked(j),
-                                    vyi - vy.get_unchecked(j),
-                                    vzi - vz.get_unchecked(j),
-                                ],
-                                noise,
-                                sqrt_dt,
-                            );
-                            let f = [out.f_over_r * dx, out.f_over_r * dy, out.f_over_r * dz];
-                            acc[0] += f[0];
-                            acc[1] += f[1];
-                            acc[2] += f[2];
-                            *ox.get_unchecked_mut(t) -= f[0];
-                            *oy.get_unchecked_mut(t) -= f[1];
-                            *oz.get_unchecked_mut(t) -= f[2];
-                            vir += out.virial;
-                        }
-                    }
-                }
-                ox[k] += acc[0];
-                oy[k] += acc[1];
-                oz[k] += acc[2];
-            }
-            sl.virial = vir;
+            // SAFETY: the invariants above
+            unsafe { slab_pairs(kernel, &inputs, sl) }
         });
         self.pending = true;
     }
@@ -597,18 +486,19 @@ impl VerletList {
     }
 }
 
-/// Half stencil: (1, *, *), (0, 1, *), (0, 0, 1) and the own cell (0, 0, 0).
+/// Half stencil: the own cell (0, 0, 0) first, then (0, 0, 1), (0, 1, *), (1, *, *), z the
+/// fastest: in this order cells adjacent in z follow each other, so that the build can scan
+/// runs of them as one range of particles.
 fn half_stencil() -> Vec<[i64; 3]> {
-    let mut s = vec![[0, 0, 0]];
+    let mut s = vec![[0, 0, 0], [0, 0, 1]];
+    for dz in -1..=1 {
+        s.push([0, 1, dz]);
+    }
     for dy in -1..=1 {
         for dz in -1..=1 {
             s.push([1, dy, dz]);
         }
     }
-    for dz in -1..=1 {
-        s.push([0, 1, dz]);
-    }
-    s.push([0, 0, 1]);
     s
 }
 

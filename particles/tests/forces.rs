@@ -195,3 +195,44 @@ fn groot_warren_lambda_is_configurable() {
     assert!(a == run(2, 0.65), "lambda 0.65: 1 vs 2 threads");
     assert!(a != run(1, 0.5), "lambda must matter");
 }
+
+/// The AVX-512 candidate filters and the scalar ones give bit-identical trajectories (same
+/// IEEE operations in the same order), on a periodic box and a walled one.
+#[test]
+fn vector_and_scalar_kernels_agree_bit_for_bit() {
+    use particles::simd::Kernel;
+    if Kernel::best_available() == Kernel::Scalar {
+        eprintln!("skipped: this CPU has only the scalar kernel");
+        return;
+    }
+    for walled in [false, true] {
+        let run = |vector: bool| {
+            let (bx, faces) = if walled {
+                (
+                    SimBox::new([5.0, 4.0, 4.0], [true, false, true]),
+                    vec![
+                        FaceSpec::wall(Face::YLo, [0.0; 3]),
+                        FaceSpec::wall(Face::YHi, [1.0, 0.0, 0.0]),
+                    ],
+                )
+            } else {
+                (SimBox::periodic([5.0, 5.0, 4.0]), vec![])
+            };
+            let cfg = SystemConfig {
+                seed: 8,
+                threads: 2,
+                ..SystemConfig::default()
+            };
+            let mut s = System::new(TestDpd::default(), bx, faces, cfg).unwrap();
+            s.nlist.set_vector_kernel(vector);
+            assert_eq!(s.nlist.kernel() == Kernel::Scalar, !vector);
+            s.fill_density();
+            s.run(150);
+            state_bits(&s)
+        };
+        assert!(
+            run(true) == run(false),
+            "walled {walled}: vector vs scalar kernel"
+        );
+    }
+}
