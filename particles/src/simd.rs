@@ -277,24 +277,10 @@ mod avx512 {
         rc2: f64,
         out: &mut PairBatch,
     ) -> usize {
-        let xi = _mm512_set1_pd(ri[0]);
-        let yi = _mm512_set1_pd(ri[1]);
-        let zi = _mm512_set1_pd(ri[2]);
-        let h = [
-            _mm512_set1_pd(f.h[0]),
-            _mm512_set1_pd(f.h[1]),
-            _mm512_set1_pd(f.h[2]),
-        ];
-        let nh = [
-            _mm512_set1_pd(-f.h[0]),
-            _mm512_set1_pd(-f.h[1]),
-            _mm512_set1_pd(-f.h[2]),
-        ];
-        let l = [
-            _mm512_set1_pd(f.l[0]),
-            _mm512_set1_pd(f.l[1]),
-            _mm512_set1_pd(f.l[2]),
-        ];
+        let [xi, yi, zi] = ri.map(|v| _mm512_set1_pd(v));
+        let h = f.h.map(|v| _mm512_set1_pd(v));
+        let nh = f.h.map(|v| _mm512_set1_pd(-v));
+        let l = f.l.map(|v| _mm512_set1_pd(v));
         let rc2v = _mm512_set1_pd(rc2);
         let zero = _mm512_setzero_pd();
         let mut m = 0usize;
@@ -320,18 +306,9 @@ mod avx512 {
                     out.j.as_mut_ptr().add(m) as *mut i32,
                     _mm256_maskz_compress_epi32(keep, idx),
                 );
-                _mm512_storeu_pd(
-                    out.dx.as_mut_ptr().add(m),
-                    _mm512_maskz_compress_pd(keep, dx),
-                );
-                _mm512_storeu_pd(
-                    out.dy.as_mut_ptr().add(m),
-                    _mm512_maskz_compress_pd(keep, dy),
-                );
-                _mm512_storeu_pd(
-                    out.dz.as_mut_ptr().add(m),
-                    _mm512_maskz_compress_pd(keep, dz),
-                );
+                for (o, v) in [(&mut out.dx, dx), (&mut out.dy, dy), (&mut out.dz, dz)] {
+                    _mm512_storeu_pd(o.as_mut_ptr().add(m), _mm512_maskz_compress_pd(keep, v));
+                }
                 _mm512_storeu_pd(
                     out.r2.as_mut_ptr().add(m),
                     _mm512_maskz_compress_pd(keep, r2),
@@ -348,11 +325,7 @@ mod avx512 {
     #[inline]
     #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
     pub unsafe fn gather_partners(b: &mut PairBatch, vi: [f64; 3], ti: u64, ki: u64, p: &Partners) {
-        let vi = [
-            _mm512_set1_pd(vi[0]),
-            _mm512_set1_pd(vi[1]),
-            _mm512_set1_pd(vi[2]),
-        ];
+        let vi = vi.map(|v| _mm512_set1_pd(v));
         let tiv = _mm512_set1_epi64(ti as i64);
         let kiv = _mm512_set1_epi64(ki as i64);
         let mut c = 0;
@@ -395,9 +368,7 @@ mod avx512 {
         out: &mut [u32; BATCH],
         m: usize,
     ) -> usize {
-        let sx = _mm512_set1_pd(s[0]);
-        let sy = _mm512_set1_pd(s[1]);
-        let sz = _mm512_set1_pd(s[2]);
+        let [sx, sy, sz] = s.map(|v| _mm512_set1_pd(v));
         let cut2v = _mm512_set1_pd(cut2);
         let step = _mm256_set1_epi32(8);
         let mut idx = _mm256_add_epi32(
