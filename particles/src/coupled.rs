@@ -306,6 +306,14 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
         self.window_steps += 1;
         Ok(())
     }
+    /// All `steps` on the region's worker threads in one hand-over ([`System::run`]); called
+    /// step by step from the serving thread, every parallel pass of a step would wake the
+    /// pool and put the caller to sleep (three times a step).
+    fn advance(&mut self, steps: u64) -> Result<(), CoupledError> {
+        self.sys.run(steps as usize);
+        self.window_steps += steps;
+        Ok(())
+    }
     fn sample(&mut self, set: u32, out: &mut Vec<SampleRecord>) -> Result<(), CoupledError> {
         out.clear();
         let pts = self

@@ -236,3 +236,16 @@ fn vector_and_scalar_kernels_agree_bit_for_bit() {
         );
     }
 }
+
+/// `run(n)` (one hand-over to the worker threads, as the coupled solvers' `advance`) gives the
+/// state of n single steps, bit for bit.
+#[test]
+fn run_equals_single_steps() {
+    let mut a = periodic_system([5.0, 5.0, 4.0], 2, 3);
+    let mut b = periodic_system([5.0, 5.0, 4.0], 2, 3);
+    a.run(60);
+    for _ in 0..60 {
+        b.step_once();
+    }
+    assert!(state_bits(&a) == state_bits(&b));
+}

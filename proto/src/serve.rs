@@ -135,6 +135,8 @@ fn run_loop<S: Solver>(end: &SolverEnd, solver: &mut S, ctx: &SolverContext) -> 
     let mut out = Vec::new();
     let mut compute = Duration::ZERO;
     let mut steps_total: u64 = 0;
+    // steps per `advance` call, grown while a call takes under a twentieth of the heartbeat
+    let mut chunk = 1u64;
     let mut ready = Status::new(StatusKind::Ready, 0, &solver.describe());
     ready.particles = solver.particles();
     end.publish_status(ready).map_err(ipc)?;
@@ -169,9 +171,19 @@ fn run_loop<S: Solver>(end: &SolverEnd, solver: &mut S, ctx: &SolverContext) -> 
                             solver.begin_window();
                         }
                         let mut beat = Instant::now();
-                        for _ in 0..cmd.steps {
-                            solver.step().map_err(err)?;
-                            steps_total += 1;
+                        let mut left = cmd.steps;
+                        while left > 0 {
+                            let n = chunk.min(left);
+                            let c0 = Instant::now();
+                            solver.advance(n).map_err(err)?;
+                            steps_total += n;
+                            left -= n;
+                            // chunks of at most about a tenth of the heartbeat period
+                            if c0.elapsed() < HEARTBEAT / 20 {
+                                chunk = (2 * chunk).min(1 << 20);
+                            } else if c0.elapsed() > HEARTBEAT / 10 && chunk > 1 {
+                                chunk /= 2;
+                            }
                             if beat.elapsed() >= HEARTBEAT {
                                 beat = Instant::now();
                                 let mut s = Status::new(StatusKind::Heartbeat, cmd.seq, "");

@@ -61,6 +61,16 @@ pub trait Solver {
     fn begin_window(&mut self) {}
     /// Advance one step of dt.
     fn step(&mut self) -> Result<(), Self::Error>;
+    /// Advance `steps` steps of dt, the same as that many [`Solver::step`] calls (the serve
+    /// loop calls this in chunks short enough for its heartbeat). A solver whose steps run on
+    /// a thread pool overrides it to hand the whole chunk to the pool at once instead of once
+    /// per step.
+    fn advance(&mut self, steps: u64) -> Result<(), Self::Error> {
+        for _ in 0..steps {
+            self.step()?;
+        }
+        Ok(())
+    }
     /// Values at probe set `set`, averaged over the current window (continuum solvers report
     /// the instantaneous field). `out` is cleared and filled in the order the points were given.
     fn sample(&mut self, set: u32, out: &mut Vec<SampleRecord>) -> Result<(), Self::Error>;
