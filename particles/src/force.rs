@@ -53,8 +53,8 @@ pub struct PairOut {
 pub const BATCH: usize = crate::simd::BATCH;
 
 /// Pairs of one particle i inside r_c, as structure of arrays, for [`PairForce::pair_batch`]:
-/// pair q is (i, `j[q]`) with r_i − r_j = (`dx`, `dy`, `dz`)[q], r² = `r2[q]`, v_i − v_j =
-/// (`dvx`, `dvy`, `dvz`)[q] and noise `PairNoise::from_key(key[q], other[q])`.
+/// pair q is (i, `j[q]`) with r_i − r_j = (`dx[q]`, `dy[q]`, `dz[q]`), r² = `r2[q]`,
+/// v_i − v_j = (`dvx[q]`, `dvy[q]`, `dvz[q]`) and noise `PairNoise::from_key(key[q], other[q])`.
 pub struct PairBatch {
     /// Number of pairs.
     pub len: usize,

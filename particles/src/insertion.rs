@@ -42,9 +42,9 @@ pub struct InsertionParams {
 /// Per-bin running balance of due insertions (positive) or deletions (negative).
 #[derive(Clone, Debug, Default)]
 pub struct FluxBalance {
-    /// Indexed [face slot][bin].
+    /// Indexed `[face slot][bin]`.
     pub due: Vec<Vec<i64>>,
-    /// Net particles moved into the box per [face slot][bin] (insertions minus deletions).
+    /// Net particles moved into the box per `[face slot][bin]` (insertions minus deletions).
     pub net_in: Vec<Vec<i64>>,
     /// Totals for diagnostics.
     pub inserted: u64,

@@ -21,6 +21,10 @@
 //! half kick of the integrator in the same sweep. The order in which contributions are added
 //! to a particle depends on the slabs alone, so forces are bit-identical for any number of
 //! threads.
+//!
+//! **Kernels.** A slab's list build is in `list_build`, its pair pass in
+//! `pair_pass` (filter, gather, batched forces, sums); both are compiled portable and for
+//! AVX-512 ([`crate::simd::Kernel`], chosen at run time, bit-identical results).
 
 use crate::cell_list::CellList;
 use crate::force::PairForce;
@@ -242,7 +246,7 @@ impl VerletList {
     }
 
     /// As [`VerletList::update`], with the largest squared displacement since the last build
-    /// already known (the drift measures it, see [`VerletList::reference_positions`]).
+    /// already known (the drift measures it, see `VerletList::reference_positions`).
     pub fn update_moved(
         &mut self,
         bx: &SimBox,
