@@ -24,12 +24,15 @@ const HISTORY: usize = 200;
 /// successive-difference scatter of those 2·`window` windows, returns (R, S): the RMS over the
 /// points of m₂ − m₁ and of its standard error √(2σ²/window). A steady boundary has R ≈ S; a
 /// drift δ common to the points gives R² ≈ δ² + S². None with fewer than 2·`window` windows.
-pub fn block_drift(history: &VecDeque<Vec<[f64; 2]>>, window: usize) -> Option<(f64, f64)> {
+pub fn block_drift<'a>(
+    history: impl ExactSizeIterator<Item = &'a Vec<[f64; 2]>>,
+    window: usize,
+) -> Option<(f64, f64)> {
     let n = history.len();
     if window < 2 || n < 2 * window {
         return None;
     }
-    let recent: Vec<&Vec<[f64; 2]>> = history.iter().skip(n - 2 * window).collect();
+    let recent: Vec<&Vec<[f64; 2]>> = history.skip(n - 2 * window).collect();
     let npts = recent[0].len();
     let (mut r2, mut s2, mut cnt) = (0.0, 0.0, 0.0);
     for i in 0..npts {
@@ -306,10 +309,13 @@ pub fn standard_error(rec: &SampleRecord, factor: f64) -> Option<[f64; 2]> {
 
 /// Per-boundary bookkeeping.
 pub struct Tracker {
-    history: Vec<VecDeque<Vec<[f64; 2]>>>,
-    /// longer window history for [`slow_mode_sd`], and as it was when the last averaging
-    /// phase began
+    /// The last ≤ [`LONG_HISTORY`] exchanged windows of each boundary (for [`slow_mode_sd`]);
+    /// the newest ≤ [`HISTORY`] of them recorded since the phase began are the phase's
+    /// history ([`Tracker::phase_history`]: the measured scatter and the drift test).
     long: Vec<VecDeque<Vec<[f64; 2]>>>,
+    /// Windows recorded since the phase began.
+    since_phase: Vec<usize>,
+    /// `long` as it was when the last averaging phase began.
     before_average: Vec<Option<VecDeque<Vec<[f64; 2]>>>>,
     last_window: Vec<Option<Vec<SampleRecord>>>,
     last: Vec<Option<Vec<SampleRecord>>>,
@@ -320,8 +326,8 @@ impl Tracker {
     pub fn new(plan: &Plan) -> Self {
         let n = plan.exchanges.len();
         Tracker {
-            history: vec![VecDeque::new(); n],
             long: vec![VecDeque::new(); n],
+            since_phase: vec![0; n],
             before_average: vec![None; n],
             last_window: vec![None; n],
             last: vec![None; n],
@@ -345,11 +351,7 @@ impl Tracker {
                 continue;
             };
             if !accumulated {
-                let h = &mut self.history[e];
-                h.push_back(msg.records.iter().map(|r| [r.u, r.v]).collect());
-                if h.len() > HISTORY {
-                    h.pop_front();
-                }
+                self.since_phase[e] += 1;
                 let l = &mut self.long[e];
                 l.push_back(msg.records.iter().map(|r| [r.u, r.v]).collect());
                 if l.len() > LONG_HISTORY {
@@ -390,7 +392,15 @@ impl Tracker {
 
     /// Forget the window history (at the start of a phase judged by [`Tracker::settled`]).
     pub fn start_phase(&mut self) {
-        self.history.iter_mut().for_each(|h| h.clear());
+        self.since_phase.iter_mut().for_each(|k| *k = 0);
+    }
+
+    /// The newest ≤ [`HISTORY`] windows of boundary `e` recorded since the phase began,
+    /// oldest first.
+    fn phase_history(&self, e: usize) -> std::collections::vec_deque::Iter<'_, Vec<[f64; 2]>> {
+        let l = &self.long[e];
+        let k = self.since_phase[e].min(HISTORY).min(l.len());
+        l.range(l.len() - k..)
     }
 
     /// The `settled` test of a phase (see [`block_drift`]): every particle-sampled boundary has
@@ -402,7 +412,7 @@ impl Tracker {
             if self.last_window[e].is_none() {
                 continue;
             }
-            let Some((r, s)) = block_drift(&self.history[e], window) else {
+            let Some((r, s)) = block_drift(self.phase_history(e), window) else {
                 return false;
             };
             let vel = plan.regions[x.source].map.velocity;
@@ -435,7 +445,7 @@ impl Tracker {
                     / recs.len().max(1) as f64
             };
             let vbar = mean_abs(win);
-            let h = &self.history[e];
+            let h: Vec<&Vec<[f64; 2]>> = self.phase_history(e).collect();
             // scatter of successive windows about the slowly moving mean (the von Neumann
             // estimator sigma^2 = sum (x_{k+1} - x_k)^2 / (2 (n - 1))): windows are tau_v-
             // decorrelated, and a residual drift of the Schwarz transient cancels to first order
@@ -445,7 +455,7 @@ impl Tracker {
                 let mut acc = 0.0;
                 for i in 0..npts {
                     let (mut du2, mut dv2) = (0.0, 0.0);
-                    for (w0, w1) in h.iter().zip(h.iter().skip(1)) {
+                    for (w0, w1) in h.iter().zip(&h[1..]) {
                         du2 += (w1[i][0] - w0[i][0]).powi(2);
                         dv2 += (w1[i][1] - w0[i][1]).powi(2);
                     }
@@ -660,14 +670,17 @@ pub(crate) mod tests {
     #[test]
     fn block_drift_separates_noise_from_a_slow_drift() {
         // pure noise (sd 1): R within a few percent of S
-        let (r, s) = block_drift(&history(100, 40, |_| 0.0), 50).unwrap();
+        let (r, s) = block_drift(history(100, 40, |_| 0.0).iter(), 50).unwrap();
         assert!((s - (2.0f64 / 50.0).sqrt()).abs() < 0.03, "S = {s}");
         assert!(r < 1.5 * s, "noise only: R {r} vs S {s}");
         // an exponential approach of amplitude 5 and 60-window time constant: clearly drifting
-        let (r, s) =
-            block_drift(&history(100, 40, |w| -5.0 * (-(w as f64) / 60.0).exp()), 50).unwrap();
+        let (r, s) = block_drift(
+            history(100, 40, |w| -5.0 * (-(w as f64) / 60.0).exp()).iter(),
+            50,
+        )
+        .unwrap();
         assert!(r > 3.0 * s, "drift: R {r} vs S {s}");
         // too short a history
-        assert!(block_drift(&history(99, 40, |_| 0.0), 50).is_none());
+        assert!(block_drift(history(99, 40, |_| 0.0).iter(), 50).is_none());
     }
 }
