@@ -184,6 +184,7 @@ def ours_bench(binary: Path, extra: list[str], box, steps: int, warmup: int, see
         "mps": r["particle_steps_per_s"] / 1e6,
         "bytes_per_particle_reported": r.get("bytes_per_particle"),
         "final_temp": r.get("temperature"),
+        "kernel": r.get("kernel"),
         **tinfo,
     }
 
@@ -311,7 +312,9 @@ def main() -> None:
                     results[cfg][who].append(r)
                     print(f"# rep {rep + 1} {case} {size} {k} cores {who}"
                           f"{' (omp)' if who == 'lammps' and mode == 'omp' else ''}: "
-                          f"{r['mps']:.3f} Mps/s, {r['particles']} particles, load {la}",
+                          f"{r['mps']:.3f} Mps/s, {r['particles']} particles, "
+                          + (f"{r['kernel']} kernel, " if r.get("kernel") else "")
+                          + f"load {la}",
                           file=sys.stderr, flush=True)
                 loads.append(loadavg())
         print(f"# load average at end: {loadavg()}; {time.time() - t_start:.0f} s", file=sys.stderr)

@@ -24,6 +24,9 @@ pub struct BenchResult {
     pub pairs_per_particle: f64,
     /// Verlet skin used.
     pub skin: f64,
+    /// Compiled version of the list build and pair pass that ran (`avx512` or `scalar`; set
+    /// `TRIPLE_DECKER_SIMD=off` for the portable one).
+    pub kernel: &'static str,
 }
 
 /// Time `steps` steps of a filled periodic system after `warmup` untimed steps (a random start
@@ -55,5 +58,6 @@ pub fn run_on<F: PairForce>(
         neighbour_builds: sys.nlist.builds() - b0,
         pairs_per_particle: sys.nlist.pairs() as f64 / n.max(1) as f64,
         skin: sys.nlist.skin(),
+        kernel: sys.nlist.kernel().name(),
     }
 }

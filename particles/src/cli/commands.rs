@@ -117,10 +117,11 @@ fn bench_cmd<C: SolverCli>(a: BenchArgs<C>) -> Result<(), CliError> {
         return print_json(&r);
     }
     println!(
-        "{} particles, {} steps, {} threads: {:.2} s, {:.3e} particle-steps/s, {:.0} B/particle, kBT {:.3}",
+        "{} particles, {} steps, {} threads ({} kernel): {:.2} s, {:.3e} particle-steps/s, {:.0} B/particle, kBT {:.3}",
         r.particles,
         r.steps,
         r.threads,
+        r.kernel,
         r.wall_s,
         r.particle_steps_per_s,
         r.bytes_per_particle,
