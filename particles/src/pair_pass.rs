@@ -1,6 +1,7 @@
 //! The pair pass of one x-slab (see [`crate::verlet`]): for each of the slab's particles i, its
-//! stored neighbours are filtered to those inside r_c ([`crate::simd::filter_list`]), the pair
-//! forces of the kept ones are evaluated back to back into a small batch (independent
+//! stored neighbours are filtered to those inside r_c ([`crate::simd::filter_list`]), the
+//! partners' velocities and noise keys gathered ([`crate::simd::gather_partners`]), the pair
+//! forces of the batch evaluated back to back ([`PairForce::pair_batch`]: independent
 //! iterations, which the compiler turns into vector code where the CPU has it), and then added
 //! in list order: F_ij to i, −F_ij into the slab's buffer slot of j (Newton's third law).
 //!

@@ -1,16 +1,17 @@
-//! The two candidate filters of the neighbour list, in a scalar version and an AVX-512 one
+//! The per-candidate passes of the neighbour list, in a scalar version and an AVX-512 one
 //! (x86-64 with AVX-512 F, DQ and VL, detected at run time), which give bit-identical results:
 //! the same IEEE operations in the same order on each candidate, eight candidates at a time.
 //!
 //! * [`filter_list`]: the force loop's pass over one particle's stored neighbours (r_c + skin)
 //!   keeping those with 0 < r² < r_c², r = r_i − r_j by minimum image.
+//! * [`gather_partners`]: the kept pairs' v_i − v_j and noise keys.
 //! * [`scan_range`]: the list build's pass over a contiguous range of a neighbour cell's
 //!   particles keeping those with r² < (r_c + skin)², the cell's periodic shift already applied.
 //!
-//! Both write the kept candidates contiguously into buffers of [`BATCH`] slots (the pair
-//! data of a [`PairBatch`] for the first); a call looks
-//! at no more than [`CHUNK`] candidates, so it keeps at most that many, and the vector version
-//! may write (zeros) up to 8 slots past the last one it keeps.
+//! The filters write the kept candidates contiguously into buffers of [`BATCH`] slots (the
+//! pair data of a [`PairBatch`] for the first); a call looks at no more than [`CHUNK`]
+//! candidates, so it keeps at most that many, and the vector version may write (zeros) up to
+//! 8 slots past the last one it keeps.
 
 /// Candidates looked at per filter call.
 pub const CHUNK: usize = 64;
