@@ -185,12 +185,10 @@ impl FaceBoundary {
     /// Bin index of a position.
     #[inline]
     pub fn bin_of(&self, pos: [f64; 3]) -> usize {
-        let b = ((pos[self.spec.bin_axis] - self.bin_lo) / self.bin_len).floor();
-        if b < 0.0 {
-            0
-        } else {
-            (b as usize).min(self.spec.nbins - 1)
-        }
+        crate::simbox::bin_index(
+            (pos[self.spec.bin_axis] - self.bin_lo) / self.bin_len,
+            self.spec.nbins,
+        )
     }
 
     /// Extent [lo, hi) of bin b along the bin axis.

@@ -54,12 +54,7 @@ impl CellList {
 
     #[inline]
     fn cell_coord(&self, bx: &SimBox, axis: usize, x: f64) -> usize {
-        let c = ((x - bx.lo[axis]) / self.cell_len[axis]).floor();
-        if c < 0.0 {
-            0
-        } else {
-            (c as usize).min(self.nc[axis] - 1)
-        }
+        crate::simbox::bin_index((x - bx.lo[axis]) / self.cell_len[axis], self.nc[axis])
     }
 
     #[inline]

@@ -57,12 +57,7 @@ impl SampleGrid {
 
     #[inline]
     fn bin(&self, k: usize, c: f64) -> usize {
-        let b = ((c - self.lo[k]) / self.d[k]).floor();
-        if b < 0.0 {
-            0
-        } else {
-            (b as usize).min(self.n[k] - 1)
-        }
+        crate::simbox::bin_index((c - self.lo[k]) / self.d[k], self.n[k])
     }
 
     /// Add the current state as one sample.

@@ -69,3 +69,15 @@ impl SimBox {
         }
     }
 }
+
+/// ⌊v⌋ clamped to 0..n (0 for a negative or NaN v): the bin of a coordinate in units of the
+/// bin width. Truncation is the floor for v ≥ 0, so no `floor` call (a libm call on baseline
+/// x86-64, which has no rounding instruction) in the per-particle loops.
+#[inline(always)]
+pub fn bin_index(v: f64, n: usize) -> usize {
+    if v < 0.0 {
+        0
+    } else {
+        (v as usize).min(n.saturating_sub(1))
+    }
+}

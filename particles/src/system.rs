@@ -353,10 +353,10 @@ impl<F: PairForce> System<F> {
                 if h < hmax {
                     let b = {
                         let bl = self.bx.len[fb.spec.bin_axis] / fb.spec.nbins as f64;
-                        (((pos[fb.spec.bin_axis] - self.bx.lo[fb.spec.bin_axis]) / bl)
-                            .floor()
-                            .max(0.0) as usize)
-                            .min(fb.spec.nbins - 1)
+                        crate::simbox::bin_index(
+                            (pos[fb.spec.bin_axis] - self.bx.lo[fb.spec.bin_axis]) / bl,
+                            fb.spec.nbins,
+                        )
                     };
                     sh.accumulate_particle(b, h, [self.p.vx[i], self.p.vy[i], self.p.vz[i]]);
                 }
