@@ -68,6 +68,22 @@ pub fn slow_mode_sd(history: &VecDeque<Vec<[f64; 2]>>) -> Option<f64> {
     Some((acc / npts.max(1) as f64).sqrt())
 }
 
+/// The slow mode of a run from its boundaries' (σ_s, τ_s) pairs: the σ_s of the boundary where
+/// it is largest, with that boundary's τ_s, or, when its start-up shows no decay
+/// ([`relaxation_windows`] None), the largest τ_s found at another boundary: the slowest mode is
+/// one mode of the whole coupled system, seen at every boundary, and the largest τ_s is the
+/// conservative choice (it keeps more of the mode in the average). None without boundaries.
+pub fn strongest_mode(per: &[(f64, Option<f64>)]) -> Option<(f64, Option<f64>)> {
+    let (sd, tau) = per
+        .iter()
+        .copied()
+        .reduce(|a, b| if b.0 > a.0 { b } else { a })?;
+    Some((
+        sd,
+        tau.or_else(|| per.iter().filter_map(|p| p.1).reduce(f64::max)),
+    ))
+}
+
 /// Relaxation time, in windows, of the slowest mode of a boundary's window history (oldest
 /// first, from the first window of the run): the start-up's decay towards the steady state.
 /// The history is projected on its start-up deviation (the mean of its first n/40 windows minus
@@ -249,5 +265,26 @@ mod tests {
         // x = 0.176 (τ_s 17.6 over T 100): √0.290
         assert!((averaged_fraction(0.176) - 0.290f64.sqrt()).abs() < 0.005);
         assert_eq!(averaged_fraction(0.0), 0.0);
+    }
+
+    #[test]
+    fn strongest_mode_takes_the_largest_sd_and_a_relaxation_time_from_elsewhere() {
+        assert_eq!(strongest_mode(&[]), None);
+        // the largest sd with its own time
+        let per = [(0.1, Some(40.0)), (0.2, Some(30.0)), (0.15, Some(90.0))];
+        assert_eq!(strongest_mode(&per), Some((0.2, Some(30.0))));
+        // its start-up shows no decay: the largest time found at the other boundaries
+        let per = [
+            (0.13, None),
+            (0.15, None),
+            (0.12, Some(86.0)),
+            (0.1, Some(40.0)),
+        ];
+        assert_eq!(strongest_mode(&per), Some((0.15, Some(86.0))));
+        // none anywhere
+        assert_eq!(
+            strongest_mode(&[(0.1, None), (0.2, None)]),
+            Some((0.2, None))
+        );
     }
 }

@@ -10,7 +10,7 @@
 //! to the next while the flow is steady (windows that are not accumulated).
 
 use crate::plan::Plan;
-use crate::slow_mode::{relaxation_windows, slow_mode_sd, LONG_HISTORY};
+use crate::slow_mode::{relaxation_windows, slow_mode_sd, strongest_mode, LONG_HISTORY};
 use proto::case::Case;
 use proto::channel::SampleMessage;
 use proto::payload::SampleRecord;
@@ -372,11 +372,11 @@ impl Tracker {
     }
 
     /// The slow Schwarz mode before the last averaging phase at the particle-sampled boundary
-    /// where it is largest: its [`slow_mode_sd`] (case units) and the
-    /// [`relaxation_windows`] of that boundary's history (exchange windows), if it shows a
-    /// start-up.
+    /// where it is largest: its [`slow_mode_sd`] (case units) and the relaxation time
+    /// (exchange windows) of [`strongest_mode`].
     pub fn slow_mode(&self, plan: &Plan) -> Option<(f64, Option<f64>)> {
-        plan.exchanges
+        let per: Vec<(f64, Option<f64>)> = plan
+            .exchanges
             .iter()
             .enumerate()
             .filter(|(e, _)| self.last_window[*e].is_some())
@@ -387,7 +387,8 @@ impl Tracker {
                     relaxation_windows(h),
                 ))
             })
-            .reduce(|a, b| if b.0 > a.0 { b } else { a })
+            .collect();
+        strongest_mode(&per)
     }
 
     /// Forget the window history (at the start of a phase judged by [`Tracker::settled`]).
