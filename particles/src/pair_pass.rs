@@ -17,10 +17,9 @@ use crate::verlet::Slab;
 pub(crate) struct PassInputs<'a, F> {
     pub pf: &'a F,
     pub frame: Frame<'a>,
-    pub v: [&'a [f64]; 3],
-    pub tag: &'a [u64],
-    /// Per-particle noise keys of this evaluation ([`crate::rng::tag_key`]).
-    pub keys: &'a [u64],
+    /// Velocities, tags and per-particle noise keys of this evaluation
+    /// ([`crate::rng::tag_key`]).
+    pub partners: Partners<'a>,
     pub rc2: f64,
     pub sqrt_dt: f64,
 }
@@ -61,10 +60,10 @@ unsafe fn slab_pairs_body<F: PairForce>(kernel: Kernel, c: &PassInputs<F>, sl: &
     oz.fill(0.0);
     let slots = ox.len();
     debug_assert!(oy.len() == slots && oz.len() == slots && own <= slots);
-    let (pf, f, tag, keys) = (c.pf, &c.frame, c.tag, c.keys);
-    let [vx, vy, vz] = c.v;
+    let (pf, f, partners) = (c.pf, &c.frame, &c.partners);
+    let (tag, keys) = (partners.tag, partners.keys);
+    let [vx, vy, vz] = partners.v;
     let mut vir = 0.0;
-    let partners = Partners { v: c.v, tag, keys };
     let mut batch = PairBatch::default();
     let mut out = BatchOut::default();
     for i in lo..hi {
@@ -86,7 +85,7 @@ unsafe fn slab_pairs_body<F: PairForce>(kernel: Kernel, c: &PassInputs<F>, sl: &
             // partners' velocities and noise keys
             // SAFETY: every slot below BATCH holds a list index < n (those the filter wrote,
             // or the zeros of the batch's start); the kernel runs on this CPU
-            unsafe { gather_partners(kernel, &mut batch, [vxi, vyi, vzi], ti, ki, &partners) };
+            unsafe { gather_partners(kernel, &mut batch, [vxi, vyi, vzi], ti, ki, partners) };
             pf.pair_batch(&batch, c.sqrt_dt, &mut out);
             // sums in list order (the order that makes the forces independent of threads)
             for q in 0..m {

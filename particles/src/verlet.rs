@@ -32,7 +32,7 @@ use crate::list_build::{build_slab, BuildInputs};
 use crate::pair_pass::{slab_pairs, PassInputs};
 use crate::rng::{pair_step_key, tag_key};
 use crate::simbox::SimBox;
-use crate::simd::{Frame, Kernel};
+use crate::simd::{Frame, Kernel, Partners};
 use crate::storage::Particles;
 use rayon::prelude::*;
 
@@ -397,9 +397,11 @@ impl VerletList {
                 h: self.half_len,
                 l: self.len,
             },
-            v: [&vx[..n], &vy[..n], &vz[..n]],
-            tag: &p.tag[..n],
-            keys: &self.keys[..n],
+            partners: Partners {
+                v: [&vx[..n], &vy[..n], &vz[..n]],
+                tag: &p.tag[..n],
+                keys: &self.keys[..n],
+            },
             rc2,
             sqrt_dt: dt.sqrt(),
         };
