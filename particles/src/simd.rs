@@ -32,12 +32,34 @@ pub enum Kernel {
 
 impl Kernel {
     /// The fastest version this CPU runs, unless the environment variable
-    /// `TRIPLE_DECKER_SIMD=off` asks for the scalar one (for comparisons).
+    /// `TRIPLE_DECKER_SIMD` asks for the scalar one (`off`, `0` or `scalar`; `on`, `1` or
+    /// `avx512` ask for the fastest). Any other value, or `avx512` on a CPU without it, is
+    /// reported once on stderr with the accepted values, and the fastest version runs.
     pub fn detect() -> Self {
-        if std::env::var("TRIPLE_DECKER_SIMD").is_ok_and(|v| v == "off" || v == "0") {
-            return Kernel::Scalar;
+        let best = Self::best_available();
+        let Ok(v) = std::env::var("TRIPLE_DECKER_SIMD") else {
+            return best;
+        };
+        match v.as_str() {
+            "off" | "0" | "scalar" => return Kernel::Scalar,
+            "on" | "1" | "" => return best,
+            "avx512" if best == Kernel::Avx512 => return best,
+            _ => {}
         }
-        Self::best_available()
+        static WARNED: std::sync::Once = std::sync::Once::new();
+        WARNED.call_once(|| {
+            eprintln!(
+                "warning: TRIPLE_DECKER_SIMD={v:?} is not a kernel this CPU runs (accepted: \
+                 off, 0, scalar, on, 1{}); using the {} kernel",
+                if best == Kernel::Avx512 {
+                    ", avx512"
+                } else {
+                    ""
+                },
+                best.name()
+            );
+        });
+        best
     }
 
     /// The fastest version this CPU runs.
