@@ -10,9 +10,9 @@ Only the production loop is timed on both sides: our `wall_s` covers the `steps`
 after `--warmup` untimed ones; for LAMMPS the "Loop time" of the last `run` (after a `run` of
 the same number of warm-up steps) is used.
 
-LAMMPS is taken from a Python virtual environment (default /work/venv-lammps, or $LAMMPS_VENV,
-or --venv) made with
-    python3 -m venv /work/venv-lammps && /work/venv-lammps/bin/pip install "lammps[mpi]"
+LAMMPS is taken from a Python virtual environment (default .venv-lammps in the repository,
+or $LAMMPS_VENV, or --venv) made with
+    python3 -m venv .venv-lammps && .venv-lammps/bin/pip install "lammps[mpi]"
 which provides bin/lmp and bin/mpirun (MPICH). Nothing of LAMMPS lives in this repository.
 
 Usage:
@@ -212,15 +212,16 @@ def fmt(xs: list[float]) -> str:
 
 
 def main() -> None:
-    tgt = Path(os.environ.get("CARGO_TARGET_DIR", "/work/target-bench"))
+    repo = Path(__file__).resolve().parent.parent
+    tgt = Path(os.environ.get("CARGO_TARGET_DIR", repo / "target"))
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[1],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--venv", type=Path,
-                    default=Path(os.environ.get("LAMMPS_VENV", "/work/venv-lammps")),
-                    help="virtual environment with lammps[mpi] (default $LAMMPS_VENV or /work/venv-lammps)")
+                    default=Path(os.environ.get("LAMMPS_VENV", repo / ".venv-lammps")),
+                    help="virtual environment with lammps[mpi] (default $LAMMPS_VENV or .venv-lammps in the repository)")
     ap.add_argument("--dpd-bin", type=Path, default=tgt / "release" / "dpd-solver",
                     help="our dpd-solver binary (default $CARGO_TARGET_DIR/release/dpd-solver, "
-                         "CARGO_TARGET_DIR defaulting to /work/target-bench)")
+                         "CARGO_TARGET_DIR defaulting to the repository's target/)")
     ap.add_argument("--md-bin", type=Path, default=tgt / "release" / "md-solver",
                     help="our md-solver binary (used only if `md-solver bench --help` works)")
     ap.add_argument("--cases", default="dpd-k1,dpd-k0.221,md-lj-tstat",

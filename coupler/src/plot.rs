@@ -4,9 +4,26 @@ use crate::output::CutResult;
 use plotters::prelude::*;
 use proto::case::Case;
 use std::path::Path;
+use std::sync::Once;
+
+/// Registers the bundled DejaVu Sans as plotters' `sans-serif` (pure-Rust text rendering).
+fn register_font() -> Result<(), Box<dyn std::error::Error>> {
+    static ONCE: Once = Once::new();
+    let mut result = Ok(());
+    ONCE.call_once(|| {
+        result = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        )
+        .map_err(|_| "the bundled DejaVu Sans font cannot be read".to_string());
+    });
+    result.map_err(Into::into)
+}
 
 /// Draw u (and v where it is compared or non-zero) along the cut, with the reference.
 pub fn cut_plot(path: &Path, case: &Case, c: &CutResult) -> Result<(), Box<dyn std::error::Error>> {
+    register_font()?;
     let root = BitMapBackend::new(path, (960, 640)).into_drawing_area();
     root.fill(&WHITE)?;
     let refs_u: Vec<(f64, f64)> =

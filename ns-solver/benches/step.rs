@@ -1,7 +1,7 @@
 //! Cost per step and per cell of the lid-driven cavity (Re = 100, CFL 0.6) at 128² and 256²,
 //! and of one pressure Poisson solve from zero to a relative residual of 1e-10.
 //!
-//! `CARGO_TARGET_DIR=/work/target-ns cargo bench -p ns-solver --bench step`
+//! `cargo bench -p ns-solver --bench step`
 //! (criterion reports time per iteration and elements/s = cells/s).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};

@@ -1,5 +1,5 @@
 //! Lid-driven cavity at Re = 100 on 128² against Ghia, Ghia & Shin (1982), Tables I and II
-//! (read at test time from `shared/reference/ghia1982/`), and the long Re = 1000 run on 256²
+//! (read at test time from `reference/ghia1982/`), and the long Re = 1000 run on 256²
 //! against Botella & Peyret (1998) (`#[ignore]`: several tens of minutes on 2 cores).
 
 mod common;

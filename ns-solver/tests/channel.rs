@@ -1,4 +1,4 @@
-//! Transient channel flows against the exact series of `shared/reference/exact-solutions.md`:
+//! Transient channel flows against the exact series of `reference/exact-solutions.md`:
 //! impulsively started Couette flow and body-force Poiseuille start-up, periodic in x with a
 //! few cells, walls in y.
 

@@ -5,10 +5,10 @@
 use ns_solver::{NsConfig, NsSolver, Side, SideKind};
 use std::path::PathBuf;
 
-/// `/work/shared/reference/...` located relative to this crate (`../../shared/reference`).
+/// The repository's copy of the published tables, `reference/...` (see `reference/README.md`).
 pub fn reference_path(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/reference")
+        .join("../reference")
         .join(rel)
 }
 
