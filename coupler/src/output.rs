@@ -4,7 +4,7 @@
 use crate::error::{CouplerError, Result};
 use crate::reference::CutStations;
 use crate::statistics::AveragedError;
-use proto::case::{Case, Cut, Region};
+use proto::case::{Case, Cut, FieldMap, Region, Singular};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -135,6 +135,28 @@ pub struct CutErrors {
     /// the window-to-window scatter of the cell density over the averaging phase.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub density_se_rel: Option<f64>,
+    /// The points near the cut's singular point, compared apart (not in `linf`, `l2_rel`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub singular: Option<SingularErrors>,
+    /// Largest |∇·v| along the cut (1 / time units) and where (arclength), with
+    /// `divergence_h`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub divergence_max: Option<(f64, f64)>,
+}
+
+/// Errors of the points within `radius` of a singular point.
+#[derive(Debug, Clone, Serialize)]
+pub struct SingularErrors {
+    /// The point (case coordinates).
+    pub at: [f64; 2],
+    /// Radius (case units).
+    pub radius: f64,
+    /// Values compared there.
+    pub compared: usize,
+    /// Largest difference there (velocity units).
+    pub linf: f64,
+    /// linf / U.
+    pub linf_rel: f64,
 }
 
 impl CutErrors {
@@ -173,8 +195,112 @@ pub struct CutResult {
     pub averaged: Vec<Option<AveragedError>>,
     /// Region the value came from.
     pub region: Vec<usize>,
+    /// ∇·v at each station (1 / time units), with `divergence_h`; None where a neighbour lies
+    /// outside every region.
+    pub divergence: Option<Vec<Option<f64>>>,
+    /// The cut's singular point.
+    pub singular: Option<Singular>,
     /// Errors (None without reference).
     pub errors: Option<CutErrors>,
+}
+
+/// ∇·v at each station from its four neighbours' [u, v] (in the order of
+/// `plan::StencilPlan`: x + h, x − h, y + h, y − h): (u₊ − u₋ + v₊ − v₋) / 2h.
+pub fn divergence(neighbours: &[Option<[f64; 2]>], h: f64) -> Vec<Option<f64>> {
+    neighbours
+        .chunks(4)
+        .map(|c| match c {
+            [Some(xp), Some(xm), Some(yp), Some(ym)] => {
+                Some((xp[0] - xm[0] + yp[1] - ym[1]) / (2.0 * h))
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// The sampled fields of one `[[map]]`, case units.
+#[derive(Debug, Clone)]
+pub struct MapResult {
+    /// Map name.
+    pub name: String,
+    /// Cells along x and y.
+    pub nx: usize,
+    /// Cells along y.
+    pub ny: usize,
+    /// x and y extents.
+    pub extent: [[f64; 2]; 2],
+    /// Cell centres, row by row from the lowest y.
+    pub points: Vec<[f64; 2]>,
+    /// u (None outside every region).
+    pub u: Vec<Option<f64>>,
+    /// v.
+    pub v: Vec<Option<f64>>,
+    /// Number density where sampled from particles.
+    pub density: Vec<Option<f64>>,
+    /// Region the value came from.
+    pub region: Vec<Option<usize>>,
+}
+
+impl MapResult {
+    /// Empty result on the map's cell centres.
+    pub fn new(m: &FieldMap, points: &[[f64; 2]]) -> Self {
+        let n = points.len();
+        MapResult {
+            name: m.name.clone(),
+            nx: m.nx,
+            ny: m.ny,
+            extent: [m.x, m.y],
+            points: points.to_vec(),
+            u: vec![None; n],
+            v: vec![None; n],
+            density: vec![None; n],
+            region: vec![None; n],
+        }
+    }
+
+    /// Median of the particle-sampled densities: the bulk density the map is normalised by
+    /// (robust to the accumulation in a corner that the map is drawn to show).
+    pub fn density_median(&self) -> Option<f64> {
+        let mut d: Vec<f64> = self.density.iter().flatten().cloned().collect();
+        if d.is_empty() {
+            return None;
+        }
+        d.sort_by(f64::total_cmp);
+        let n = d.len();
+        Some(if n % 2 == 1 {
+            d[n / 2]
+        } else {
+            0.5 * (d[n / 2 - 1] + d[n / 2])
+        })
+    }
+
+    /// `summary.json` entry: the density extremes relative to the median, and where.
+    pub fn summary(&self) -> serde_json::Value {
+        let Some(med) = self.density_median() else {
+            return serde_json::json!({ "points": self.points.len() });
+        };
+        let ext = |better: fn(f64, f64) -> bool| {
+            let mut best: Option<(f64, [f64; 2])> = None;
+            for (d, p) in self.density.iter().zip(&self.points) {
+                if let Some(d) = d {
+                    if best.is_none_or(|b| better(*d, b.0)) {
+                        best = Some((*d, *p));
+                    }
+                }
+            }
+            best
+        };
+        let max = ext(|a, b| a > b);
+        let min = ext(|a, b| a < b);
+        serde_json::json!({
+            "points": self.points.len(),
+            "density_median": med,
+            "density_max_rel": max.map(|m| m.0 / med),
+            "density_max_at": max.map(|m| m.1),
+            "density_min_rel": min.map(|m| m.0 / med),
+            "density_min_at": min.map(|m| m.1),
+        })
+    }
 }
 
 impl CutResult {
@@ -190,8 +316,18 @@ impl CutResult {
             se: vec![None; n],
             averaged: vec![None; n],
             region: vec![0; n],
+            divergence: None,
+            singular: cut.singular,
             errors: None,
         }
+    }
+
+    /// Whether station `k` lies within the singular point's radius.
+    fn near_singular(&self, k: usize) -> bool {
+        self.singular.is_some_and(|sg| {
+            let p = self.st.points[k];
+            (p[0] - sg.at[0]).hypot(p[1] - sg.at[1]) <= sg.radius
+        })
     }
 
     /// Compare with the reference where it is known and not excluded.
@@ -199,19 +335,39 @@ impl CutResult {
         let mut sum2 = 0.0;
         let mut n = 0usize;
         let mut linf: f64 = 0.0;
+        let (mut n_sing, mut linf_sing) = (0usize, 0.0f64);
         for k in 0..self.u.len() {
             if self.st.excluded[k] {
                 continue;
             }
+            let near = self.near_singular(k);
             for (c, val) in [(0, self.u[k]), (1, self.v[k])] {
                 if let Some(r) = self.st.reference[k][c] {
                     let d = val - r;
+                    if near {
+                        n_sing += 1;
+                        linf_sing = linf_sing.max(d.abs());
+                        continue;
+                    }
                     sum2 += d * d;
                     n += 1;
                     linf = linf.max(d.abs());
                 }
             }
         }
+        let singular = self.singular.map(|sg| SingularErrors {
+            at: sg.at,
+            radius: sg.radius,
+            compared: n_sing,
+            linf: linf_sing,
+            linf_rel: linf_sing / u_scale,
+        });
+        let divergence_max = self.divergence.as_ref().and_then(|d| {
+            d.iter()
+                .zip(&self.st.s)
+                .filter_map(|(v, s)| v.map(|v| (v.abs(), *s)))
+                .reduce(|a, b| if b.0 > a.0 { b } else { a })
+        });
         let noise = self
             .se
             .iter()
@@ -269,6 +425,8 @@ impl CutResult {
                 compared: n,
                 noise_rel: noise.map(|x| x / u_scale),
                 density_dev,
+                singular,
+                divergence_max,
             });
         }
     }
@@ -302,6 +460,8 @@ pub struct RunReport {
     pub phases: Vec<PhaseReport>,
     /// Cuts.
     pub cuts: Vec<CutResult>,
+    /// Field maps.
+    pub maps: Vec<MapResult>,
     /// (iteration, phase, residual, noise).
     pub residuals: Vec<(u64, usize, f64, f64)>,
     /// Per particle-sourced boundary: expected and measured statistical error.
@@ -327,6 +487,7 @@ impl RunReport {
             regions: Vec::new(),
             phases: Vec::new(),
             cuts: Vec::new(),
+            maps: Vec::new(),
             residuals: Vec::new(),
             statistical_error: serde_json::Map::new(),
             interfaces: serde_json::Map::new(),
@@ -347,6 +508,11 @@ impl RunReport {
             .iter()
             .filter_map(|c| c.errors.as_ref().map(|e| (c.name.clone(), e)))
             .collect();
+        let maps: BTreeMap<String, serde_json::Value> = self
+            .maps
+            .iter()
+            .map(|m| (m.name.clone(), m.summary()))
+            .collect();
         serde_json::json!({
             "case": self.case,
             "status": self.status,
@@ -361,6 +527,7 @@ impl RunReport {
             "phases": self.phases,
             "regions": regions,
             "errors": errors,
+            "maps": maps,
             "statistical_error": self.statistical_error,
             "interfaces": self.interfaces,
         })
@@ -389,6 +556,25 @@ pub fn write_all(case: &Case, out: &Path, report: &RunReport) -> Result<()> {
         write_cut_csv(out, c)?;
         let png = out.join(format!("{}.png", c.name));
         if let Err(e) = crate::plot::cut_plot(&png, case, c) {
+            eprintln!("warning: could not draw {}: {e}", png.display());
+        }
+        for (suffix, draw) in [
+            (
+                "density",
+                crate::plot::cut_density_plot as crate::plot::CutPlot,
+            ),
+            ("divergence", crate::plot::cut_divergence_plot),
+        ] {
+            let png = out.join(format!("{}-{suffix}.png", c.name));
+            if let Err(e) = draw(&png, case, c) {
+                eprintln!("warning: could not draw {}: {e}", png.display());
+            }
+        }
+    }
+    for m in &report.maps {
+        write_map_csv(out, m)?;
+        let png = out.join(format!("{}.png", m.name));
+        if let Err(e) = crate::plot::map_plot(&png, case, m) {
             eprintln!("warning: could not draw {}: {e}", png.display());
         }
     }
@@ -421,6 +607,9 @@ pub fn write_cut_csv(out: &Path, c: &CutResult) -> Result<()> {
     if has_ref {
         header += ",u_ref,v_ref";
     }
+    if c.divergence.is_some() {
+        header += ",divergence";
+    }
     writeln!(f, "{header}").map_err(io_err(&p))?;
     let opt = |v: Option<f64>| v.map(|x| format!("{x:.9e}")).unwrap_or_default();
     for k in 0..c.u.len() {
@@ -449,7 +638,33 @@ pub fn write_cut_csv(out: &Path, c: &CutResult) -> Result<()> {
                 opt(c.st.reference[k][1])
             );
         }
+        if let Some(d) = &c.divergence {
+            line += &format!(",{}", opt(d[k]));
+        }
         writeln!(f, "{line}").map_err(io_err(&p))?;
+    }
+    Ok(())
+}
+
+/// `<map>.csv`: x,y,u,v,density,region (empty where a cell centre lies in no region or has
+/// no particles).
+pub fn write_map_csv(out: &Path, m: &MapResult) -> Result<()> {
+    let p = out.join(format!("{}.csv", m.name));
+    let mut f = std::fs::File::create(&p).map_err(io_err(&p))?;
+    writeln!(f, "x,y,u,v,density,region").map_err(io_err(&p))?;
+    let opt = |v: Option<f64>| v.map(|x| format!("{x:.9e}")).unwrap_or_default();
+    for k in 0..m.points.len() {
+        writeln!(
+            f,
+            "{:.9e},{:.9e},{},{},{},{}",
+            m.points[k][0],
+            m.points[k][1],
+            opt(m.u[k]),
+            opt(m.v[k]),
+            opt(m.density[k]),
+            m.region[k].map(|r| r.to_string()).unwrap_or_default()
+        )
+        .map_err(io_err(&p))?;
     }
     Ok(())
 }
@@ -457,6 +672,63 @@ pub fn write_cut_csv(out: &Path, c: &CutResult) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn divergence_of_a_linear_field_is_exact() {
+        // u = (a x + b y, c x − a' y): ∇·v = a − a' at every point, for any h
+        let (a, b, c, a2) = (0.3, -0.7, 0.2, 0.1);
+        let f = |x: f64, y: f64| [a * x + b * y, c * x - a2 * y];
+        let h = 0.5;
+        let mut nb = Vec::new();
+        for &(x, y) in &[(1.0, 2.0), (-3.0, 0.5)] {
+            for p in [(x + h, y), (x - h, y), (x, y + h), (x, y - h)] {
+                nb.push(Some(f(p.0, p.1)));
+            }
+        }
+        nb.extend([Some([0.0; 2]), None, Some([0.0; 2]), Some([0.0; 2])]);
+        let d = divergence(&nb, h);
+        assert_eq!(d.len(), 3);
+        assert!((d[0].unwrap() - (a - a2)).abs() < 1e-12);
+        assert!((d[1].unwrap() - (a - a2)).abs() < 1e-12);
+        assert_eq!(
+            d[2], None,
+            "a neighbour outside every region gives no value"
+        );
+    }
+
+    #[test]
+    fn points_near_a_singular_corner_are_compared_apart() {
+        let n = 5;
+        let st = CutStations {
+            points: (0..n).map(|k| [k as f64, k as f64]).collect(),
+            s: (0..n).map(|k| k as f64).collect(),
+            reference: vec![[Some(0.0), None]; n],
+            excluded: vec![false; n],
+            label: "exact".into(),
+        };
+        let cut = Cut {
+            name: "diag".into(),
+            from: [0.0, 0.0],
+            to: [4.0, 4.0],
+            points: n,
+            reference: None,
+            divergence_h: None,
+            singular: Some(Singular {
+                at: [4.0, 4.0],
+                radius: 1.5,
+            }),
+        };
+        let mut c = CutResult::new(&cut, &st);
+        c.u = vec![0.01, -0.02, 0.0, 0.3, 0.5];
+        c.compute_errors(1.0);
+        let e = c.errors.unwrap();
+        // [3,3] is √2 from the corner: inside the radius with [4,4]
+        assert_eq!(e.compared, 3);
+        assert!((e.linf - 0.02).abs() < 1e-15);
+        let sg = e.singular.unwrap();
+        assert_eq!(sg.compared, 2);
+        assert!((sg.linf - 0.5).abs() < 1e-15);
+    }
 
     #[test]
     fn errors_combine_the_points_standard_errors() {
@@ -477,6 +749,8 @@ mod tests {
             se: vec![Some(0.01), Some(0.02), Some(0.01), None],
             averaged: vec![None; n],
             region: vec![0; n],
+            divergence: None,
+            singular: None,
             errors: None,
         };
         let a = |w: f64, b: f64, d: f64| AveragedError {

@@ -61,6 +61,71 @@ pub struct CutPlan {
     pub stations: CutStations,
     /// For each point: (region, probe set, index in set).
     pub owner: Vec<(usize, u32, usize)>,
+    /// Neighbours of the stations for ∇·v (`divergence_h`).
+    pub stencil: Option<StencilPlan>,
+}
+
+/// The neighbours (x + h, y), (x − h, y), (x, y + h), (x, y − h) of each station, four per
+/// station in that order; `None` where a neighbour lies in no region.
+#[derive(Debug, Clone)]
+pub struct StencilPlan {
+    /// Half-width h (case units).
+    pub h: f64,
+    /// (region, probe set, index in set) of each neighbour.
+    pub owner: Vec<Option<(usize, u32, usize)>>,
+}
+
+/// Where the cell centres of a `[[map]]` are taken.
+#[derive(Debug, Clone)]
+pub struct MapPlan {
+    /// Index into `case.maps`.
+    pub map: usize,
+    /// Cell centres, row by row from the lowest y (case coordinates).
+    pub points: Vec<[f64; 2]>,
+    /// (region, probe set, index in set), `None` where the centre lies in no region.
+    pub owner: Vec<Option<(usize, u32, usize)>>,
+}
+
+/// Give each point to the region that holds it most deeply (farthest from its coupled sides),
+/// so that overlap points come from where the solution is best; one new probe set per region
+/// that gets any. Returns (region, probe set, index in set) per point.
+fn assign_points(
+    case: &Case,
+    regions: &mut [RegionPlan],
+    points: &[[f64; 2]],
+    what: &str,
+) -> Result<Vec<(usize, u32, usize)>> {
+    let mut owner_pts: Vec<Vec<[f64; 2]>> = vec![Vec::new(); case.regions.len()];
+    let mut owner = Vec::with_capacity(points.len());
+    for &p in points {
+        let best = case
+            .regions
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.contains(p))
+            .max_by(|a, b| {
+                a.1.distance_to_coupled(p)
+                    .total_cmp(&b.1.distance_to_coupled(p))
+            })
+            .map(|(i, _)| i)
+            .ok_or_else(|| CouplerError::Reference {
+                cut: what.to_string(),
+                reason: format!("point {p:?} lies in no region"),
+            })?;
+        owner.push((best, owner_pts[best].len()));
+        owner_pts[best].push(p);
+    }
+    let mut set_of = vec![0u32; case.regions.len()];
+    for (ri, pts) in owner_pts.into_iter().enumerate() {
+        if !pts.is_empty() {
+            set_of[ri] = regions[ri].probe_sets.len() as u32;
+            regions[ri].probe_sets.push(pts);
+        }
+    }
+    Ok(owner
+        .into_iter()
+        .map(|(r, idx)| (r, set_of[r], idx))
+        .collect())
 }
 
 /// What each region does.
@@ -88,6 +153,8 @@ pub struct Plan {
     pub interfaces: Vec<InterfacePlan>,
     /// Cuts.
     pub cuts: Vec<CutPlan>,
+    /// Field maps.
+    pub maps: Vec<MapPlan>,
 }
 
 /// Default number of exchange points along a side: one per NS face and centre (2n+1), so that
@@ -258,43 +325,84 @@ impl Plan {
         let mut cuts = Vec::new();
         for (ci, cut) in case.cuts.iter().enumerate() {
             let stations = reference::stations(case, cut)?;
-            // each point is taken from the region that holds it most deeply (farthest from its
-            // coupled sides), so that overlap points come from where the solution is best
-            let mut owner_pts: Vec<Vec<(usize, [f64; 2])>> = vec![Vec::new(); case.regions.len()];
-            let mut owner = Vec::with_capacity(stations.points.len());
-            for (k, &p) in stations.points.iter().enumerate() {
-                let best = case
-                    .regions
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, r)| r.contains(p))
-                    .max_by(|a, b| {
-                        a.1.distance_to_coupled(p)
-                            .total_cmp(&b.1.distance_to_coupled(p))
-                    })
-                    .map(|(i, _)| i)
-                    .ok_or_else(|| CouplerError::Reference {
-                        cut: cut.name.clone(),
-                        reason: format!("point {p:?} lies in no region"),
-                    })?;
-                owner.push((best, 0, owner_pts[best].len()));
-                owner_pts[best].push((k, p));
-            }
-            let mut set_of = vec![None; case.regions.len()];
-            for (ri, pts) in owner_pts.iter().enumerate() {
-                if !pts.is_empty() {
-                    set_of[ri] = Some(regions[ri].probe_sets.len() as u32);
-                    regions[ri]
-                        .probe_sets
-                        .push(pts.iter().map(|(_, p)| *p).collect());
+            let owner = assign_points(case, &mut regions, &stations.points, &cut.name)?;
+            // ∇·v: the four neighbours (x ± h, y), (x, y ± h) of every station, each taken
+            // where it lies deepest, like the stations
+            let stencil = match cut.divergence_h {
+                Some(h) => {
+                    let pts: Vec<[f64; 2]> = stations
+                        .points
+                        .iter()
+                        .flat_map(|p| {
+                            [
+                                [p[0] + h, p[1]],
+                                [p[0] - h, p[1]],
+                                [p[0], p[1] + h],
+                                [p[0], p[1] - h],
+                            ]
+                        })
+                        .collect();
+                    let inside: Vec<bool> = pts
+                        .iter()
+                        .map(|&p| case.regions.iter().any(|r| r.contains(p)))
+                        .collect();
+                    let kept: Vec<[f64; 2]> = pts
+                        .iter()
+                        .zip(&inside)
+                        .filter(|(_, &i)| i)
+                        .map(|(p, _)| *p)
+                        .collect();
+                    let mut owners =
+                        assign_points(case, &mut regions, &kept, &cut.name)?.into_iter();
+                    let owner = inside
+                        .iter()
+                        .map(|&i| if i { owners.next() } else { None })
+                        .collect();
+                    Some(StencilPlan { h, owner })
                 }
-            }
-            for o in owner.iter_mut() {
-                o.1 = set_of[o.0].expect("owner has a set");
-            }
+                None => None,
+            };
             cuts.push(CutPlan {
                 cut: ci,
                 stations,
+                owner,
+                stencil,
+            });
+        }
+        let mut maps = Vec::new();
+        for (mi, m) in case.maps.iter().enumerate() {
+            let (dx, dy) = (
+                (m.x[1] - m.x[0]) / m.nx as f64,
+                (m.y[1] - m.y[0]) / m.ny as f64,
+            );
+            let points: Vec<[f64; 2]> = (0..m.ny)
+                .flat_map(|j| {
+                    (0..m.nx).map(move |i| {
+                        [
+                            m.x[0] + (i as f64 + 0.5) * dx,
+                            m.y[0] + (j as f64 + 0.5) * dy,
+                        ]
+                    })
+                })
+                .collect();
+            let inside: Vec<bool> = points
+                .iter()
+                .map(|&p| case.regions.iter().any(|r| r.contains(p)))
+                .collect();
+            let kept: Vec<[f64; 2]> = points
+                .iter()
+                .zip(&inside)
+                .filter(|(_, &i)| i)
+                .map(|(p, _)| *p)
+                .collect();
+            let mut owners = assign_points(case, &mut regions, &kept, &m.name)?.into_iter();
+            let owner = inside
+                .iter()
+                .map(|&i| if i { owners.next() } else { None })
+                .collect();
+            maps.push(MapPlan {
+                map: mi,
+                points,
                 owner,
             });
         }
@@ -303,6 +411,7 @@ impl Plan {
             exchanges,
             interfaces,
             cuts,
+            maps,
         })
     }
 

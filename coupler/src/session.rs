@@ -3,7 +3,7 @@
 
 use crate::error::{CouplerError, Result};
 use crate::launch::Fleet;
-use crate::output::{self, CutResult, RegionReport, RunReport};
+use crate::output::{self, CutResult, MapResult, RegionReport, RunReport};
 use crate::plan::Plan;
 use crate::steady::Steadiness;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -360,6 +360,7 @@ impl<'a> Session<'a> {
         report.residuals = residual_log;
         // 4. cuts
         report.cuts = self.collect_cuts()?;
+        report.maps = self.collect_maps()?;
         let slow = self.slow_mode_estimate(&report.phases);
         for c in report.cuts.iter_mut() {
             if let Some(e) = c.errors.as_mut() {
@@ -730,65 +731,105 @@ impl<'a> Session<'a> {
         }
     }
 
+    /// The value a region reports at point `idx` of probe set `set`, in case units.
+    fn point_value(&self, r: usize, set: u32, idx: usize, what: &str) -> Result<Sampled> {
+        let map = self.plan.regions[r].map;
+        let missing = |reason: &str| CouplerError::Reference {
+            cut: what.to_string(),
+            reason: format!("region `{}` {reason}", self.case.regions[r].name),
+        };
+        let msg = self.latest[r][set as usize]
+            .as_ref()
+            .ok_or_else(|| missing("sent no samples for it"))?;
+        let s = msg
+            .records
+            .get(idx)
+            .ok_or_else(|| missing("sent too few samples"))?;
+        // a continuum region that followed window boundary values: its mean over the
+        // averaging phase (None otherwise)
+        let (u, v) = match self.series.continuum_mean(r, set as usize, idx) {
+            Some([u, v]) => (u, v),
+            None => (s.u, s.v),
+        };
+        Ok(Sampled {
+            u: u / map.velocity,
+            v: v / map.velocity,
+            se: crate::statistics::standard_error(
+                s,
+                crate::statistics::correlation_factor(self.case, r),
+            )
+            .map(|e| e[0].max(e[1]) / map.velocity),
+            density: (s.count > 0.0).then(|| s.density * map.length.powi(3)),
+            averaged: crate::statistics::averaged_error(&self.series.point(r, set as usize, idx))
+                .map(|a| crate::statistics::AveragedError {
+                    density: a.density.map(|d| d * map.length.powi(3)),
+                    window: a.window.map(|w| w / map.velocity),
+                    batch: a.batch.map(|b| b / map.velocity),
+                    ..a
+                }),
+        })
+    }
+
     fn collect_cuts(&self) -> Result<Vec<CutResult>> {
         let mut out = Vec::new();
         for cp in &self.plan.cuts {
             let cut = &self.case.cuts[cp.cut];
             let mut res = CutResult::new(cut, &cp.stations);
             for (k, &(r, set, idx)) in cp.owner.iter().enumerate() {
-                let map = self.plan.regions[r].map;
-                let msg = self.latest[r][set as usize].as_ref().ok_or_else(|| {
-                    CouplerError::Reference {
-                        cut: cut.name.clone(),
-                        reason: format!(
-                            "region `{}` sent no samples for it",
-                            self.case.regions[r].name
-                        ),
-                    }
-                })?;
-                let s = msg
-                    .records
-                    .get(idx)
-                    .ok_or_else(|| CouplerError::Reference {
-                        cut: cut.name.clone(),
-                        reason: format!(
-                            "region `{}` sent too few samples",
-                            self.case.regions[r].name
-                        ),
-                    })?;
-                // a continuum region that followed window boundary values: its mean over the
-                // averaging phase (None otherwise)
-                let (u, v) = match self.series.continuum_mean(r, set as usize, idx) {
-                    Some([u, v]) => (u, v),
-                    None => (s.u, s.v),
-                };
-                res.u[k] = u / map.velocity;
-                res.v[k] = v / map.velocity;
-                res.se[k] = crate::statistics::standard_error(
-                    s,
-                    crate::statistics::correlation_factor(self.case, r),
-                )
-                .map(|e| e[0].max(e[1]) / map.velocity);
-                res.density[k] = if s.count > 0.0 {
-                    Some(s.density * map.length.powi(3))
-                } else {
-                    None
-                };
-                res.averaged[k] =
-                    crate::statistics::averaged_error(&self.series.point(r, set as usize, idx))
-                        .map(|a| crate::statistics::AveragedError {
-                            density: a.density.map(|d| d * map.length.powi(3)),
-                            window: a.window.map(|w| w / map.velocity),
-                            batch: a.batch.map(|b| b / map.velocity),
-                            ..a
-                        });
+                let p = self.point_value(r, set, idx, &cut.name)?;
+                res.u[k] = p.u;
+                res.v[k] = p.v;
+                res.se[k] = p.se;
+                res.density[k] = p.density;
+                res.averaged[k] = p.averaged;
                 res.region[k] = r;
+            }
+            if let Some(st) = &cp.stencil {
+                let mut nb = Vec::with_capacity(st.owner.len());
+                for o in &st.owner {
+                    nb.push(match *o {
+                        Some((r, set, idx)) => {
+                            let p = self.point_value(r, set, idx, &cut.name)?;
+                            Some([p.u, p.v])
+                        }
+                        None => None,
+                    });
+                }
+                res.divergence = Some(output::divergence(&nb, st.h));
             }
             res.compute_errors(self.case.velocity_scale);
             out.push(res);
         }
         Ok(out)
     }
+
+    fn collect_maps(&self) -> Result<Vec<MapResult>> {
+        let mut out = Vec::new();
+        for mp in &self.plan.maps {
+            let m = &self.case.maps[mp.map];
+            let mut res = MapResult::new(m, &mp.points);
+            for (k, o) in mp.owner.iter().enumerate() {
+                if let Some((r, set, idx)) = *o {
+                    let p = self.point_value(r, set, idx, &m.name)?;
+                    res.u[k] = Some(p.u);
+                    res.v[k] = Some(p.v);
+                    res.density[k] = p.density;
+                    res.region[k] = Some(r);
+                }
+            }
+            out.push(res);
+        }
+        Ok(out)
+    }
+}
+
+/// One sampled point in case units (see [`Session::point_value`]).
+struct Sampled {
+    u: f64,
+    v: f64,
+    se: Option<f64>,
+    density: Option<f64>,
+    averaged: Option<crate::statistics::AveragedError>,
 }
 
 fn progress_bar(show: bool, len: u64, name: &str) -> Option<ProgressBar> {

@@ -5,6 +5,7 @@
 //! Coordinates and velocities in the file are in the case's common units (DESIGN §4.6); a
 //! region may state its own units, in which case [`crate::units::UnitMap`] converts.
 
+mod output_keys;
 mod overrides;
 mod schema;
 mod validate;
@@ -59,6 +60,7 @@ impl Case {
         })?;
         case.source_path = path.to_path_buf();
         validate::validate(&case)?;
+        output_keys::validate(&case)?;
         Ok(case)
     }
 

@@ -31,6 +31,13 @@ pub struct Case {
     /// Lines along which the result is sampled, written and compared.
     #[serde(default, rename = "cut")]
     pub cuts: Vec<Cut>,
+    /// Rectangles over which the sampled fields are written as a grid and drawn as contours.
+    #[serde(default, rename = "map")]
+    pub maps: Vec<FieldMap>,
+    /// Length L that plots divide coordinates by (velocities by `velocity_scale`), as the
+    /// paper's figures do; absent: plots in case units.
+    #[serde(default)]
+    pub length_scale: Option<f64>,
     /// Where the case was read from (not part of the file).
     #[serde(skip)]
     pub source_path: PathBuf,
@@ -488,6 +495,42 @@ pub struct Cut {
     /// What the result is compared with.
     #[serde(default)]
     pub reference: Option<Reference>,
+    /// Also write ∇·v = ∂u/∂x + ∂v/∂y along the cut, by central differences of the sampled
+    /// velocity over ±h (case units) in x and in y.
+    #[serde(default)]
+    pub divergence_h: Option<f64>,
+    /// A singular point (a lid corner): the cut's points within `radius` of it are compared
+    /// and reported on their own, not in the cut's L∞ and L2.
+    #[serde(default)]
+    pub singular: Option<Singular>,
+}
+
+/// A singular point of the flow and the radius around it reported apart.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Singular {
+    /// Position (case coordinates).
+    pub at: [f64; 2],
+    /// Radius (case units), e.g. one cutoff r_c of the particle region there.
+    pub radius: f64,
+}
+
+/// A rectangle sampled on an nx × ny grid of cell centres: `<name>.csv` (x, y, u, v, density)
+/// and `<name>.png` (contours of the density normalised by its median, where particles are
+/// sampled, else of the speed).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FieldMap {
+    /// Name; the run writes `<name>.csv` and `<name>.png`.
+    pub name: String,
+    /// x extent (case coordinates).
+    pub x: [f64; 2],
+    /// y extent.
+    pub y: [f64; 2],
+    /// Grid cells along x.
+    pub nx: usize,
+    /// Grid cells along y.
+    pub ny: usize,
 }
 
 fn default_cut_points() -> usize {
