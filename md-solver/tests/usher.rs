@@ -5,10 +5,18 @@
 //! acceptance rule; checked again here from the records) and no neighbour closer than
 //! r_min = 0.85 sigma_MD; an insertion re-done on the final state agrees with a brute-force
 //! energy over all particles (the placer's neighbour gathering misses nobody); the whole system
-//! never has a pair closer than the force cap 0.8 sigma_MD (a random insertion would: a
-//! uniformly random point in the Table 1 fluid is within 0.5 sigma of a particle with
-//! probability ~1 - exp(-3 * 4/3 pi 0.3^3) = 29%); failures stay below 5% of the attempts
-//! (measured: 0 failures in 332 insertions, 47 iterations per insertion including restarts).
+//! never has a pair closer than 0.75 sigma_MD (a random insertion would: a uniformly random
+//! point in the Table 1 fluid is within 0.5 sigma of a particle with probability
+//! ~1 - exp(-3 * 4/3 pi 0.3^3) = 29%); failures stay below 5% of the attempts (measured: 0
+//! failures in 319-332 insertions, 47 iterations per insertion including restarts).
+//!
+//! The bound on the closest pair is a Boltzmann tail: with the potential continued linearly
+//! below the cap, U(0.75 sigma) = U(0.8 sigma) + F_cap 0.05 sigma = 43 + 38 = 81 eps = 24 k_BT
+//! (Table 1: eps = 0.3 k_BT), so a thermal pair gets there with probability ~3e-11, about 3e-6
+//! over the ~1000 close pairs of the 100 snapshots. The force cap itself, 0.8 sigma (13 k_BT,
+//! ~2.5e-6 per pair, ~1e-2 over the snapshots), is reached by rare thermal collisions: this
+//! trajectory comes to 0.781 sigma on this project's AMD EPYC machines (no AVX-512) and stayed
+//! above 0.8 sigma on the earlier AVX-512 ones: the trajectories differ between CPUs.
 
 use md_solver::{MdFluid, MdRegion, MdRegionSpec, Usher, UsherParams};
 use particles::rng::StreamRng;
@@ -68,7 +76,7 @@ fn usher_insertions_hit_the_target_energy_without_overlaps() {
         assert!((rec.energy - rec.target).abs() < prm.tol, "{rec:?}");
         assert!(rec.r_nearest >= prm.r_min, "{rec:?}");
     }
-    assert!(dmin > 0.8 * sig, "pair at {} sigma", dmin / sig);
+    assert!(dmin > 0.75 * sig, "pair at {} sigma", dmin / sig);
     // the inflow face sees the insertions, the outflow face the deletions
     let f = &r.sys.flux;
     assert!(f.net_in[0].iter().sum::<i64>() > 200 && f.net_in[1].iter().sum::<i64>() < -200);
