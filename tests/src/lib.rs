@@ -142,13 +142,28 @@ pub fn profile_bound(e: &serde_json::Value, tolerance: f64) -> f64 {
     tolerance + PROFILE_K * se
 }
 
-/// The slow Schwarz mode's relaxation time of a channel of width `h` and viscosity `nu` must be
-/// found and lie within [0.25, 4] × H²/(π²ν), the channel's slowest diffusive mode, at whose pace
-/// the coupled start-up relaxes. Over 8 seeds each of `couette-small` and `poiseuille-small` the
-/// fit gave 1.19 ± 0.43 and 1.14 ± 0.49 times it (range 0.56–2.14: one start-up per run, with
-/// the wandering mode on its tail), so the bounds catch a fit gone wrong, not the scatter.
+/// The slow Schwarz mode's relaxation time of a channel of width `h` and viscosity `nu`, where
+/// the fit finds one, must lie within [0.25, 4] × H²/(π²ν), the channel's slowest diffusive
+/// mode, at whose pace the coupled start-up relaxes. Over 8 seeds each of `couette-small` and
+/// `poiseuille-small` the fit gave 1.19 ± 0.43 and 1.14 ± 0.49 times it (range 0.56–2.14: one
+/// start-up per run, with the wandering mode on its tail), so the bounds catch a fit gone
+/// wrong, not the scatter. A start-up that shows no clean decay (one boundary only, as in the
+/// DPD | NS channels, whose single start-up is on some CPUs too noisy for the fit) leaves τ_s
+/// unknown; then what the average keeps of the slow mode must be the conservative σ_s itself
+/// (README, `slow_mode_se_rel`), so the test's bound only widens.
 pub fn check_slow_mode_time(e: &serde_json::Value, h: f64, nu: f64) {
-    let t = e["slow_mode_time"].as_f64().expect("slow_mode_time");
+    let Some(t) = e["slow_mode_time"].as_f64() else {
+        let (kept, sd) = (
+            e["slow_mode_se_rel"].as_f64().expect("slow_mode_se_rel"),
+            e["slow_mode_rel"].as_f64().expect("slow_mode_rel"),
+        );
+        println!("slow mode: relaxation time not found; the average keeps σ_s = {sd:.2e} U");
+        assert_eq!(
+            kept, sd,
+            "without τ_s the slow mode must count in full: {e}"
+        );
+        return;
+    };
     let diffusive = h * h / (std::f64::consts::PI.powi(2) * nu);
     println!(
         "slow mode: relaxation time {t:.1} = {:.2} H²/(π²ν)",
