@@ -8,6 +8,7 @@
 
 use crate::error::NsError;
 use crate::grid::{Array2, Grid};
+use crate::inner::Inner;
 
 /// A side of the rectangle: `Left` is x = x0, `Right` x = x1, `Bottom` y = y0, `Top` y = y1.
 /// `Side as usize` indexes per-side arrays.
@@ -47,6 +48,97 @@ impl std::fmt::Display for Side {
     }
 }
 
+/// A straight boundary line of the grid that Dirichlet samples are given on: vertical
+/// (x = `at`) or horizontal (y = `at`).
+pub(crate) struct SideLine {
+    /// x = `at` (true) or y = `at`.
+    pub vertical: bool,
+    /// Its coordinate.
+    pub at: f64,
+    /// How far off the line a sample may lie.
+    pub tol: f64,
+}
+
+impl SideLine {
+    /// Interpolates samples `[x, y, u, v]` on the line linearly in the along-line coordinate
+    /// (constant beyond the end samples) onto the tangential points (grid lines `first + k`)
+    /// and the normal points (cell centres `first + k`) of the line.
+    pub fn interpolate(
+        &self,
+        grid: &Grid,
+        samples: &[[f64; 4]],
+        first: usize,
+        tan: &mut [f64],
+        nrm: &mut [f64],
+    ) -> Result<(), String> {
+        if samples.is_empty() {
+            return Err(
+                "no samples given; pass at least one [x, y, u, v] point on the side".into(),
+            );
+        }
+        let mut pts: Vec<(f64, f64, f64)> = Vec::with_capacity(samples.len());
+        for (k, s) in samples.iter().enumerate() {
+            if s.iter().any(|c| !c.is_finite()) {
+                return Err(format!("sample {k} = {s:?} is not finite; drop or fix it"));
+            }
+            let (normal, along) = if self.vertical {
+                (s[0], s[1])
+            } else {
+                (s[1], s[0])
+            };
+            if (normal - self.at).abs() > self.tol {
+                let axis = if self.vertical { "x" } else { "y" };
+                return Err(format!(
+                    "sample {k} = {s:?} is not on the side: {axis} = {normal} but the side is at \
+                     {axis} = {} (tolerance {:.1e}); pass samples on this side",
+                    self.at, self.tol
+                ));
+            }
+            let (t, n) = if self.vertical {
+                (s[3], s[2])
+            } else {
+                (s[2], s[3])
+            };
+            pts.push((along, t, n));
+        }
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let interp = |a: f64, pick: fn(&(f64, f64, f64)) -> f64| -> f64 {
+            let k = pts.partition_point(|p| p.0 <= a);
+            if k == 0 {
+                pick(&pts[0])
+            } else if k == pts.len() {
+                pick(&pts[pts.len() - 1])
+            } else {
+                let (p0, p1) = (&pts[k - 1], &pts[k]);
+                let d = p1.0 - p0.0;
+                if d <= 0.0 {
+                    pick(p1)
+                } else {
+                    let s = (a - p0.0) / d;
+                    pick(p0) * (1.0 - s) + pick(p1) * s
+                }
+            }
+        };
+        // Along-line positions of the tangential (grid lines) and normal (cell centres) points.
+        let at = |k: usize, tangential: bool| -> f64 {
+            let k = (first + k) as isize;
+            match (self.vertical, tangential) {
+                (true, true) => grid.yf(k),
+                (true, false) => grid.yc(k),
+                (false, true) => grid.xf(k),
+                (false, false) => grid.xc(k),
+            }
+        };
+        for (k, t) in tan.iter_mut().enumerate() {
+            *t = interp(at(k, true), |p| p.1);
+        }
+        for (k, n) in nrm.iter_mut().enumerate() {
+            *n = interp(at(k, false), |p| p.2);
+        }
+        Ok(())
+    }
+}
+
 /// What a side is. `Wall` and `Coupled` both impose Dirichlet velocity; the flux compatibility
 /// correction acts on `Coupled` sides (or on all Dirichlet sides if none is coupled).
 /// `Periodic` must be paired: Left with Right, Bottom with Top.
@@ -73,6 +165,8 @@ pub struct Boundary {
     nrm_corr: [Vec<f64>; 4],
     correction: f64,
     net_inflow: f64,
+    /// Dirichlet edges of an excluded rectangle (inactive cells), see [`Inner`].
+    inner: Option<Inner>,
 }
 
 impl Boundary {
@@ -94,6 +188,7 @@ impl Boundary {
             nrm,
             correction: 0.0,
             net_inflow: 0.0,
+            inner: None,
         }
     }
 
@@ -150,84 +245,39 @@ impl Boundary {
         samples: &[[f64; 4]],
     ) -> Result<(), NsError> {
         self.check_dirichlet(side)?;
-        let bad = |reason: String| NsError::InvalidBoundary {
-            side: side.to_string(),
-            reason,
-        };
-        if samples.is_empty() {
-            return Err(bad(
-                "no samples given; pass at least one [x, y, u, v] point on the side".into(),
-            ));
-        }
         let (lx, ly) = (grid.hx * grid.nx as f64, grid.hy * grid.ny as f64);
-        let tol = 1e-6 * lx.max(ly);
         let side_coord = match side {
             Side::Left => grid.x0,
             Side::Right => grid.x0 + lx,
             Side::Bottom => grid.y0,
             Side::Top => grid.y0 + ly,
         };
-        let mut pts: Vec<(f64, f64, f64)> = Vec::with_capacity(samples.len());
-        for (k, s) in samples.iter().enumerate() {
-            if s.iter().any(|c| !c.is_finite()) {
-                return Err(bad(format!(
-                    "sample {k} = {s:?} is not finite; drop or fix it"
-                )));
-            }
-            let (normal, along) = if side.is_x() {
-                (s[0], s[1])
-            } else {
-                (s[1], s[0])
-            };
-            if (normal - side_coord).abs() > tol {
-                let axis = if side.is_x() { "x" } else { "y" };
-                return Err(bad(format!(
-                    "sample {k} = {s:?} is not on the side: {axis} = {normal} but the side is at \
-                     {axis} = {side_coord} (tolerance {tol:.1e}); pass samples on this side"
-                )));
-            }
-            let (t, n) = if side.is_x() {
-                (s[3], s[2])
-            } else {
-                (s[2], s[3])
-            };
-            pts.push((along, t, n));
-        }
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let interp = |a: f64, pick: fn(&(f64, f64, f64)) -> f64| -> f64 {
-            let k = pts.partition_point(|p| p.0 <= a);
-            if k == 0 {
-                pick(&pts[0])
-            } else if k == pts.len() {
-                pick(&pts[pts.len() - 1])
-            } else {
-                let (p0, p1) = (&pts[k - 1], &pts[k]);
-                let d = p1.0 - p0.0;
-                if d <= 0.0 {
-                    pick(p1)
-                } else {
-                    let s = (a - p0.0) / d;
-                    pick(p0) * (1.0 - s) + pick(p1) * s
-                }
-            }
-        };
         let si = side as usize;
-        // Along-side positions of the tangential (grid lines) and normal (cell centres) points.
-        let at = |k: usize, tangential: bool| -> f64 {
-            match (side.is_x(), tangential) {
-                (true, true) => grid.yf(k as isize),
-                (true, false) => grid.yc(k as isize),
-                (false, true) => grid.xf(k as isize),
-                (false, false) => grid.xc(k as isize),
-            }
+        let line = SideLine {
+            vertical: side.is_x(),
+            at: side_coord,
+            tol: 1e-6 * lx.max(ly),
         };
-        for k in 0..self.tan[si].len() {
-            self.tan[si][k] = interp(at(k, true), |p| p.1);
-        }
-        for k in 0..self.nrm[si].len() {
-            self.nrm[si][k] = interp(at(k, false), |p| p.2);
-        }
-        Ok(())
+        line.interpolate(grid, samples, 0, &mut self.tan[si], &mut self.nrm[si])
+            .map_err(|reason| NsError::InvalidBoundary {
+                side: side.to_string(),
+                reason,
+            })
+    }
+
+    /// The excluded rectangle's Dirichlet edges, if any.
+    pub fn inner(&self) -> Option<&Inner> {
+        self.inner.as_ref()
+    }
+
+    /// Mutable access to the excluded rectangle's edges.
+    pub fn inner_mut(&mut self) -> Option<&mut Inner> {
+        self.inner.as_mut()
+    }
+
+    /// Sets (or with `None` removes) the excluded rectangle with Dirichlet edges.
+    pub fn set_inner(&mut self, inner: Option<Inner>) {
+        self.inner = inner;
     }
 
     /// Computes the net inflow of the given normal data and removes it by a uniform outward
@@ -258,8 +308,17 @@ impl Boundary {
                 }
             }
         }
+        if let Some(inner) = &self.inner {
+            let (qi, gi) = inner.net_inflow(grid);
+            q += qi;
+            gross += gi;
+        }
         self.net_inflow = q;
-        let any_coupled = self.kinds.contains(&SideKind::Coupled);
+        let any_coupled = self.kinds.contains(&SideKind::Coupled)
+            || self
+                .inner
+                .as_ref()
+                .is_some_and(|i| i.kind() == SideKind::Coupled);
         let corrected = |k: SideKind| {
             if any_coupled {
                 k == SideKind::Coupled
@@ -276,7 +335,12 @@ impl Boundary {
                         .filter(|&k| open(s, k))
                         .count() as f64
             })
-            .sum();
+            .sum::<f64>()
+            + self
+                .inner
+                .as_ref()
+                .filter(|i| corrected(i.kind()))
+                .map_or(0.0, |i| i.normal_length(grid));
         let delta = if q.abs() <= 64.0 * f64::EPSILON * gross || length == 0.0 {
             0.0
         } else {
@@ -293,6 +357,10 @@ impl Boundary {
             for (k, (c, n)) in self.nrm_corr[si].iter_mut().zip(&self.nrm[si]).enumerate() {
                 *c = if open(s, k) { n + add } else { 0.0 };
             }
+        }
+        if let Some(inner) = &mut self.inner {
+            let add = if corrected(inner.kind()) { delta } else { 0.0 };
+            inner.correct(add);
         }
     }
 
@@ -389,11 +457,15 @@ impl Boundary {
     }
 
     /// Writes the (corrected) normal boundary values into the boundary faces and fills all
-    /// ghosts of `u` and `v` (periodic images or `2 u_wall − u_inside`).
+    /// ghosts of `u` and `v` (periodic images or `2 u_wall − u_inside`), on the sides, the mask
+    /// edges (at rest) and the excluded rectangle's edges (their data).
     pub fn fill(&self, grid: &Grid, u: &mut Array2, v: &mut Array2) {
         self.fill_outer(grid, u, v);
         if grid.active.iter().any(|a| !a) {
             Self::fill_mask(grid, u, v);
+            if let Some(inner) = &self.inner {
+                inner.fill(u, v);
+            }
             // Periodic images and wall ghosts again, now from the masked values.
             self.fill_outer(grid, u, v);
         }

@@ -10,8 +10,9 @@
 //! length²/time²), ν the kinematic viscosity (length²/time) and f a constant body force per unit
 //! mass (length/time²), on a rectangle whose sides are periodic (in pairs) or carry Dirichlet
 //! velocity (walls, or boundaries coupled to a particle region), optionally with a mask of
-//! inactive (solid) cells whose edges are walls at rest ([`NsSolver::set_inactive`], e.g. an
-//! L-shaped cavity).
+//! inactive (solid) cells whose edges are walls at rest ([`NsSolver::set_inactive`]), or an
+//! excluded rectangle whose edges carry Dirichlet velocity like the sides
+//! ([`NsSolver::set_excluded`], e.g. an L-shaped cavity next to a coupled particle region).
 //!
 //! Discretisation: second order in space (central differences on the MAC grid, divergence form
 //! of the advection term), second order in time (BDF2 for the implicit diffusion, second-order
@@ -34,7 +35,8 @@
 //! ```
 //!
 //! Layout: [`grid`] (MAC geometry, padded arrays, active-cell flags), [`boundary`] (side kinds,
-//! Dirichlet data, flux correction, ghosts), [`advection`], [`helmholtz`] (implicit viscous
+//! Dirichlet data, flux correction, ghosts), [`inner`] (the Dirichlet edges of an excluded
+//! rectangle), [`advection`], [`helmholtz`] (implicit viscous
 //! step), [`poisson`] (projection), [`multigrid`] (the linear solver), [`solver`] (time
 //! stepping, public API), [`vtk`] (output), [`error`].
 
@@ -44,6 +46,7 @@ pub mod coupled;
 pub mod error;
 pub mod grid;
 pub mod helmholtz;
+pub mod inner;
 pub mod multigrid;
 pub(crate) mod par;
 pub mod poisson;

@@ -17,6 +17,7 @@ use crate::boundary::{Boundary, Side, SideKind};
 use crate::error::NsError;
 use crate::grid::{Array2, Grid};
 use crate::helmholtz::{self, Component};
+use crate::inner::Inner;
 use crate::multigrid::{Multigrid, SolveStats};
 use crate::poisson;
 
@@ -264,7 +265,8 @@ impl NsSolver {
     /// Makes the cells whose centre `(x, y)` satisfies `inactive(x, y)` solid (e.g. an L-shaped
     /// cavity: a rectangle minus a corner square). Their edges become no-slip walls at rest;
     /// boundary faces next to them carry no flux. Masks must be at least two cells thick in
-    /// each direction; at least one cell must stay active. Restarts the BDF2 history.
+    /// each direction; at least one cell must stay active. Replaces any excluded rectangle
+    /// ([`NsSolver::set_excluded`]); restarts the BDF2 history.
     pub fn set_inactive(&mut self, inactive: impl Fn(f64, f64) -> bool) -> Result<(), NsError> {
         let (nx, ny) = (self.grid.nx, self.grid.ny);
         let mut active = vec![true; nx * ny];
@@ -299,6 +301,7 @@ impl NsSolver {
             }
         }
         self.grid.refresh_masks();
+        self.bnd.set_inner(None);
         let c = 1.0 / self.cfg.dt;
         self.mg_u = Multigrid::new(helmholtz::stencil(&self.grid, self.cfg.nu, Component::U), c);
         self.mg_v = Multigrid::new(helmholtz::stencil(&self.grid, self.cfg.nu, Component::V), c);
@@ -322,6 +325,112 @@ impl NsSolver {
             }
         }
         self.have_prev = false;
+        self.apply_boundary();
+        Ok(())
+    }
+
+    /// Cuts the rectangle `x × y` out of the domain: its cells become inactive and its edges
+    /// inside the domain Dirichlet boundaries of `kind` (`Wall` or `Coupled`; the flux
+    /// correction treats them like sides of that kind), at rest until set by
+    /// [`NsSolver::set_inner_uniform`] or [`NsSolver::set_inner_samples`]. The rectangle's
+    /// corners must lie on grid lines (within 1e-6 of a cell) inside the domain, at least two
+    /// cells each way, and it may not touch a periodic side. Replaces any mask; restarts the
+    /// BDF2 history.
+    pub fn set_excluded(
+        &mut self,
+        x: [f64; 2],
+        y: [f64; 2],
+        kind: SideKind,
+    ) -> Result<(), NsError> {
+        let bad = |reason: String| Err(NsError::InvalidMask { reason });
+        if kind == SideKind::Periodic {
+            return bad(
+                "the edges of an excluded rectangle are Wall or Coupled, not Periodic".into(),
+            );
+        }
+        let g = &self.grid;
+        let snap = |c: f64, c0: f64, h: f64, n: usize, axis: &str| -> Result<usize, NsError> {
+            let t = (c - c0) / h;
+            let k = t.round();
+            if !t.is_finite() || (t - k).abs() > 1e-6 || k < 0.0 || k > n as f64 {
+                return Err(NsError::InvalidMask {
+                    reason: format!(
+                        "the excluded rectangle's {axis} = {c} is not on a grid line inside the \
+                         domain ({axis} = {c0} + k·{h}, k = 0..={n}); move it onto one or change \
+                         the grid"
+                    ),
+                });
+            }
+            Ok(k as usize)
+        };
+        let i0 = snap(x[0], g.x0, g.hx, g.nx, "x")?;
+        let i1 = snap(x[1], g.x0, g.hx, g.nx, "x")?;
+        let j0 = snap(y[0], g.y0, g.hy, g.ny, "y")?;
+        let j1 = snap(y[1], g.y0, g.hy, g.ny, "y")?;
+        if i1 < i0 + 2 || j1 < j0 + 2 {
+            return bad(format!(
+                "the excluded rectangle {x:?} × {y:?} spans {} × {} cells; it needs at least two \
+                 cells each way (refine the grid)",
+                i1.saturating_sub(i0),
+                j1.saturating_sub(j0)
+            ));
+        }
+        if (g.periodic[0] && (i0 == 0 || i1 == g.nx)) || (g.periodic[1] && (j0 == 0 || j1 == g.ny))
+        {
+            return bad(format!(
+                "the excluded rectangle {x:?} × {y:?} touches a periodic side; keep it inside \
+                 the periodic direction"
+            ));
+        }
+        let (x0, y0, hx, hy) = (g.x0, g.y0, g.hx, g.hy);
+        let inside = |c: f64, c0: f64, h: f64, a: usize, b: usize| {
+            let k = ((c - c0) / h).floor();
+            k >= a as f64 && k < b as f64
+        };
+        self.set_inactive(|px, py| inside(px, x0, hx, i0, i1) && inside(py, y0, hy, j0, j1))?;
+        self.bnd
+            .set_inner(Some(Inner::new(&self.grid, [i0, i1, j0, j1], kind)));
+        self.apply_boundary();
+        Ok(())
+    }
+
+    /// The excluded rectangle set by [`NsSolver::set_excluded`], if any.
+    pub fn excluded(&self) -> Option<&Inner> {
+        self.bnd.inner()
+    }
+
+    fn inner_mut(&mut self, edge: Side) -> Result<&mut Inner, NsError> {
+        self.bnd
+            .inner_mut()
+            .ok_or_else(|| NsError::InvalidBoundary {
+                side: format!("excluded {edge}"),
+                reason: "the domain has no excluded rectangle; call set_excluded first".into(),
+            })
+    }
+
+    /// Uniform Dirichlet velocity `(u, v)` on edge `edge` of the excluded rectangle (an edge
+    /// inside the domain).
+    pub fn set_inner_uniform(&mut self, edge: Side, u: f64, v: f64) -> Result<(), NsError> {
+        self.inner_mut(edge)?
+            .set_uniform(edge, u, v)
+            .map_err(|reason| NsError::InvalidBoundary {
+                side: format!("excluded {edge}"),
+                reason,
+            })?;
+        self.apply_boundary();
+        Ok(())
+    }
+
+    /// Dirichlet values on edge `edge` of the excluded rectangle from point samples
+    /// `[x, y, u, v]` on that edge, as [`NsSolver::set_side_samples`] does for a side.
+    pub fn set_inner_samples(&mut self, edge: Side, samples: &[[f64; 4]]) -> Result<(), NsError> {
+        let grid = self.grid.clone();
+        self.inner_mut(edge)?
+            .set_samples(&grid, edge, samples)
+            .map_err(|reason| NsError::InvalidBoundary {
+                side: format!("excluded {edge}"),
+                reason,
+            })?;
         self.apply_boundary();
         Ok(())
     }
@@ -577,7 +686,20 @@ impl NsSolver {
         let tx = norm(x, g.x0, lx, g.periodic[0]) * g.nx as f64;
         let ty = norm(y, g.y0, ly, g.periodic[1]) * g.ny as f64;
         let cell = |t: f64, n: usize| (t.floor() as isize).clamp(0, n as isize - 1);
-        if !g.cell_active(cell(tx, g.nx), cell(ty, g.ny)) {
+        let (ci, cj) = (cell(tx, g.nx), cell(ty, g.ny));
+        // A point on the edge of an inactive cell belongs to an active neighbour sharing it.
+        let on_line = |t: f64| (t - t.round()).abs() <= 1e-9 * t.abs().max(1.0);
+        let (ox, oy) = (on_line(tx), on_line(ty));
+        let candidates = [
+            (ci, cj, true),
+            (ci - 1, cj, ox),
+            (ci, cj - 1, oy),
+            (ci - 1, cj - 1, ox && oy),
+        ];
+        if !candidates
+            .into_iter()
+            .any(|(i, j, c)| c && g.cell_active(i, j))
+        {
             return [0.0, 0.0];
         }
         // (X, Y) in index units of the array; lo/hi the admissible base index range.
