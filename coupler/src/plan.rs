@@ -3,7 +3,7 @@
 
 use crate::error::{CouplerError, Result};
 use crate::reference::{self, CutStations};
-use proto::case::{Boundary, Case, SolverKind, SIDES};
+use proto::case::{Boundary, Case, SolverKind};
 use proto::units::UnitMap;
 use std::path::{Path, PathBuf};
 
@@ -27,7 +27,11 @@ pub struct Exchange {
 impl Exchange {
     /// `receiver.side` label.
     pub fn label(&self, case: &Case) -> String {
-        format!("{}.{}", case.regions[self.receiver].name, SIDES[self.side])
+        format!(
+            "{}.{}",
+            case.regions[self.receiver].name,
+            proto::case::Region::boundary_name(self.side)
+        )
     }
 }
 
@@ -90,15 +94,20 @@ pub struct Plan {
     pub cuts: Vec<CutPlan>,
 }
 
-/// Default number of exchange points along a side: one per NS face and centre (2n+1), so that
-/// the receiving grid's own positions are sample points; 33 for particle receivers.
+/// Default number of exchange points along a side (or inner edge): one per NS face and centre
+/// (2n+1 for n cells along it), so that the receiving grid's own positions are sample points;
+/// 33 for particle receivers.
 fn default_points(case: &Case, receiver: usize, side: usize) -> usize {
     let r = &case.regions[receiver];
-    match (&r.ns, side) {
-        (Some(ns), 0 | 1) => 2 * ns.ny + 1,
-        (Some(ns), _) => 2 * ns.nx + 1,
-        _ => 33,
-    }
+    let Some(ns) = &r.ns else { return 33 };
+    let (p0, p1) = r.boundary_segment(side);
+    // sides 0, 1 and inner edges 4, 5 are vertical
+    let cells = if side % 4 < 2 {
+        (p1[1] - p0[1]) / (r.y[1] - r.y[0]) * ns.ny as f64
+    } else {
+        (p1[0] - p0[0]) / (r.x[1] - r.x[0]) * ns.nx as f64
+    };
+    2 * (cells.round() as usize).max(1) + 1
 }
 
 /// Find the executable for a region: an override, the case's `binary`, or the default name
@@ -192,11 +201,11 @@ impl Plan {
         }
         let mut exchanges = Vec::new();
         for (ri, r) in case.regions.iter().enumerate() {
-            for side in 0..4 {
-                if let Boundary::Coupled { source, points } = r.side(side) {
+            for side in r.boundary_indices() {
+                if let Boundary::Coupled { source, points } = r.boundary(side) {
                     let si = case.region_index(source).expect("validated");
                     let n = points.unwrap_or_else(|| default_points(case, ri, side));
-                    let (p0, p1) = r.side_segment(side);
+                    let (p0, p1) = r.boundary_segment(side);
                     let pts: Vec<[f64; 2]> = (0..n)
                         .map(|k| {
                             let t = k as f64 / (n - 1) as f64;
@@ -205,12 +214,7 @@ impl Plan {
                         .collect();
                     let set = regions[si].probe_sets.len() as u32;
                     regions[si].probe_sets.push(pts.clone());
-                    let normal = match side {
-                        0 => [-1.0, 0.0],
-                        1 => [1.0, 0.0],
-                        2 => [0.0, -1.0],
-                        _ => [0.0, 1.0],
-                    };
+                    let normal = r.boundary_normal(side);
                     exchanges.push(Exchange {
                         receiver: ri,
                         side,
@@ -345,13 +349,18 @@ impl Plan {
                 size,
                 p.binary.display()
             );
-            let sides: Vec<String> = (0..4)
-                .map(|k| match r.side(k) {
-                    Boundary::Periodic => format!("{} periodic", SIDES[k]),
-                    Boundary::Wall { velocity } => format!("{} wall {:?}", SIDES[k], velocity),
-                    Boundary::Coupled { source, .. } => format!("{} ← {}", SIDES[k], source),
-                    Boundary::Interface { partner, .. } => {
-                        format!("{} | {} (zero-overlap interface)", SIDES[k], partner)
+            let sides: Vec<String> = r
+                .boundary_indices()
+                .into_iter()
+                .map(|k| {
+                    let name = proto::case::Region::boundary_name(k);
+                    match r.boundary(k) {
+                        Boundary::Periodic => format!("{name} periodic"),
+                        Boundary::Wall { velocity } => format!("{name} wall {velocity:?}"),
+                        Boundary::Coupled { source, .. } => format!("{name} ← {source}"),
+                        Boundary::Interface { partner, .. } => {
+                            format!("{name} | {partner} (zero-overlap interface)")
+                        }
                     }
                 })
                 .collect();

@@ -3,7 +3,7 @@
 use crate::boundary::{Side, SideKind};
 use crate::error::NsError;
 use crate::solver::{NsConfig, NsSolver};
-use proto::case::Boundary;
+use proto::case::{Boundary, INNER_BASE};
 use proto::payload::{PointValue, SampleRecord};
 use proto::{Solver, SolverContext};
 use std::collections::HashMap;
@@ -60,6 +60,28 @@ impl NsRegion {
                 )?;
             }
         }
+        if let Some(x) = &ns.exclude {
+            let kind = match x.boundary {
+                Boundary::Coupled { .. } => SideKind::Coupled,
+                _ => SideKind::Wall,
+            };
+            solver.set_excluded(
+                [x.x[0] * m.length, x.x[1] * m.length],
+                [x.y[0] * m.length, x.y[1] * m.length],
+                kind,
+            )?;
+            if let Boundary::Wall { velocity } = x.boundary {
+                for edge in SIDES {
+                    if solver.excluded().is_some_and(|i| i.has_edge(edge)) {
+                        solver.set_inner_uniform(
+                            edge,
+                            velocity[0] * m.velocity,
+                            velocity[1] * m.velocity,
+                        )?;
+                    }
+                }
+            }
+        }
         Ok(NsRegion {
             ns: solver,
             name: r.name.clone(),
@@ -90,13 +112,16 @@ impl Solver for NsRegion {
         self.ns.time()
     }
     fn set_boundary(&mut self, side: usize, values: &[PointValue]) -> Result<(), NsError> {
+        let samples: Vec<[f64; 4]> = values.iter().map(|p| [p.x, p.y, p.u, p.v]).collect();
+        if let Some(&edge) = side.checked_sub(INNER_BASE).and_then(|e| SIDES.get(e)) {
+            return self.ns.set_inner_samples(edge, &samples);
+        }
         let s = *SIDES.get(side).ok_or_else(|| NsError::InvalidBoundary {
             side: side.to_string(),
-            reason:
-                "boundary index does not exist on a rectangle (0 left, 1 right, 2 bottom, 3 top)"
-                    .into(),
+            reason: "boundary index does not exist (0 left, 1 right, 2 bottom, 3 top, 4–7 the \
+                     excluded rectangle's left, right, bottom, top edges)"
+                .into(),
         })?;
-        let samples: Vec<[f64; 4]> = values.iter().map(|p| [p.x, p.y, p.u, p.v]).collect();
         self.ns.set_side_samples(s, &samples)
     }
     fn define_probes(&mut self, set: u32, points: &[[f64; 2]]) -> Result<(), NsError> {

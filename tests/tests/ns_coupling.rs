@@ -97,6 +97,33 @@ fn cavity_split_matches_single_domain() {
     );
 }
 
+/// The cavity as an L-shaped NS region whose inner edges take their velocity from an NS square
+/// over the lid corner (the DPD–NS corner case of issue 12 with NS in place of DPD), against
+/// the single-domain run on the same 64² grid, along ten lines (two through the excluded
+/// square). The exchange points are the receiving grids' own faces and centres on aligned
+/// grids, so the coupled steady state is the single-domain discrete solution; what remains is
+/// each run's distance to its steady state: both stop when the per-exchange change is below
+/// 1e-6 U, and the flow relaxes by ~0.12 per exchange (0.3 per unit time, τ = 0.4), so each is
+/// within ~1e-5 U of it, 2e-5 U for the difference.
+#[test]
+fn cavity_l_shape_and_corner_square_match_single_domain() {
+    let (s, _) = run("ns-ns-corner.toml", "ns-ns-corner", &[]);
+    let errors = s["errors"].as_object().expect("errors");
+    assert_eq!(errors.len(), 10, "{s:#}");
+    let worst = errors
+        .values()
+        .map(|e| e["linf_rel"].as_f64().unwrap_or(f64::INFINITY))
+        .fold(0.0, f64::max);
+    println!(
+        "ns-ns-corner: iterations {} worst linf_rel {worst:.2e}",
+        s["iterations"]
+    );
+    assert!(
+        worst < 2e-5,
+        "max-norm difference {worst} ≥ 2e-5 of the lid speed: {s:#}"
+    );
+}
+
 /// The single-region cavity case reports its errors against Ghia et al. (1982) along both
 /// centrelines; at 128² they are within 0.01 (the 2nd-order MAC error is ~1e-3 here, Ghia's
 /// own tables are off the converged solution by up to ~0.008).

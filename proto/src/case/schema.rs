@@ -301,20 +301,88 @@ impl Region {
             _ => ([x0, y1], [x1, y1]),
         }
     }
-    /// Whether (x, y) lies in the closed rectangle (with a small tolerance).
+    /// Whether (x, y) lies in the closed rectangle (with a small tolerance) and not strictly
+    /// inside its excluded rectangle.
     pub fn contains(&self, p: [f64; 2]) -> bool {
         let e = 1e-9
             * (self.x[1] - self.x[0])
                 .abs()
                 .max(self.y[1] - self.y[0])
                 .max(1.0);
+        let excluded = self.exclude().is_some_and(|x| {
+            p[0] > x.x[0] + e && p[0] < x.x[1] - e && p[1] > x.y[0] + e && p[1] < x.y[1] - e
+        });
         p[0] >= self.x[0] - e
             && p[0] <= self.x[1] + e
             && p[1] >= self.y[0] - e
             && p[1] <= self.y[1] + e
+            && !excluded
     }
-    /// Distance from an inside point to the nearest coupled side (∞ if none): used to pick the
-    /// region that owns a point where regions overlap (the most interior one).
+    /// The excluded rectangle of an NS region.
+    pub fn exclude(&self) -> Option<&Exclude> {
+        self.ns.as_ref().and_then(|n| n.exclude.as_ref())
+    }
+    /// The boundaries of the region: the four sides (0 left, 1 right, 2 bottom, 3 top), then
+    /// [`INNER_BASE`] + e for each edge e of the excluded rectangle that lies inside the region.
+    pub fn boundary_indices(&self) -> Vec<usize> {
+        let mut v = vec![0, 1, 2, 3];
+        if let Some(x) = self.exclude() {
+            let e = 1e-9 * (self.x[1] - self.x[0]).max(self.y[1] - self.y[0]).max(1.0);
+            let inside = [
+                x.x[0] > self.x[0] + e,
+                x.x[1] < self.x[1] - e,
+                x.y[0] > self.y[0] + e,
+                x.y[1] < self.y[1] - e,
+            ];
+            v.extend((0..4).filter(|&k| inside[k]).map(|k| INNER_BASE + k));
+        }
+        v
+    }
+    /// Boundary `i` of [`Region::boundary_indices`]: a side, or the inner boundary.
+    pub fn boundary(&self, i: usize) -> &Boundary {
+        match self.exclude() {
+            Some(x) if i >= INNER_BASE => &x.boundary,
+            _ => self.side(i),
+        }
+    }
+    /// End points of boundary `i`, in increasing along-side coordinate.
+    pub fn boundary_segment(&self, i: usize) -> ([f64; 2], [f64; 2]) {
+        match self.exclude() {
+            Some(x) if i >= INNER_BASE => {
+                let [x0, x1] = x.x;
+                let [y0, y1] = x.y;
+                match i - INNER_BASE {
+                    0 => ([x0, y0], [x0, y1]),
+                    1 => ([x1, y0], [x1, y1]),
+                    2 => ([x0, y0], [x1, y0]),
+                    _ => ([x0, y1], [x1, y1]),
+                }
+            }
+            _ => self.side_segment(i),
+        }
+    }
+    /// Outward unit normal of the region's fluid on boundary `i` (on an inner edge it points
+    /// into the excluded rectangle).
+    pub fn boundary_normal(&self, i: usize) -> [f64; 2] {
+        let n = [[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]];
+        if i >= INNER_BASE {
+            let m = n[(i - INNER_BASE).min(3)];
+            [-m[0], -m[1]]
+        } else {
+            n[i.min(3)]
+        }
+    }
+    /// Name of boundary `i`: `left` … `top`, `exclude.left` … `exclude.top`.
+    pub fn boundary_name(i: usize) -> String {
+        if i >= INNER_BASE {
+            format!("exclude.{}", SIDES[(i - INNER_BASE).min(3)])
+        } else {
+            SIDES[i.min(3)].to_string()
+        }
+    }
+    /// Distance from an inside point to the nearest coupled side or coupled inner boundary (∞ if
+    /// none): used to pick the region that owns a point where regions overlap (the most
+    /// interior one).
     pub fn distance_to_coupled(&self, p: [f64; 2]) -> f64 {
         let d = [
             p[0] - self.x[0],
@@ -326,6 +394,15 @@ impl Region {
             .filter(|&i| matches!(self.side(i), Boundary::Coupled { .. }))
             .map(|i| d[i])
             .fold(f64::INFINITY, f64::min)
+            .min(match self.exclude() {
+                Some(x) if matches!(x.boundary, Boundary::Coupled { .. }) => {
+                    // distance to the excluded rectangle
+                    let dx = (x.x[0] - p[0]).max(p[0] - x.x[1]).max(0.0);
+                    let dy = (x.y[0] - p[1]).max(p[1] - x.y[1]).max(0.0);
+                    dx.hypot(dy)
+                }
+                _ => f64::INFINITY,
+            })
     }
     /// Units of this region (its own or the case's).
     pub fn units_or(&self, case_units: Units) -> Units {
@@ -373,7 +450,36 @@ pub struct NsParams {
     pub nx: usize,
     /// Cells in y.
     pub ny: usize,
+    /// A rectangle cut out of the region (e.g. the L-shaped cavity next to a particle region
+    /// in its corner).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exclude: Option<Exclude>,
 }
+
+/// A rectangle cut out of an NS region, on the region's grid lines. Its edges that lie inside
+/// the region are the region's inner boundary, boundary indices [`INNER_BASE`] + 0..4 for the
+/// rectangle's left, right, bottom and top edges; edges on the region's sides are part of
+/// those sides.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Exclude {
+    /// Extent in x, case units.
+    pub x: [f64; 2],
+    /// Extent in y, case units.
+    pub y: [f64; 2],
+    /// The inner boundary: `wall` (default: at rest) or `coupled` (from `source`'s interior).
+    #[serde(default = "wall_at_rest")]
+    pub boundary: Boundary,
+}
+
+fn wall_at_rest() -> Boundary {
+    Boundary::Wall {
+        velocity: [0.0, 0.0],
+    }
+}
+
+/// Boundary index of the excluded rectangle's left edge; right, bottom and top follow.
+pub const INNER_BASE: usize = 4;
 
 /// Particle-region parameters (DPD and MD).
 #[derive(Debug, Clone, Serialize, Deserialize)]

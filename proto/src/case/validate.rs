@@ -282,6 +282,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
             }
         }
     }
+    super::exclude::validate(case)?;
     // regions sharing a periodic direction must have the same extent in it
     for a in &case.regions {
         for b in &case.regions {
