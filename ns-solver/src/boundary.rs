@@ -1,5 +1,6 @@
-//! Boundary conditions: side kinds, Dirichlet velocity data, the mass-flux compatibility
-//! correction and the ghost values of the MAC arrays.
+//! Boundary conditions: Dirichlet velocity data of the sides (and of an excluded rectangle,
+//! [`crate::inner`]), the mass-flux compatibility correction and the ghost values of the MAC
+//! arrays.
 //!
 //! A Dirichlet side stores the velocity component normal to it at the boundary faces (where
 //! that component lives on the MAC grid) and the tangential component at the points where the
@@ -9,148 +10,8 @@
 use crate::error::NsError;
 use crate::grid::{Array2, Grid};
 use crate::inner::Inner;
-
-/// A side of the rectangle: `Left` is x = x0, `Right` x = x1, `Bottom` y = y0, `Top` y = y1.
-/// `Side as usize` indexes per-side arrays.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Side {
-    /// x = x0.
-    Left,
-    /// x = x1.
-    Right,
-    /// y = y0.
-    Bottom,
-    /// y = y1.
-    Top,
-}
-
-impl Side {
-    /// All sides in index order.
-    pub const ALL: [Side; 4] = [Side::Left, Side::Right, Side::Bottom, Side::Top];
-
-    /// True for Left and Right (sides normal to x).
-    pub fn is_x(self) -> bool {
-        matches!(self, Side::Left | Side::Right)
-    }
-
-    /// Sign of the outward normal along the side's normal axis.
-    pub fn outward(self) -> f64 {
-        match self {
-            Side::Left | Side::Bottom => -1.0,
-            Side::Right | Side::Top => 1.0,
-        }
-    }
-}
-
-impl std::fmt::Display for Side {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{self:?}")
-    }
-}
-
-/// A straight boundary line of the grid that Dirichlet samples are given on: vertical
-/// (x = `at`) or horizontal (y = `at`).
-pub(crate) struct SideLine {
-    /// x = `at` (true) or y = `at`.
-    pub vertical: bool,
-    /// Its coordinate.
-    pub at: f64,
-    /// How far off the line a sample may lie.
-    pub tol: f64,
-}
-
-impl SideLine {
-    /// Interpolates samples `[x, y, u, v]` on the line linearly in the along-line coordinate
-    /// (constant beyond the end samples) onto the tangential points (grid lines `first + k`)
-    /// and the normal points (cell centres `first + k`) of the line.
-    pub fn interpolate(
-        &self,
-        grid: &Grid,
-        samples: &[[f64; 4]],
-        first: usize,
-        tan: &mut [f64],
-        nrm: &mut [f64],
-    ) -> Result<(), String> {
-        if samples.is_empty() {
-            return Err(
-                "no samples given; pass at least one [x, y, u, v] point on the side".into(),
-            );
-        }
-        let mut pts: Vec<(f64, f64, f64)> = Vec::with_capacity(samples.len());
-        for (k, s) in samples.iter().enumerate() {
-            if s.iter().any(|c| !c.is_finite()) {
-                return Err(format!("sample {k} = {s:?} is not finite; drop or fix it"));
-            }
-            let (normal, along) = if self.vertical {
-                (s[0], s[1])
-            } else {
-                (s[1], s[0])
-            };
-            if (normal - self.at).abs() > self.tol {
-                let axis = if self.vertical { "x" } else { "y" };
-                return Err(format!(
-                    "sample {k} = {s:?} is not on the side: {axis} = {normal} but the side is at \
-                     {axis} = {} (tolerance {:.1e}); pass samples on this side",
-                    self.at, self.tol
-                ));
-            }
-            let (t, n) = if self.vertical {
-                (s[3], s[2])
-            } else {
-                (s[2], s[3])
-            };
-            pts.push((along, t, n));
-        }
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let interp = |a: f64, pick: fn(&(f64, f64, f64)) -> f64| -> f64 {
-            let k = pts.partition_point(|p| p.0 <= a);
-            if k == 0 {
-                pick(&pts[0])
-            } else if k == pts.len() {
-                pick(&pts[pts.len() - 1])
-            } else {
-                let (p0, p1) = (&pts[k - 1], &pts[k]);
-                let d = p1.0 - p0.0;
-                if d <= 0.0 {
-                    pick(p1)
-                } else {
-                    let s = (a - p0.0) / d;
-                    pick(p0) * (1.0 - s) + pick(p1) * s
-                }
-            }
-        };
-        // Along-line positions of the tangential (grid lines) and normal (cell centres) points.
-        let at = |k: usize, tangential: bool| -> f64 {
-            let k = (first + k) as isize;
-            match (self.vertical, tangential) {
-                (true, true) => grid.yf(k),
-                (true, false) => grid.yc(k),
-                (false, true) => grid.xf(k),
-                (false, false) => grid.xc(k),
-            }
-        };
-        for (k, t) in tan.iter_mut().enumerate() {
-            *t = interp(at(k, true), |p| p.1);
-        }
-        for (k, n) in nrm.iter_mut().enumerate() {
-            *n = interp(at(k, false), |p| p.2);
-        }
-        Ok(())
-    }
-}
-
-/// What a side is. `Wall` and `Coupled` both impose Dirichlet velocity; the flux compatibility
-/// correction acts on `Coupled` sides (or on all Dirichlet sides if none is coupled).
-/// `Periodic` must be paired: Left with Right, Bottom with Top.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SideKind {
-    /// Periodic image of the opposite side.
-    Periodic,
-    /// Solid wall with a prescribed (possibly moving) velocity.
-    Wall,
-    /// Dirichlet velocity from a coupled (particle) region.
-    Coupled,
-}
+use crate::side::SideLine;
+pub use crate::side::{Side, SideKind};
 
 /// Dirichlet data of all sides plus the flux correction in force.
 #[derive(Clone, Debug)]

@@ -5,8 +5,8 @@
 //! edge). Edges are named by the rectangle's own sides: `Left` is its edge x = x0, where the
 //! fluid lies at x < x0 (outward normal of the fluid +x).
 
-use crate::boundary::{Side, SideKind, SideLine};
 use crate::grid::{Array2, Grid};
+use crate::side::{Side, SideKind, SideLine};
 
 /// The excluded rectangle of cells `[i0, i1) × [j0, j1)` and the data of its edges.
 #[derive(Clone, Debug)]

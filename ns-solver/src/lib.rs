@@ -34,10 +34,10 @@
 //! # Ok::<(), ns_solver::NsError>(())
 //! ```
 //!
-//! Layout: [`grid`] (MAC geometry, padded arrays, active-cell flags), [`boundary`] (side kinds,
-//! Dirichlet data, flux correction, ghosts), [`inner`] (the Dirichlet edges of an excluded
-//! rectangle), [`advection`], [`helmholtz`] (implicit viscous
-//! step), [`poisson`] (projection), [`multigrid`] (the linear solver), [`solver`] (time
+//! Layout: [`grid`] (MAC geometry, padded arrays, active-cell flags), [`side`] (sides, their
+//! kinds, sample lines), [`boundary`] (side Dirichlet data, flux correction, ghosts), [`inner`]
+//! (the Dirichlet edges of an excluded rectangle), [`advection`], [`helmholtz`] (implicit
+//! viscous step), [`poisson`] (projection), [`multigrid`] (the linear solver), [`solver`] (time
 //! stepping, public API), [`vtk`] (output), [`error`].
 
 pub mod advection;
@@ -50,6 +50,7 @@ pub mod inner;
 pub mod multigrid;
 pub(crate) mod par;
 pub mod poisson;
+pub mod side;
 pub mod solver;
 pub mod vtk;
 
