@@ -5,10 +5,11 @@
 //! Coordinates and velocities in the file are in the case's common units (DESIGN §4.6); a
 //! region may state its own units, in which case [`crate::units::UnitMap`] converts.
 
-mod exclude;
 mod overrides;
 mod schema;
 mod validate;
+
+mod exclude;
 
 pub use schema::*;
 
