@@ -10,6 +10,8 @@ mod overrides;
 mod schema;
 mod validate;
 
+mod exclude;
+
 pub use schema::*;
 
 use crate::error::{ProtoError, Result};
