@@ -19,7 +19,7 @@
 
 use crate::lennard_jones::{LjForce, MdFluid};
 use particles::rng::StreamRng;
-use particles::{InsertionPlacer, InsertionSite, SimBox};
+use particles::{InsertionPlacer, InsertionSite, PlacementStats, SimBox};
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex};
 
@@ -273,6 +273,16 @@ impl Usher {
 }
 
 impl InsertionPlacer for Usher {
+    fn stats(&self) -> Option<PlacementStats> {
+        let st = self.stats.lock().ok()?;
+        Some(PlacementStats {
+            attempts: st.attempts,
+            failures: st.failures,
+            iterations: st.iterations,
+            restarts: st.restarts,
+        })
+    }
+
     fn place(&mut self, site: &InsertionSite<'_>, rng: &mut StreamRng) -> Option<[f64; 3]> {
         self.gather(site);
         let target = match self.params.target {

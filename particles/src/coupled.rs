@@ -12,6 +12,7 @@
 use crate::adaptive_shear::AdaptiveShearParams;
 use crate::boundary::{Face, FaceSpec};
 use crate::force::PairForce;
+use crate::open_boundary::{correct_mass_flux, OpenBoundaryReport};
 use crate::system::System;
 use proto::case::{Boundary, ParticleParams, Region};
 use proto::payload::{PointValue, SampleRecord};
@@ -114,6 +115,14 @@ pub struct CoupledParticles<F: PairForce> {
     window_steps: u64,
     /// Sides that are zero-overlap interfaces.
     interface: [bool; 4],
+    /// Apply the mass-flux correction to the bins (`schedule.mass_flux_correction`).
+    correct_flux: bool,
+    /// Boundary values changed since the last correction.
+    flux_dirty: bool,
+    flux_corrections: u64,
+    last_flux_correction: f64,
+    max_flux_correction: f64,
+    initial_particles: u64,
 }
 
 impl<F: PairForce> CoupledParticles<F> {
@@ -123,7 +132,6 @@ impl<F: PairForce> CoupledParticles<F> {
         let p = params(r)?;
         let l = ctx.units.length;
         Ok(CoupledParticles {
-            sys,
             name: r.name.clone(),
             model,
             origin: [r.x[0] * l, r.y[0] * l],
@@ -131,7 +139,43 @@ impl<F: PairForce> CoupledParticles<F> {
             probes: HashMap::new(),
             window_steps: 0,
             interface: [0, 1, 2, 3].map(|i| matches!(r.side(i), Boundary::Interface { .. })),
+            correct_flux: ctx.case.schedule.mass_flux_correction,
+            flux_dirty: false,
+            flux_corrections: 0,
+            last_flux_correction: 0.0,
+            max_flux_correction: 0.0,
+            initial_particles: sys.p.len() as u64,
+            sys,
         })
+    }
+
+    /// Insertions, deletions, the pending flux balance, the mass-flux corrections and the
+    /// placer's counters since the region was built.
+    pub fn open_boundary_report(&self) -> OpenBoundaryReport {
+        OpenBoundaryReport {
+            particles: self.sys.p.len() as u64,
+            initial_particles: self.initial_particles,
+            flux_corrections: self.flux_corrections,
+            last_flux_correction: self.last_flux_correction,
+            max_flux_correction: self.max_flux_correction,
+            placement: self.sys.placer.as_ref().and_then(|p| p.stats()),
+            ..OpenBoundaryReport::from_flux(&self.sys.flux)
+        }
+    }
+
+    /// Zero the net inward flux of the bins (paper §3.2) once after new boundary values, if
+    /// the case asks for it; the size is kept for [`Solver::flux_correction`].
+    fn apply_flux_correction(&mut self) {
+        if !(self.correct_flux && self.flux_dirty) {
+            return;
+        }
+        self.flux_dirty = false;
+        let dv = correct_mass_flux(&mut self.sys.faces, &self.sys.bx);
+        self.flux_corrections += 1;
+        self.last_flux_correction = dv;
+        if dv.abs() > self.max_flux_correction.abs() {
+            self.max_flux_correction = dv;
+        }
     }
 
     /// The wrapped system.
@@ -253,6 +297,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
         for (b, uv) in bins.into_iter().enumerate() {
             fb.velocity[b] = [uv[0], uv[1], 0.0];
         }
+        self.flux_dirty = true;
         Ok(())
     }
     /// The interface stress τ (force per area) becomes the adaptive-force amplitude of Eq. (5):
@@ -302,6 +347,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
         self.window_steps = 0;
     }
     fn step(&mut self) -> Result<(), CoupledError> {
+        self.apply_flux_correction();
         self.sys.step_once();
         self.window_steps += 1;
         Ok(())
@@ -310,6 +356,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
     /// step by step from the serving thread, every parallel pass of a step would wake the
     /// pool and put the caller to sleep (three times a step).
     fn advance(&mut self, steps: u64) -> Result<(), CoupledError> {
+        self.apply_flux_correction();
         self.sys.run(steps as usize);
         self.window_steps += steps;
         Ok(())
@@ -374,6 +421,10 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
     fn window_steps(&self) -> u64 {
         self.window_steps
     }
+    /// The inward velocity removed from every coupled bin by the last mass-flux correction.
+    fn flux_correction(&self) -> f64 {
+        self.last_flux_correction
+    }
     fn write_output(&mut self, dir: &std::path::Path) -> Result<(), CoupledError> {
         let faces: Vec<serde_json::Value> = self
             .sys
@@ -420,6 +471,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             "neighbour_builds": self.sys.nlist.builds(),
             "inserted": self.sys.flux.inserted,
             "deleted": self.sys.flux.deleted,
+            "open_boundaries": self.open_boundary_report(),
             "faces": faces,
         }))
         .unwrap_or_default();

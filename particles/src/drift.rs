@@ -119,6 +119,8 @@ fn drift_chunk(ctx: &DriftCtx, mut c: Chunk) -> (Vec<Exit>, f64) {
         let mut new = [0.0; 3];
         let mut vb = [0.0; 3];
         let mut pv = [0.0; 3];
+        // a particle leaving through two coupled faces in a corner is one exit (the first axis)
+        let mut gone = false;
         for a in 0..3 {
             new[a] = old[a] + dt * v[a] + 0.5 * dt * dt * f[a];
             vb[a] = v[a] + 0.5 * dt * f[a];
@@ -160,8 +162,9 @@ fn drift_chunk(ctx: &DriftCtx, mut c: Chunk) -> (Vec<Exit>, f64) {
             }
             let inside = new[a] >= bx.lo[a] && new[a] <= bx.hi(a);
             if !inside {
-                if fb.spec.kind == FaceKind::Coupled {
+                if fb.spec.kind == FaceKind::Coupled && !gone {
                     exits.push((c.base + k, slot, bin));
+                    gone = true;
                 }
                 new[a] = new[a].clamp(bx.lo[a], bx.hi(a));
             }

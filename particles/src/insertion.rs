@@ -26,6 +26,10 @@ pub struct InsertionSite<'a> {
 /// insertion stays due and the particle is not moved.
 pub trait InsertionPlacer: Send {
     fn place(&mut self, site: &InsertionSite<'_>, rng: &mut StreamRng) -> Option<[f64; 3]>;
+    /// Counters of the placements so far (None: the placer keeps none).
+    fn stats(&self) -> Option<crate::open_boundary::PlacementStats> {
+        None
+    }
 }
 
 /// Parameters of insertion/deletion.
@@ -49,6 +53,8 @@ pub struct FluxBalance {
     /// Totals for diagnostics.
     pub inserted: u64,
     pub deleted: u64,
+    /// Deletions undone because the placer found no insertion position.
+    pub failed: u64,
 }
 
 impl FluxBalance {
@@ -58,6 +64,7 @@ impl FluxBalance {
             net_in: bins_per_face.iter().map(|&n| vec![0; n]).collect(),
             inserted: 0,
             deleted: 0,
+            failed: 0,
         }
     }
 

@@ -401,6 +401,7 @@ impl<F: PairForce> System<F> {
                 self.flux.due[s][b] -= 1;
                 self.flux.net_in[s][b] += 1;
                 self.flux.deleted -= 1;
+                self.flux.failed += 1;
             }
         }
         self.exited = exited;
@@ -418,6 +419,7 @@ impl<F: PairForce> System<F> {
                 self.flux.due[del.0][del.1] -= 1;
                 self.flux.net_in[del.0][del.1] += 1;
                 self.flux.deleted -= 1;
+                self.flux.failed += 1;
                 break;
             }
         }
