@@ -15,90 +15,10 @@
 //! inflow face to the target at the layer's inner edge (docs/boundaries.md).
 
 use dpd_solver::{DpdFluid, DpdForce};
+use particles::cli::open_box::{self, measure, OpenBox, Side};
 use particles::coupled::CoupledParticles;
 use proto::case::Case;
-use proto::payload::{PointValue, SampleRecord};
-use proto::units::UnitMap;
-use proto::{Solver, SolverContext};
-use std::path::Path;
-
-/// A case with the DPD region `dpd` (Table 1 fluid, dt 0.005) on [x0, x1] × [y0, y1] with the
-/// given sides, and an NS region around it that is the coupled sides' source.
-fn case(
-    x: [f64; 2],
-    y: [f64; 2],
-    sides: [&str; 4],
-    cell: [f64; 2],
-    seed: u64,
-    correct: bool,
-) -> Case {
-    let depth = DEPTH;
-    let side = |s: &str| match s {
-        "periodic" => "{ kind = \"periodic\" }".to_string(),
-        "wall" => "{ kind = \"wall\" }".to_string(),
-        _ => "{ kind = \"coupled\", source = \"ns\" }".to_string(),
-    };
-    let text = format!(
-        r#"
-version = 1
-name = "open-test"
-velocity_scale = 1.0
-[schedule]
-mode = "sequential"
-order = ["dpd", "ns"]
-mass_flux_correction = {correct}
-[[phase]]
-name = "run"
-tau = 0.5
-max_iterations = 1
-until = "iterations"
-[[region]]
-name = "dpd"
-solver = "dpd"
-dt = 0.005
-x = [{}, {}]
-y = [{}, {}]
-left = {}
-right = {}
-bottom = {}
-top = {}
-[region.particles]
-fluid = "table1"
-depth = {depth}
-seed = {seed}
-bin_width = 1.0
-sample_cell = [{}, {}]
-threads = 1
-[[region]]
-name = "ns"
-solver = "ns"
-dt = 0.05
-x = [{}, {}]
-y = [{}, {}]
-nu = 0.576
-left = {{ kind = "wall" }}
-right = {{ kind = "wall" }}
-bottom = {{ kind = "wall" }}
-top = {{ kind = "wall" }}
-ns = {{ nx = 8, ny = 8 }}
-"#,
-        x[0],
-        x[1],
-        y[0],
-        y[1],
-        side(sides[0]),
-        side(sides[1]),
-        side(sides[2]),
-        side(sides[3]),
-        cell[0],
-        cell[1],
-        x[0] - 1.0,
-        x[1] + 1.0,
-        y[0] - 1.0,
-        y[1] + 1.0,
-    );
-    Case::from_toml(&text, Path::new("open-test.toml")).expect("test case")
-}
+use proto::Solver;
 
 /// Velocity autocorrelation time τ_v of the Table 1 DPD fluid (paper §3.1).
 const TAU_V: f64 = 0.45;
@@ -106,92 +26,36 @@ const DT: f64 = 0.005;
 const DENSITY: f64 = 3.0;
 const DEPTH: f64 = 4.0;
 
+fn open_box(x: [f64; 2], y: [f64; 2], sides: [Side; 4], cell: [f64; 2], seed: u64) -> OpenBox {
+    OpenBox {
+        solver: "dpd",
+        fluid: "table1",
+        dt: DT,
+        x,
+        y,
+        sides,
+        cell,
+        depth: DEPTH,
+        seed,
+        bin_width: 1.0,
+        correct: true,
+    }
+}
+
+fn region(c: &Case) -> CoupledParticles<DpdForce> {
+    OpenBox::region::<DpdFluid>(c)
+}
+
+fn impose(r: &mut CoupledParticles<DpdForce>, c: &Case, f: impl Fn(f64, f64) -> [f64; 2]) {
+    open_box::impose(r, c, f)
+}
+
 /// Predicted standard error of a cell's mean velocity component (module docs).
 fn se_predicted(cell: [f64; 2], time: f64) -> f64 {
-    let n_cell = DENSITY * cell[0] * cell[1] * DEPTH;
-    (1.0 / (n_cell * time / (2.0 * TAU_V))).sqrt()
+    open_box::se_predicted(1.0, DENSITY, cell[0] * cell[1] * DEPTH, time, TAU_V)
 }
 
-/// Bound on |Σ pending| after `steps`: the balance changes each step by the stochastic
-/// roundings of all bins (variance ≤ 1/4 each), a random walk; 4 standard deviations.
-fn pending_bound(bins: usize, steps: u64) -> f64 {
-    4.0 * (bins as f64 * steps as f64 / 4.0).sqrt()
-}
-
-fn region(case: &Case) -> CoupledParticles<DpdForce> {
-    let ctx = SolverContext {
-        case,
-        region: &case.regions[0],
-        region_index: 0,
-        units: UnitMap::IDENTITY,
-        region_units: case.units,
-        out_dir: None,
-        run_id: "open-test",
-    };
-    particles::cli::coupled::build::<DpdFluid>(&ctx).expect("region")
-}
-
-/// Impose the field `u(x, y)` at 41 points along every coupled side (0 left .. 3 top).
-fn impose(r: &mut CoupledParticles<DpdForce>, case: &Case, field: impl Fn(f64, f64) -> [f64; 2]) {
-    let reg = &case.regions[0];
-    for side in 0..4 {
-        if !matches!(reg.side(side), proto::case::Boundary::Coupled { .. }) {
-            continue;
-        }
-        let (p0, p1) = reg.side_segment(side);
-        let pts: Vec<PointValue> = (0..41)
-            .map(|k| {
-                let t = k as f64 / 40.0;
-                let (x, y) = (p0[0] + t * (p1[0] - p0[0]), p0[1] + t * (p1[1] - p0[1]));
-                let [u, v] = field(x, y);
-                PointValue { x, y, u, v }
-            })
-            .collect();
-        r.set_boundary(side, &pts).expect("boundary");
-    }
-}
-
-/// Per probe: mean u, v, density over `windows` windows of `steps` steps, and the standard
-/// error of u and v from the spread of the window means.
-struct Measured {
-    u: Vec<f64>,
-    v: Vec<f64>,
-    n: Vec<f64>,
-    se_u: Vec<f64>,
-    se_v: Vec<f64>,
-}
-
-fn measure(
-    r: &mut CoupledParticles<DpdForce>,
-    pts: &[[f64; 2]],
-    windows: usize,
-    steps: u64,
-) -> Measured {
-    r.define_probes(7, pts).unwrap();
-    let np = pts.len();
-    let mut all: Vec<Vec<SampleRecord>> = Vec::new();
-    let mut out = Vec::new();
-    for _ in 0..windows {
-        r.begin_window();
-        r.advance(steps).unwrap();
-        r.sample(7, &mut out).unwrap();
-        all.push(out.clone());
-    }
-    let w = windows as f64;
-    let mean =
-        |f: &dyn Fn(&SampleRecord) -> f64, k: usize| all.iter().map(|s| f(&s[k])).sum::<f64>() / w;
-    let se = |f: &dyn Fn(&SampleRecord) -> f64, k: usize| {
-        let m = mean(f, k);
-        (all.iter().map(|s| (f(&s[k]) - m).powi(2)).sum::<f64>() / (w - 1.0) / w).sqrt()
-    };
-    Measured {
-        u: (0..np).map(|k| mean(&|s| s.u, k)).collect(),
-        v: (0..np).map(|k| mean(&|s| s.v, k)).collect(),
-        n: (0..np).map(|k| mean(&|s| s.density, k)).collect(),
-        se_u: (0..np).map(|k| se(&|s| s.u, k)).collect(),
-        se_v: (0..np).map(|k| se(&|s| s.v, k)).collect(),
-    }
-}
+use open_box::pending_bound;
 
 /// Plug flow u = (U, 0), U = 0.5, entering at the left, leaving at the right, y periodic:
 /// velocity U and density n everywhere, N constant, the inflow count n U A T.
@@ -199,8 +63,8 @@ fn measure(
 fn plug_flow_through_left_and_right() {
     let u0 = 0.5;
     let cell = [1.0, 5.0];
-    let sides = ["coupled", "coupled", "periodic", "periodic"];
-    let c = case([0.0, 10.0], [0.0, 5.0], sides, cell, 3, true);
+    let sides = [Side::Coupled, Side::Coupled, Side::Periodic, Side::Periodic];
+    let c = open_box([0.0, 10.0], [0.0, 5.0], sides, cell, 3).case();
     let mut r = region(&c);
     impose(&mut r, &c, |_, _| [u0, 0.0]);
     let n0 = r.particles();
@@ -258,7 +122,7 @@ fn plug_flow_through_left_and_right() {
 fn stagnation_flow_on_four_sides() {
     let a = 0.1;
     let cell = [1.5, 1.5];
-    let c = case([-4.0, 4.0], [-4.0, 4.0], ["coupled"; 4], cell, 5, true);
+    let c = open_box([-4.0, 4.0], [-4.0, 4.0], [Side::Coupled; 4], cell, 5).case();
     let mut r = region(&c);
     impose(&mut r, &c, |x, y| [a * x, -a * y]);
     let (settle, windows, steps) = (2000, 20, 1000);
@@ -325,8 +189,9 @@ fn stagnation_flow_on_four_sides() {
 /// carry 0.55 and the counts through them balance.
 #[test]
 fn mass_flux_correction_zeroes_the_net_flux() {
-    let sides = ["coupled", "coupled", "periodic", "periodic"];
-    let c = case([0.0, 10.0], [0.0, 5.0], sides, [1.0, 5.0], 4, true);
+    let sides = [Side::Coupled, Side::Coupled, Side::Periodic, Side::Periodic];
+    let mut spec = open_box([0.0, 10.0], [0.0, 5.0], sides, [1.0, 5.0], 4);
+    let c = spec.case();
     let mut r = region(&c);
     impose(&mut r, &c, |x, _| [if x < 5.0 { 0.5 } else { 0.6 }, 0.0]);
     let steps = 400;
@@ -350,7 +215,8 @@ fn mass_flux_correction_zeroes_the_net_flux() {
         "{rep:?}, expected {mu}"
     );
     // without the correction (the case's schedule.mass_flux_correction = false) nothing changes
-    let c = case([0.0, 10.0], [0.0, 5.0], sides, [1.0, 5.0], 4, false);
+    spec.correct = false;
+    let c = spec.case();
     let mut r = region(&c);
     impose(&mut r, &c, |x, _| [if x < 5.0 { 0.5 } else { 0.6 }, 0.0]);
     r.advance(10).unwrap();

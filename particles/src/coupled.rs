@@ -54,7 +54,15 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
         let mut spec = match r.side(side) {
             Boundary::Periodic => continue,
             Boundary::Wall { velocity } => {
-                FaceSpec::wall(face, [velocity[0] * v, velocity[1] * v, 0.0])
+                let mut w = FaceSpec::wall(face, [velocity[0] * v, velocity[1] * v, 0.0]);
+                // a wall that ends at other walls or coupled sides (a cavity, an open channel)
+                // carries a varying stress along it: bins of `bin_width` as a coupled side; a
+                // wall along a periodic direction keeps one bin
+                let ends = if side < 2 { [2, 3] } else { [0, 1] };
+                if ends.iter().any(|&e| !matches!(r.side(e), Boundary::Periodic)) {
+                    w.nbins = ((along / p.bin_width).round() as usize).max(1);
+                }
+                w
             }
             Boundary::Coupled { .. } => {
                 let nb = ((along / p.bin_width).round() as usize).max(1);

@@ -12,6 +12,8 @@ pub mod coupled;
 mod error;
 mod fluid;
 #[cfg(feature = "testing")]
+pub mod open_box;
+#[cfg(feature = "testing")]
 pub mod testing;
 
 pub use args::{
