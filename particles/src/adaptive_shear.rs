@@ -147,6 +147,10 @@ pub struct AdaptiveShear {
     pub gain_step: usize,
     /// (C, dv_t) per bin after each update, oldest first.
     pub history: Vec<ShearRecord>,
+    /// Bins that take C from another bin instead of adapting their own: the end bin of a wall
+    /// at a singular corner (another wall with a different velocity), whose target cannot be
+    /// reached (docs/boundaries.md).
+    pub follow: Vec<Option<usize>>,
     sum: Vec<[[f64; 3]; 3]>,
     cnt: Vec<[f64; 3]>,
     steps: usize,
@@ -164,6 +168,7 @@ impl AdaptiveShear {
             updates: 0,
             gain_step: 0,
             history: Vec::new(),
+            follow: vec![None; nbins],
             sum: vec![[[0.0; 3]; 3]; nbins],
             cnt: vec![[0.0; 3]; nbins],
             steps: 0,
@@ -236,7 +241,14 @@ impl AdaptiveShear {
                 let dv = targets[b][k] - vest;
                 self.last_vest[b][k] = vest;
                 self.last_dv[b][k] = dv;
-                self.c[b][k] += alpha * dv;
+                if self.follow[b].is_none() {
+                    self.c[b][k] += alpha * dv;
+                }
+            }
+        }
+        for b in 0..self.c.len() {
+            if let Some(j) = self.follow[b] {
+                self.c[b] = self.c[j];
             }
         }
         self.updates += 1;

@@ -59,7 +59,10 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
                 // carries a varying stress along it: bins of `bin_width` as a coupled side; a
                 // wall along a periodic direction keeps one bin
                 let ends = if side < 2 { [2, 3] } else { [0, 1] };
-                if ends.iter().any(|&e| !matches!(r.side(e), Boundary::Periodic)) {
+                if ends
+                    .iter()
+                    .any(|&e| !matches!(r.side(e), Boundary::Periodic))
+                {
                     w.nbins = ((along / p.bin_width).round() as usize).max(1);
                 }
                 w

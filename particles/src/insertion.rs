@@ -55,6 +55,8 @@ pub struct FluxBalance {
     pub deleted: u64,
     /// Deletions undone because the placer found no insertion position.
     pub failed: u64,
+    /// Face slots where particles may be inserted (coupled faces; all by default).
+    pub open: Vec<bool>,
 }
 
 impl FluxBalance {
@@ -65,6 +67,7 @@ impl FluxBalance {
             inserted: 0,
             deleted: 0,
             failed: 0,
+            open: vec![true; bins_per_face.len()],
         }
     }
 
@@ -100,10 +103,14 @@ impl FluxBalance {
         best.map(|(f, b, _)| (f, b))
     }
 
-    /// The bin where an insertion is most due (even if < 1), for particles that left the box.
+    /// The bin of an open face where an insertion is most due (even if < 1), for particles
+    /// that left the box.
     pub fn best_insertion(&self) -> Option<(usize, usize)> {
         let mut best: Option<(usize, usize, i64)> = None;
         for (f, bins) in self.due.iter().enumerate() {
+            if !self.open.get(f).copied().unwrap_or(true) {
+                continue;
+            }
             for (b, &d) in bins.iter().enumerate() {
                 if best.is_none_or(|(_, _, m)| d > m) {
                     best = Some((f, b, d));

@@ -144,6 +144,7 @@ impl<F: PairForce> System<F> {
                 return Err(SystemError::MissingFace(a));
             }
         }
+        mark_singular_corners(&mut fb, &face_slot, &bx);
         let mut builder = rayon::ThreadPoolBuilder::new();
         if cfg.threads > 0 {
             builder = builder.num_threads(cfg.threads);
@@ -152,6 +153,12 @@ impl<F: PairForce> System<F> {
             .build()
             .map_err(|e| SystemError::Pool(e.to_string()))?;
         let bins: Vec<usize> = fb.iter().map(|f| f.nbins()).collect();
+        let mut flux = FluxBalance::new(&bins);
+        // an exited particle is re-inserted at a coupled face, never at a wall
+        flux.open = fb
+            .iter()
+            .map(|f| f.spec.kind == FaceKind::Coupled)
+            .collect();
         Ok(Self {
             nlist: VerletList::new(&bx, rc, cfg.skin),
             grid: SampleGrid::new(&bx, cfg.sample_res),
@@ -164,7 +171,7 @@ impl<F: PairForce> System<F> {
             faces: fb,
             body: BodyForce::None,
             sampling: true,
-            flux: FluxBalance::new(&bins),
+            flux,
             ins: InsertionParams {
                 layer: cfg.insertion_layer,
                 kbt: cfg.kbt,
@@ -565,6 +572,28 @@ impl<F: PairForce> System<F> {
         let extra =
             8 * self.pv.iter().map(|v| v.capacity()).sum::<usize>() + self.nlist.heap_bytes();
         self.p.bytes_per_particle() + extra as f64 / n
+    }
+}
+
+/// A wall whose bins end at another wall moving with a different velocity (the lid of a cavity
+/// at its side walls) cannot reach its target in the end bin: the end bin takes the adaptive
+/// force of its inner neighbour ([`crate::adaptive_shear::AdaptiveShear::follow`]). Corners of
+/// walls with equal velocities, and of walls with coupled sides, adapt every bin.
+fn mark_singular_corners(faces: &mut [FaceBoundary], slot: &[[Option<usize>; 2]; 3], bx: &SimBox) {
+    for f in 0..faces.len() {
+        let (ba, n) = (faces[f].spec.bin_axis, faces[f].nbins());
+        if faces[f].spec.kind != FaceKind::Wall || bx.periodic[ba] || n < 2 {
+            continue;
+        }
+        for (end, bin, inner) in [(0, 0, 1), (1, n - 1, n - 2)] {
+            let Some(o) = slot[ba][end] else { continue };
+            let other = &faces[o];
+            if other.spec.kind == FaceKind::Wall && other.spec.velocity != faces[f].spec.velocity {
+                if let Some(sh) = faces[f].shear.as_mut() {
+                    sh.follow[bin] = Some(inner);
+                }
+            }
+        }
     }
 }
 

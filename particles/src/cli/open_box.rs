@@ -48,6 +48,11 @@ impl OpenBox {
             Side::Coupled => "{ kind = \"coupled\", source = \"ns\" }".to_string(),
         };
         let [l, r, b, t] = self.sides.map(side);
+        // the NS region reaches 1 beyond each coupled side (its source must cover the side in
+        // its interior) and stops at the others (a wall may not stand inside its fluid)
+        let out = self
+            .sides
+            .map(|s| if matches!(s, Side::Coupled) { 1.0 } else { 0.0 });
         let (x, y) = (self.x, self.y);
         let text = format!(
             r#"
@@ -107,10 +112,10 @@ ns = {{ nx = 8, ny = 8 }}
             bw = self.bin_width,
             c0 = self.cell[0],
             c1 = self.cell[1],
-            nx0 = x[0] - 1.0,
-            nx1 = x[1] + 1.0,
-            ny0 = y[0] - 1.0,
-            ny1 = y[1] + 1.0,
+            nx0 = x[0] - out[0],
+            nx1 = x[1] + out[1],
+            ny0 = y[0] - out[2],
+            ny1 = y[1] + out[3],
         );
         Case::from_toml(&text, Path::new("open-box.toml"))
             .unwrap_or_else(|e| panic!("test case: {e}\n{text}"))
@@ -190,7 +195,13 @@ pub fn measure<S: Solver>(r: &mut S, pts: &[[f64; 2]], windows: usize, steps: u6
     let (u, se_u) = stat(|s| s.u);
     let (v, se_v) = stat(|s| s.v);
     let (n, _) = stat(|s| s.density);
-    Measured { u, v, n, se_u, se_v }
+    Measured {
+        u,
+        v,
+        n,
+        se_u,
+        se_v,
+    }
 }
 
 /// Standard error of a cell's mean velocity component predicted by Eqs. (1)–(2) of the paper:
