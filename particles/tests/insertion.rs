@@ -69,3 +69,39 @@ fn insertion_and_deletion_keep_n_and_match_flux() {
     t.dedup();
     assert_eq!(t.len(), n0);
 }
+
+/// A particle that leaves through the corner of two outflow faces in one step is one exit and
+/// one deletion (counted at the first face, x), not one per face (and is re-inserted once). The particle at (0.001,
+/// 0.001) moves with (-2, -2); both faces move outward with 1, so the reflection in their frame
+/// (6) leaves it at -0.001 along both axes.
+#[test]
+fn a_corner_exit_is_one_deletion() {
+    let bx = SimBox::new([4.0, 4.0, 4.0], [false, false, true]);
+    let mut faces = Vec::new();
+    for (face, v) in [
+        (Face::XLo, [-1.0, 0.0, 0.0]),
+        (Face::XHi, [0.0; 3]),
+        (Face::YLo, [0.0, -1.0, 0.0]),
+        (Face::YHi, [0.0; 3]),
+    ] {
+        let mut f = FaceSpec::coupled(face, 1);
+        f.velocity = v;
+        f.pressure = false;
+        f.shear = None;
+        faces.push(f);
+    }
+    let mut s = System::new(TestDpd::default(), bx, faces, SystemConfig::default()).unwrap();
+    s.p.push([0.001, 0.001, 2.0], [-2.0, -2.0, 0.0]);
+    s.p.push([2.0, 2.0, 2.0], [0.0, 0.0, 0.0]);
+    s.invalidate_forces();
+    s.run(1);
+    assert_eq!((s.flux.deleted, s.flux.inserted), (1, 1));
+    assert_eq!(s.p.len(), 2);
+    for i in 0..2 {
+        let q = s.p.pos(i);
+        assert!(
+            (0.0..=4.0).contains(&q[0]) && (0.0..=4.0).contains(&q[1]),
+            "{q:?}"
+        );
+    }
+}
