@@ -31,6 +31,7 @@ fn open_box(x: [f64; 2], y: [f64; 2], sides: [Side; 4], cell: [f64; 2], seed: u6
         seed,
         bin_width: 1.0,
         correct: true,
+        threads: 1,
     }
 }
 

@@ -39,6 +39,7 @@ fn open_box(x: [f64; 2], y: [f64; 2], sides: [Side; 4], cell: [f64; 2], seed: u6
         seed,
         bin_width: 1.0,
         correct: true,
+        threads: 1,
     }
 }
 
@@ -222,4 +223,27 @@ fn mass_flux_correction_zeroes_the_net_flux() {
     r.advance(10).unwrap();
     assert_eq!(r.flux_correction(), 0.0);
     assert_eq!(r.system().faces[1].inward_velocity(0), -0.6);
+}
+
+/// The open box (stagnation flow on four coupled sides: insertions, deletions and corner exits
+/// every step) gives the same bits on 1 and 2 threads for a seed, and other bits for another.
+#[test]
+fn open_box_is_reproducible_across_threads() {
+    particles::cli::testing::assert_reproducible(|threads, seed| {
+        let mut spec = open_box(
+            [-4.0, 4.0],
+            [-4.0, 4.0],
+            [Side::Coupled; 4],
+            [1.5, 1.5],
+            seed,
+        );
+        spec.threads = threads;
+        let c = spec.case();
+        let mut r = region(&c);
+        impose(&mut r, &c, |x, y| [0.1 * x, -0.1 * y]);
+        r.advance(300).unwrap();
+        let rep = r.open_boundary_report();
+        assert!(rep.inserted > 0);
+        (particles::cli::testing::state_bits(r.system()), rep)
+    });
 }

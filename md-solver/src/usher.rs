@@ -11,7 +11,8 @@
 //! A walk is accepted when |U - U_0| < tol and no neighbour is closer than r_min; otherwise it
 //! restarts from a new random point after `max_iter` steps, up to `max_restarts` times, and
 //! then fails (the insertion stays due; no particle is moved, no overlap is ever created).
-//! Positions are kept inside the insertion layer and the bin.
+//! Positions are kept inside the insertion layer and the bin widened by the layer thickness on
+//! each side.
 //!
 //! U_0 defaults to the mean interaction energy of particles already in the insertion layer of
 //! the same bin (an exponential moving average over insertions), so an inserted particle has the
@@ -19,7 +20,7 @@
 
 use crate::lennard_jones::{LjForce, MdFluid};
 use particles::rng::StreamRng;
-use particles::{InsertionPlacer, InsertionSite, PlacementStats, SimBox};
+use particles::{Face, InsertionPlacer, InsertionSite, PlacementStats, SimBox};
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex};
 
@@ -120,7 +121,8 @@ pub struct Usher {
     pub lj: LjForce,
     pub params: UsherParams,
     stats: Arc<Mutex<UsherStats>>,
-    ema: Option<f64>,
+    /// Moving average of the layer mean per (face, bin).
+    ema: Vec<(Face, usize, f64)>,
     near: Vec<[f64; 3]>,
     layer: Vec<usize>,
 }
@@ -156,7 +158,7 @@ impl Usher {
             lj,
             params,
             stats: Arc::new(Mutex::new(UsherStats::default())),
-            ema: None,
+            ema: Vec::new(),
             near: Vec::new(),
             layer: Vec::new(),
         }
@@ -187,7 +189,15 @@ impl Usher {
                 continue;
             }
             if k == ba && !(bx.periodic[k] && fb.nbins() == 1) {
-                pos[k] = pos[k].clamp(blo, bhi - 1e-9 * (bhi - blo));
+                // the bin widened by the layer thickness on each side (a walk confined to a
+                // narrow bin fails often: 11% of attempts for bins of 1 × depth 4)
+                let m = site.layer;
+                pos[k] = pos[k].clamp(blo - m, bhi + m);
+                pos[k] = if bx.periodic[k] {
+                    bx.wrap(k, pos[k])
+                } else {
+                    pos[k].clamp(bx.lo[k], bx.hi(k))
+                };
             } else if bx.periodic[k] {
                 pos[k] = bx.wrap(k, pos[k]);
             } else {
@@ -244,7 +254,7 @@ impl Usher {
                 continue;
             }
             let db = bx.min_image(ba, pos[ba] - bc).abs();
-            if db >= bw + rc {
+            if db >= bw + site.layer + rc {
                 continue;
             }
             if h < site.layer && db < bw {
@@ -288,14 +298,17 @@ impl InsertionPlacer for Usher {
         let target = match self.params.target {
             UsherTarget::Fixed(u) => u,
             UsherTarget::LayerMean => {
+                let key = (site.face.face(), site.bin);
+                let at = self.ema.iter().position(|e| (e.0, e.1) == key);
                 if let Some(m) = self.layer_mean(site, rng) {
                     let w = self.params.ema;
-                    self.ema = Some(match self.ema {
-                        Some(e) => (1.0 - w) * e + w * m,
-                        None => m,
-                    });
+                    match at {
+                        Some(k) => self.ema[k].2 = (1.0 - w) * self.ema[k].2 + w * m,
+                        None => self.ema.push((key.0, key.1, m)),
+                    }
                 }
-                self.ema.unwrap_or(0.0)
+                let at = self.ema.iter().position(|e| (e.0, e.1) == key);
+                at.map_or(0.0, |k| self.ema[k].2)
             }
         };
         let prm = &self.params;

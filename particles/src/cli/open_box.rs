@@ -23,7 +23,8 @@ pub enum Side {
 }
 
 /// The test region: solver (`dpd`, `md`), fluid preset, time step, extent, sides (left, right,
-/// bottom, top), sampling cell, depth, seed, bin width and `schedule.mass_flux_correction`.
+/// bottom, top), sampling cell, depth, seed, bin width, `schedule.mass_flux_correction` and
+/// threads.
 #[derive(Clone, Debug)]
 pub struct OpenBox {
     pub solver: &'static str,
@@ -37,6 +38,8 @@ pub struct OpenBox {
     pub seed: u64,
     pub bin_width: f64,
     pub correct: bool,
+    /// Worker threads of the region.
+    pub threads: usize,
 }
 
 impl OpenBox {
@@ -84,7 +87,7 @@ depth = {depth:?}
 seed = {seed}
 bin_width = {bw:?}
 sample_cell = [{c0:?}, {c1:?}]
-threads = 1
+threads = {threads}
 [[region]]
 name = "ns"
 solver = "ns"
@@ -112,6 +115,7 @@ ns = {{ nx = 8, ny = 8 }}
             bw = self.bin_width,
             c0 = self.cell[0],
             c1 = self.cell[1],
+            threads = self.threads,
             nx0 = x[0] - out[0],
             nx1 = x[1] + out[1],
             ny0 = y[0] - out[2],
