@@ -95,6 +95,18 @@ impl Face {
     }
 }
 
+impl From<proto::Side> for Face {
+    /// The face of a region side: left → x-lo, right → x-hi, bottom → y-lo, top → y-hi.
+    fn from(s: proto::Side) -> Face {
+        match s {
+            proto::Side::Left => Face::XLo,
+            proto::Side::Right => Face::XHi,
+            proto::Side::Bottom => Face::YLo,
+            proto::Side::Top => Face::YHi,
+        }
+    }
+}
+
 /// What a face is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FaceKind {

@@ -3,8 +3,8 @@
 //!
 //! The region's box is [0, Lx] × [0, Ly] × [0, depth] locally; the case places it at
 //! (x0, y0) (in the region's units), so positions arriving from the coupler are shifted by the
-//! origin. Sides map to faces: left → XLo, right → XHi, bottom → YLo, top → YHi; periodic sides
-//! have no face; z is periodic. Coupled sides are split into bins of `bin_width`; the values the
+//! origin. Sides ([`proto::Side`]) map to faces: left → XLo, right → XHi, bottom → YLo,
+//! top → YHi; periodic sides have no face; z is periodic. Coupled sides are split into bins of `bin_width`; the values the
 //! coupler sends at points along a side are interpolated linearly to the bin centres and become
 //! the bins' target velocities (adaptive shear force, Eq. 5, and insertion/deletion by normal
 //! flux).
@@ -16,11 +16,8 @@ use crate::open_boundary::{correct_mass_flux, OpenBoundaryReport};
 use crate::system::System;
 use proto::case::{Boundary, ParticleParams, Region};
 use proto::payload::{PointValue, SampleRecord};
-use proto::{Solver, SolverContext};
+use proto::{Side, Solver, SolverContext};
 use std::collections::HashMap;
-
-/// Faces of the case's sides: (side index, face).
-const SIDE_FACES: [Face; 4] = [Face::XLo, Face::XHi, Face::YLo, Face::YHi];
 
 /// Error of a coupled particle region.
 #[derive(Debug, thiserror::Error)]
@@ -49,7 +46,8 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
         ..AdaptiveShearParams::default()
     });
     let mut faces = Vec::new();
-    for (side, &face) in SIDE_FACES.iter().enumerate() {
+    for s in Side::ALL {
+        let (side, face) = (s.index(), Face::from(s));
         let along = box_len[face.default_bin_axis()];
         let mut spec = match r.side(side) {
             Boundary::Periodic => continue,
@@ -58,11 +56,10 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
                 // a wall that ends at other walls or coupled sides (a cavity, an open channel)
                 // carries a varying stress along it: bins of `bin_width` as a coupled side; a
                 // wall along a periodic direction keeps one bin
-                let ends = if side < 2 { [2, 3] } else { [0, 1] };
-                if ends
-                    .iter()
-                    .any(|&e| !matches!(r.side(e), Boundary::Periodic))
-                {
+                let mut ends = Side::ALL
+                    .into_iter()
+                    .filter(|e| e.normal_axis() == s.along_axis());
+                if ends.any(|e| !matches!(r.side(e.index()), Boundary::Periodic)) {
                     w.nbins = ((along / p.bin_width).round() as usize).max(1);
                 }
                 w
@@ -89,13 +86,12 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
                 continue;
             }
         };
-        if matches!(r.side(side), Boundary::Wall { velocity } if velocity[if side < 2 { 0 } else { 1 }] != 0.0)
-        {
+        if matches!(r.side(side), Boundary::Wall { velocity } if velocity[s.normal_axis()] != 0.0) {
             return Err(CoupledError::Setup {
                 region: r.name.clone(),
                 reason: format!(
                     "{}: a particle wall cannot move in its normal direction",
-                    proto::case::SIDES[side]
+                    s.name()
                 ),
             });
         }
@@ -197,18 +193,19 @@ impl<F: PairForce> CoupledParticles<F> {
 
 impl<F: PairForce> CoupledParticles<F> {
     fn face_slot(&self, side: usize) -> Result<(Face, usize), CoupledError> {
-        let face = *SIDE_FACES.get(side).ok_or_else(|| CoupledError::Exchange {
+        let s = Side::from_index(side).ok_or_else(|| CoupledError::Exchange {
             region: self.name.clone(),
             reason: format!(
                 "boundary index {side} does not exist (0 left, 1 right, 2 bottom, 3 top)"
             ),
         })?;
+        let face = Face::from(s);
         let slot = self
             .sys
             .face_slot(face)
             .map_err(|e| CoupledError::Exchange {
                 region: self.name.clone(),
-                reason: format!("{}: {e}", proto::case::SIDES[side]),
+                reason: format!("{s}: {e}"),
             })?;
         Ok((face, slot))
     }
@@ -250,14 +247,11 @@ impl<F: PairForce> CoupledParticles<F> {
     fn on_interface(&self, q: [f64; 2]) -> Option<usize> {
         let l = self.sys.bx.len;
         let eps = 1e-9 * l[0].max(l[1]).max(1.0);
-        (0..4).find(|&side| {
-            self.interface[side]
-                && match side {
-                    0 => q[0].abs() < eps,
-                    1 => (q[0] - l[0]).abs() < eps,
-                    2 => q[1].abs() < eps,
-                    _ => (q[1] - l[1]).abs() < eps,
-                }
+        Side::ALL.into_iter().map(Side::index).find(|&side| {
+            let s = Side::ALL[side];
+            let a = s.normal_axis();
+            let at = if s.is_lo() { 0.0 } else { l[a] };
+            self.interface[side] && (q[a] - at).abs() < eps
         })
     }
 }
@@ -325,7 +319,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
                     region: self.name.clone(),
                     reason: format!(
                         "{} is not an interface side",
-                        proto::case::SIDES.get(side).unwrap_or(&"?")
+                        Side::from_index(side).map_or("?", Side::name)
                     ),
                 });
             }
@@ -391,9 +385,9 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
         let w = 0.5;
         for (k, q) in local.iter().enumerate() {
             if let Some(side) = self.on_interface(*q) {
-                let inward = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]][side];
-                let at = |h: f64| [q[0] + inward[0] * h, q[1] + inward[1] * h];
-                let cell = if side < 2 {
+                let out = Side::ALL[side].outward_normal();
+                let at = |h: f64| [q[0] - out[0] * h, q[1] - out[1] * h];
+                let cell = if Side::ALL[side].normal_axis() == 0 {
                     [w, self.sample_cell[1]]
                 } else {
                     [self.sample_cell[0], w]

@@ -11,10 +11,12 @@ pub mod cleanup;
 pub mod error;
 pub mod payload;
 pub mod serve;
+pub mod side;
 pub mod solver;
 pub mod units;
 
 pub use case::Case;
 pub use error::{ProtoError, Result};
 pub use serve::{serve, SolverArgs};
+pub use side::Side;
 pub use solver::{Solver, SolverContext};
