@@ -3,8 +3,8 @@
 //!
 //! The region's box is [0, Lx] × [0, Ly] × [0, depth] locally; the case places it at
 //! (x0, y0) (in the region's units), so positions arriving from the coupler are shifted by the
-//! origin. Sides map to faces: left → XLo, right → XHi, bottom → YLo, top → YHi; periodic sides
-//! have no face; z is periodic. Coupled sides are split into bins of `bin_width`; the values the
+//! origin. Sides ([`proto::Side`]) map to faces: left → XLo, right → XHi, bottom → YLo,
+//! top → YHi; periodic sides have no face; z is periodic. Coupled sides are split into bins of `bin_width`; the values the
 //! coupler sends at points along a side are interpolated linearly to the bin centres and become
 //! the bins' target velocities (adaptive shear force, Eq. 5, and insertion/deletion by normal
 //! flux).
@@ -12,14 +12,12 @@
 use crate::adaptive_shear::AdaptiveShearParams;
 use crate::boundary::{Face, FaceSpec};
 use crate::force::PairForce;
+use crate::open_boundary::{correct_mass_flux, OpenBoundaryReport};
 use crate::system::System;
 use proto::case::{Boundary, ParticleParams, Region};
 use proto::payload::{PointValue, SampleRecord};
-use proto::{Solver, SolverContext};
+use proto::{Side, Solver, SolverContext};
 use std::collections::HashMap;
-
-/// Faces of the case's sides: (side index, face).
-const SIDE_FACES: [Face; 4] = [Face::XLo, Face::XHi, Face::YLo, Face::YHi];
 
 /// Error of a coupled particle region.
 #[derive(Debug, thiserror::Error)]
@@ -48,12 +46,23 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
         ..AdaptiveShearParams::default()
     });
     let mut faces = Vec::new();
-    for (side, &face) in SIDE_FACES.iter().enumerate() {
+    for s in Side::ALL {
+        let (side, face) = (s.index(), Face::from(s));
         let along = box_len[face.default_bin_axis()];
         let mut spec = match r.side(side) {
             Boundary::Periodic => continue,
             Boundary::Wall { velocity } => {
-                FaceSpec::wall(face, [velocity[0] * v, velocity[1] * v, 0.0])
+                let mut w = FaceSpec::wall(face, [velocity[0] * v, velocity[1] * v, 0.0]);
+                // a wall that ends at other walls or coupled sides (a cavity, an open channel)
+                // carries a varying stress along it: bins of `bin_width` as a coupled side; a
+                // wall along a periodic direction keeps one bin
+                let mut ends = Side::ALL
+                    .into_iter()
+                    .filter(|e| e.normal_axis() == s.along_axis());
+                if ends.any(|e| !matches!(r.side(e.index()), Boundary::Periodic)) {
+                    w.nbins = ((along / p.bin_width).round() as usize).max(1);
+                }
+                w
             }
             Boundary::Coupled { .. } => {
                 let nb = ((along / p.bin_width).round() as usize).max(1);
@@ -77,13 +86,12 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
                 continue;
             }
         };
-        if matches!(r.side(side), Boundary::Wall { velocity } if velocity[if side < 2 { 0 } else { 1 }] != 0.0)
-        {
+        if matches!(r.side(side), Boundary::Wall { velocity } if velocity[s.normal_axis()] != 0.0) {
             return Err(CoupledError::Setup {
                 region: r.name.clone(),
                 reason: format!(
                     "{}: a particle wall cannot move in its normal direction",
-                    proto::case::SIDES[side]
+                    s.name()
                 ),
             });
         }
@@ -114,6 +122,14 @@ pub struct CoupledParticles<F: PairForce> {
     window_steps: u64,
     /// Sides that are zero-overlap interfaces.
     interface: [bool; 4],
+    /// Apply the mass-flux correction to the bins (`schedule.mass_flux_correction`).
+    correct_flux: bool,
+    /// Boundary values changed since the last correction.
+    flux_dirty: bool,
+    flux_corrections: u64,
+    last_flux_correction: f64,
+    max_flux_correction: f64,
+    initial_particles: u64,
 }
 
 impl<F: PairForce> CoupledParticles<F> {
@@ -123,7 +139,6 @@ impl<F: PairForce> CoupledParticles<F> {
         let p = params(r)?;
         let l = ctx.units.length;
         Ok(CoupledParticles {
-            sys,
             name: r.name.clone(),
             model,
             origin: [r.x[0] * l, r.y[0] * l],
@@ -131,7 +146,43 @@ impl<F: PairForce> CoupledParticles<F> {
             probes: HashMap::new(),
             window_steps: 0,
             interface: [0, 1, 2, 3].map(|i| matches!(r.side(i), Boundary::Interface { .. })),
+            correct_flux: ctx.case.schedule.mass_flux_correction,
+            flux_dirty: false,
+            flux_corrections: 0,
+            last_flux_correction: 0.0,
+            max_flux_correction: 0.0,
+            initial_particles: sys.p.len() as u64,
+            sys,
         })
+    }
+
+    /// Insertions, deletions, the pending flux balance, the mass-flux corrections and the
+    /// placer's counters since the region was built.
+    pub fn open_boundary_report(&self) -> OpenBoundaryReport {
+        OpenBoundaryReport {
+            particles: self.sys.p.len() as u64,
+            initial_particles: self.initial_particles,
+            flux_corrections: self.flux_corrections,
+            last_flux_correction: self.last_flux_correction,
+            max_flux_correction: self.max_flux_correction,
+            placement: self.sys.placer.as_ref().and_then(|p| p.stats()),
+            ..OpenBoundaryReport::from_flux(&self.sys.flux)
+        }
+    }
+
+    /// Zero the net inward flux of the bins (paper §3.2) once after new boundary values, if
+    /// the case asks for it; the size is kept for [`Solver::flux_correction`].
+    fn apply_flux_correction(&mut self) {
+        if !(self.correct_flux && self.flux_dirty) {
+            return;
+        }
+        self.flux_dirty = false;
+        let dv = correct_mass_flux(&mut self.sys.faces, &self.sys.bx);
+        self.flux_corrections += 1;
+        self.last_flux_correction = dv;
+        if dv.abs() > self.max_flux_correction.abs() {
+            self.max_flux_correction = dv;
+        }
     }
 
     /// The wrapped system.
@@ -142,18 +193,19 @@ impl<F: PairForce> CoupledParticles<F> {
 
 impl<F: PairForce> CoupledParticles<F> {
     fn face_slot(&self, side: usize) -> Result<(Face, usize), CoupledError> {
-        let face = *SIDE_FACES.get(side).ok_or_else(|| CoupledError::Exchange {
+        let s = Side::from_index(side).ok_or_else(|| CoupledError::Exchange {
             region: self.name.clone(),
             reason: format!(
                 "boundary index {side} does not exist (0 left, 1 right, 2 bottom, 3 top)"
             ),
         })?;
+        let face = Face::from(s);
         let slot = self
             .sys
             .face_slot(face)
             .map_err(|e| CoupledError::Exchange {
                 region: self.name.clone(),
-                reason: format!("{}: {e}", proto::case::SIDES[side]),
+                reason: format!("{s}: {e}"),
             })?;
         Ok((face, slot))
     }
@@ -195,14 +247,11 @@ impl<F: PairForce> CoupledParticles<F> {
     fn on_interface(&self, q: [f64; 2]) -> Option<usize> {
         let l = self.sys.bx.len;
         let eps = 1e-9 * l[0].max(l[1]).max(1.0);
-        (0..4).find(|&side| {
-            self.interface[side]
-                && match side {
-                    0 => q[0].abs() < eps,
-                    1 => (q[0] - l[0]).abs() < eps,
-                    2 => q[1].abs() < eps,
-                    _ => (q[1] - l[1]).abs() < eps,
-                }
+        Side::ALL.into_iter().map(Side::index).find(|&side| {
+            let s = Side::ALL[side];
+            let a = s.normal_axis();
+            let at = if s.is_lo() { 0.0 } else { l[a] };
+            self.interface[side] && (q[a] - at).abs() < eps
         })
     }
 }
@@ -253,6 +302,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
         for (b, uv) in bins.into_iter().enumerate() {
             fb.velocity[b] = [uv[0], uv[1], 0.0];
         }
+        self.flux_dirty = true;
         Ok(())
     }
     /// The interface stress τ (force per area) becomes the adaptive-force amplitude of Eq. (5):
@@ -269,7 +319,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
                     region: self.name.clone(),
                     reason: format!(
                         "{} is not an interface side",
-                        proto::case::SIDES.get(side).unwrap_or(&"?")
+                        Side::from_index(side).map_or("?", Side::name)
                     ),
                 });
             }
@@ -302,6 +352,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
         self.window_steps = 0;
     }
     fn step(&mut self) -> Result<(), CoupledError> {
+        self.apply_flux_correction();
         self.sys.step_once();
         self.window_steps += 1;
         Ok(())
@@ -310,6 +361,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
     /// step by step from the serving thread, every parallel pass of a step would wake the
     /// pool and put the caller to sleep (three times a step).
     fn advance(&mut self, steps: u64) -> Result<(), CoupledError> {
+        self.apply_flux_correction();
         self.sys.run(steps as usize);
         self.window_steps += steps;
         Ok(())
@@ -333,9 +385,9 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
         let w = 0.5;
         for (k, q) in local.iter().enumerate() {
             if let Some(side) = self.on_interface(*q) {
-                let inward = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]][side];
-                let at = |h: f64| [q[0] + inward[0] * h, q[1] + inward[1] * h];
-                let cell = if side < 2 {
+                let out = Side::ALL[side].outward_normal();
+                let at = |h: f64| [q[0] - out[0] * h, q[1] - out[1] * h];
+                let cell = if Side::ALL[side].normal_axis() == 0 {
                     [w, self.sample_cell[1]]
                 } else {
                     [self.sample_cell[0], w]
@@ -373,6 +425,10 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
     }
     fn window_steps(&self) -> u64 {
         self.window_steps
+    }
+    /// The inward velocity removed from every coupled bin by the last mass-flux correction.
+    fn flux_correction(&self) -> f64 {
+        self.last_flux_correction
     }
     fn write_output(&mut self, dir: &std::path::Path) -> Result<(), CoupledError> {
         let faces: Vec<serde_json::Value> = self
@@ -420,6 +476,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             "neighbour_builds": self.sys.nlist.builds(),
             "inserted": self.sys.flux.inserted,
             "deleted": self.sys.flux.deleted,
+            "open_boundaries": self.open_boundary_report(),
             "faces": faces,
         }))
         .unwrap_or_default();

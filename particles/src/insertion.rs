@@ -26,6 +26,10 @@ pub struct InsertionSite<'a> {
 /// insertion stays due and the particle is not moved.
 pub trait InsertionPlacer: Send {
     fn place(&mut self, site: &InsertionSite<'_>, rng: &mut StreamRng) -> Option<[f64; 3]>;
+    /// Counters of the placements so far (None: the placer keeps none).
+    fn stats(&self) -> Option<crate::open_boundary::PlacementStats> {
+        None
+    }
 }
 
 /// Parameters of insertion/deletion.
@@ -49,6 +53,10 @@ pub struct FluxBalance {
     /// Totals for diagnostics.
     pub inserted: u64,
     pub deleted: u64,
+    /// Deletions undone because the placer found no insertion position.
+    pub failed: u64,
+    /// Face slots where particles may be inserted (coupled faces; all by default).
+    pub open: Vec<bool>,
 }
 
 impl FluxBalance {
@@ -58,6 +66,8 @@ impl FluxBalance {
             net_in: bins_per_face.iter().map(|&n| vec![0; n]).collect(),
             inserted: 0,
             deleted: 0,
+            failed: 0,
+            open: vec![true; bins_per_face.len()],
         }
     }
 
@@ -93,10 +103,14 @@ impl FluxBalance {
         best.map(|(f, b, _)| (f, b))
     }
 
-    /// The bin where an insertion is most due (even if < 1), for particles that left the box.
+    /// The bin of an open face where an insertion is most due (even if < 1), for particles
+    /// that left the box.
     pub fn best_insertion(&self) -> Option<(usize, usize)> {
         let mut best: Option<(usize, usize, i64)> = None;
         for (f, bins) in self.due.iter().enumerate() {
+            if !self.open.get(f).copied().unwrap_or(true) {
+                continue;
+            }
             for (b, &d) in bins.iter().enumerate() {
                 if best.is_none_or(|(_, _, m)| d > m) {
                     best = Some((f, b, d));
