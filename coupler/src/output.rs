@@ -33,6 +33,11 @@ pub struct RegionReport {
     pub cell_steps_per_s: f64,
     /// Last compatibility correction of Dirichlet data (velocity units).
     pub flux_correction: f64,
+    /// A particle region's open-boundary balance as it wrote it in `<region>-faces.json`:
+    /// insertions, deletions, failed insertions, the particle count at the start and end, the
+    /// pending flux balance, the mass-flux corrections and the insertion (USHER) counters.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub open_boundaries: Option<serde_json::Value>,
     #[serde(skip)]
     cells: u64,
 }
@@ -51,6 +56,7 @@ impl RegionReport {
             particle_steps_per_s: 0.0,
             cell_steps_per_s: 0.0,
             flux_correction: 0.0,
+            open_boundaries: None,
             cells: r.ns.as_ref().map(|n| (n.nx * n.ny) as u64).unwrap_or(0),
         }
     }
@@ -547,6 +553,25 @@ pub fn write_summary(out: &Path, report: &RunReport) -> Result<PathBuf> {
     let text = serde_json::to_string_pretty(&report.to_json()).unwrap_or_else(|_| "{}".into());
     std::fs::write(&p, text + "\n").map_err(io_err(&p))?;
     Ok(p)
+}
+
+/// Copy each particle region's open-boundary balance from the `<region>-faces.json` it wrote
+/// at the end of the run into its report (a region without that file, e.g. a continuum or a
+/// third-party solver, has none).
+pub fn attach_open_boundaries(out: &Path, report: &mut RunReport) {
+    for (name, r) in report.region_names.iter().zip(report.regions.iter_mut()) {
+        let p = out.join(format!("{name}-faces.json"));
+        let Ok(text) = std::fs::read_to_string(&p) else {
+            continue;
+        };
+        match serde_json::from_str::<serde_json::Value>(&text) {
+            Ok(v) => r.open_boundaries = v.get("open_boundaries").cloned(),
+            Err(e) => eprintln!(
+                "warning: {} is not JSON ({e}); its balance is not in the summary",
+                p.display()
+            ),
+        }
+    }
 }
 
 /// Write the summary, the cut CSVs and plots, and the residual history.

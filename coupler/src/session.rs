@@ -93,6 +93,7 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunOutcome> {
         Ok(mut report) => {
             report.wall_s = wall;
             report.run_id = run_id;
+            output::attach_open_boundaries(&out, &mut report);
             output::write_all(case, &out, &report)?;
             Ok(RunOutcome {
                 report,
