@@ -273,6 +273,20 @@ impl Usher {
 }
 
 impl InsertionPlacer for Usher {
+    /// The moving average of the layer energy (the next target) and the counters.
+    fn save_state(&self) -> Vec<u8> {
+        let stats = self.stats.lock().map(|s| s.clone()).unwrap_or_default();
+        bincode::serialize(&(self.ema, stats)).unwrap_or_default()
+    }
+    fn restore_state(&mut self, state: &[u8]) -> Result<(), String> {
+        let (ema, stats): (Option<f64>, UsherStats) =
+            bincode::deserialize(state).map_err(|e| format!("USHER state: {e}"))?;
+        self.ema = ema;
+        if let Ok(mut s) = self.stats.lock() {
+            *s = stats;
+        }
+        Ok(())
+    }
     fn place(&mut self, site: &InsertionSite<'_>, rng: &mut StreamRng) -> Option<[f64; 3]> {
         self.gather(site);
         let target = match self.params.target {

@@ -50,7 +50,7 @@ impl std::fmt::Display for Side {
 /// What a side is. `Wall` and `Coupled` both impose Dirichlet velocity; the flux compatibility
 /// correction acts on `Coupled` sides (or on all Dirichlet sides if none is coupled).
 /// `Periodic` must be paired: Left with Right, Bottom with Top.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum SideKind {
     /// Periodic image of the opposite side.
     Periodic,
@@ -61,7 +61,7 @@ pub enum SideKind {
 }
 
 /// Dirichlet data of all sides plus the flux correction in force.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Boundary {
     kinds: [SideKind; 4],
     /// Tangential velocity at the side's tangential-component points (as given).

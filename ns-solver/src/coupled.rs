@@ -128,6 +128,28 @@ impl Solver for NsRegion {
         }));
         Ok(())
     }
+    fn save_state(&self, out: &mut dyn std::io::Write) -> Option<Result<(), NsError>> {
+        let probes: std::collections::BTreeMap<u32, Vec<[f64; 2]>> =
+            self.probes.iter().map(|(k, v)| (*k, v.clone())).collect();
+        Some(
+            bincode::serialize_into(&mut *out, &probes)
+                .map_err(|e| NsError::Checkpoint {
+                    reason: e.to_string(),
+                })
+                .and_then(|()| self.ns.save_state(out)),
+        )
+    }
+    fn restore_state(&mut self, input: &mut dyn std::io::Read) -> Option<Result<(), NsError>> {
+        Some((|| {
+            let probes: std::collections::BTreeMap<u32, Vec<[f64; 2]>> =
+                bincode::deserialize_from(&mut *input).map_err(|e| NsError::Checkpoint {
+                    reason: e.to_string(),
+                })?;
+            self.ns.restore_state(input)?;
+            self.probes = probes.into_iter().collect();
+            Ok(())
+        })())
+    }
     fn flux_correction(&self) -> f64 {
         self.ns.last_flux_correction()
     }

@@ -7,6 +7,9 @@ use thiserror::Error;
 /// Each message says what is wrong, where, and how to fix it.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum NsError {
+    /// A checkpoint could not be written or does not fit this solver.
+    #[error("checkpoint: {reason}")]
+    Checkpoint { reason: String },
     /// A field of [`crate::NsConfig`] has an unusable value.
     #[error("invalid NsConfig.{field} = {value}: {reason}")]
     InvalidConfig {

@@ -139,7 +139,7 @@ fn wrap(i: isize, n: usize, periodic: bool) -> Option<usize> {
 }
 
 /// A 2D array with index offsets (ghost layers), `at(i, j)` for `i ∈ [-ox, w-ox)`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Array2 {
     /// Width (entries per row, ghosts included).
     pub w: usize,

@@ -226,7 +226,7 @@ impl Stencil {
 }
 
 /// Outcome of a [`Multigrid::solve`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SolveStats {
     /// CG iterations done.
     pub iterations: usize,

@@ -20,6 +20,9 @@ use crate::helmholtz::{self, Component};
 use crate::multigrid::{Multigrid, SolveStats};
 use crate::poisson;
 
+#[path = "checkpoint.rs"]
+mod checkpoint;
+
 /// Relative tolerance of the velocity Helmholtz solves.
 const HELMHOLTZ_RTOL: f64 = 1e-6;
 /// Relative tolerance of the pressure Poisson solve.

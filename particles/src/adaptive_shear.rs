@@ -130,7 +130,7 @@ pub fn weight_pow(h: f64, rc: f64, p: i32) -> f64 {
 pub type ShearRecord = (Vec<[f64; 3]>, Vec<[f64; 3]>);
 
 /// Per-face state of the adaptive shear force.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct AdaptiveShear {
     pub params: AdaptiveShearParams,
     pub face: Face,

@@ -12,16 +12,20 @@ const MIN_TASK: usize = 256;
 
 /// Cell list over a [`SimBox`]; owns its scratch buffers so rebuilding does not allocate once
 /// it has seen the largest particle count.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct CellList {
     pub nc: [usize; 3],
     pub cell_len: [f64; 3],
     /// `cell_start[c]..cell_start[c + 1]` are the (sorted) particles in cell c.
     pub cell_start: Vec<usize>,
     /// Cell index of each particle during the sort (unsorted order; scratch).
+    #[serde(skip)]
     cell_of: Vec<u32>,
+    #[serde(skip)]
     perm: Vec<usize>,
+    #[serde(skip)]
     scratch_f: Vec<f64>,
+    #[serde(skip)]
     scratch_u: Vec<u64>,
     counts: Vec<usize>,
 }

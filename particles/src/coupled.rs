@@ -105,13 +105,13 @@ fn params(r: &Region) -> Result<&ParticleParams, CoupledError> {
 
 /// A particle region serving the coupler.
 pub struct CoupledParticles<F: PairForce> {
-    sys: System<F>,
-    name: String,
+    pub(crate) sys: System<F>,
+    pub(crate) name: String,
     model: String,
     origin: [f64; 2],
     sample_cell: [f64; 2],
-    probes: HashMap<u32, Vec<[f64; 2]>>,
-    window_steps: u64,
+    pub(crate) probes: HashMap<u32, Vec<[f64; 2]>>,
+    pub(crate) window_steps: u64,
     /// Sides that are zero-overlap interfaces.
     interface: [bool; 4],
 }
@@ -373,6 +373,12 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
     }
     fn window_steps(&self) -> u64 {
         self.window_steps
+    }
+    fn save_state(&self, out: &mut dyn std::io::Write) -> Option<Result<(), CoupledError>> {
+        Some(crate::coupled_checkpoint::save(self, out))
+    }
+    fn restore_state(&mut self, input: &mut dyn std::io::Read) -> Option<Result<(), CoupledError>> {
+        Some(crate::coupled_checkpoint::restore(self, input))
     }
     fn write_output(&mut self, dir: &std::path::Path) -> Result<(), CoupledError> {
         let faces: Vec<serde_json::Value> = self

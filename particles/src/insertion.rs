@@ -26,6 +26,14 @@ pub struct InsertionSite<'a> {
 /// insertion stays due and the particle is not moved.
 pub trait InsertionPlacer: Send {
     fn place(&mut self, site: &InsertionSite<'_>, rng: &mut StreamRng) -> Option<[f64; 3]>;
+    /// The placer's state that later placements depend on, for a checkpoint (empty: none).
+    fn save_state(&self) -> Vec<u8> {
+        Vec::new()
+    }
+    /// Restore a state from [`InsertionPlacer::save_state`].
+    fn restore_state(&mut self, _state: &[u8]) -> Result<(), String> {
+        Ok(())
+    }
 }
 
 /// Parameters of insertion/deletion.
@@ -40,7 +48,7 @@ pub struct InsertionParams {
 }
 
 /// Per-bin running balance of due insertions (positive) or deletions (negative).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct FluxBalance {
     /// Indexed `[face slot][bin]`.
     pub due: Vec<Vec<i64>>,

@@ -13,6 +13,7 @@ pub mod boundary;
 pub mod cell_list;
 pub mod cli;
 pub mod coupled;
+mod coupled_checkpoint;
 mod drift;
 pub mod force;
 pub mod insertion;

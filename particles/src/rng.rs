@@ -73,7 +73,7 @@ pub fn pair_gaussian(seed: u64, step: u64, tag_i: u64, tag_j: u64) -> f64 {
 }
 
 /// Small deterministic stream generator for boundary work (insertion positions, velocities).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct StreamRng {
     state: u64,
 }

@@ -24,7 +24,7 @@ pub struct Sample {
 }
 
 /// Accumulation grid over the x–y extent of a box (full depth in z).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SampleGrid {
     pub lo: [f64; 2],
     pub n: [usize; 2],

@@ -2,7 +2,7 @@
 
 /// Particle data as separate arrays (unit mass). The order of particles changes when the cell
 /// list sorts them; `tag` identifies a particle for its whole life.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Particles {
     pub x: Vec<f64>,
     pub y: Vec<f64>,

@@ -14,6 +14,9 @@ use crate::storage::Particles;
 use crate::verlet::{Finish, VerletList, DEFAULT_SKIN};
 use thiserror::Error;
 
+#[path = "checkpoint.rs"]
+mod checkpoint;
+
 #[derive(Debug, Error)]
 pub enum SystemError {
     #[error("axis {axis} is periodic but has a face spec ({face})")]

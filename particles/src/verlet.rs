@@ -43,7 +43,7 @@ pub const DEFAULT_SKIN: f64 = 0.3;
 const MIN_TASK: usize = 256;
 
 /// Neighbour list of one x-slab of cells.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Slab {
     /// Particle range `lo..hi` of the slab (sorted order at the last build).
     pub lo: usize,
@@ -61,7 +61,7 @@ pub(crate) struct Slab {
 }
 
 /// Verlet list with skin and its cell list.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct VerletList {
     rc: f64,
     skin: f64,
@@ -87,6 +87,7 @@ pub struct VerletList {
     /// `finish`).
     pending: bool,
     /// Version of the candidate filters (bit-identical results either way).
+    #[serde(skip, default = "Kernel::detect")]
     kernel: Kernel,
 }
 

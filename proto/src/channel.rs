@@ -317,7 +317,7 @@ pub struct RegionLink {
 }
 
 /// One received samples message.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SampleMessage {
     /// Header.
     pub header: SampleHeader,
@@ -425,6 +425,17 @@ impl RegionLink {
             .map_err(|e| ProtoError::ipc("send", &self.names[0], e))?;
         self.wake()?;
         Ok(self.seq)
+    }
+
+    /// Sequence number of the last command sent.
+    pub fn seq(&self) -> u64 {
+        self.seq
+    }
+
+    /// Continue the sequence numbers after `seq` (a resumed run, so that they go on as in
+    /// the run that wrote the checkpoint).
+    pub fn continue_after(&mut self, seq: u64) {
+        self.seq = seq;
     }
 
     /// Wake the solver.

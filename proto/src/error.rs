@@ -42,6 +42,9 @@ pub enum ProtoError {
     /// A solver reported a failure.
     #[error("solver error: {0}")]
     Solver(String),
+    /// A checkpoint file could not be written or read, or does not belong to this run.
+    #[error("checkpoint {path}: {reason}")]
+    Checkpoint { path: PathBuf, reason: String },
     /// Command line arguments of a solver binary are wrong.
     #[error("{0}")]
     Usage(String),

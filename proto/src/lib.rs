@@ -7,6 +7,7 @@
 
 pub mod case;
 pub mod channel;
+pub mod checkpoint;
 pub mod cleanup;
 pub mod error;
 pub mod payload;

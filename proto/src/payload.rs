@@ -19,6 +19,12 @@ pub enum CommandKind {
     Finish = 3,
     /// Exit now.
     Shutdown = 4,
+    /// Write the solver's state to its checkpoint file of exchange `iteration`
+    /// ([`crate::checkpoint::region_file`] in the run folder), then report `Done`.
+    Checkpoint = 5,
+    /// Replace the solver's state with its checkpoint file of exchange `iteration`, then
+    /// report `Done`.
+    Restore = 6,
 }
 
 impl CommandKind {
@@ -29,6 +35,8 @@ impl CommandKind {
             2 => Self::Sample,
             3 => Self::Finish,
             4 => Self::Shutdown,
+            5 => Self::Checkpoint,
+            6 => Self::Restore,
             _ => return None,
         })
     }
@@ -109,7 +117,7 @@ pub struct PointValue {
 }
 
 /// User header of a `samples` message.
-#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[type_name("td_SampleHeader_v1")]
 #[repr(C)]
 pub struct SampleHeader {
@@ -130,7 +138,7 @@ pub struct SampleHeader {
 }
 
 /// A sampled velocity at one probe point, in the sampling region's units.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[type_name("td_SampleRecord_v1")]
 #[repr(C)]
 pub struct SampleRecord {

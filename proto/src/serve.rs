@@ -228,6 +228,19 @@ fn run_loop<S: Solver>(end: &SolverEnd, solver: &mut S, ctx: &SolverContext) -> 
                     return Ok(());
                 }
                 CommandKind::Shutdown => return Ok(()),
+                CommandKind::Checkpoint | CommandKind::Restore => {
+                    let mut c = crate::checkpoint::Counters {
+                        steps: steps_total,
+                        compute,
+                    };
+                    crate::checkpoint::serve_command(solver, ctx, kind, cmd.iteration, &mut c)?;
+                    (steps_total, compute) = (c.steps, c.compute);
+                    let mut s = Status::new(StatusKind::Done, cmd.seq, "");
+                    s.steps = steps_total;
+                    s.particles = solver.particles();
+                    s.compute_s = compute.as_secs_f64();
+                    end.publish_status(s).map_err(ipc)?;
+                }
             }
         }
     }

@@ -82,6 +82,19 @@ pub trait Solver {
     fn flux_correction(&self) -> f64 {
         0.0
     }
+    /// Write everything that determines the solver's future trajectory (fields, particles,
+    /// boundary and sampling state, counters of its random numbers) to `out`, so that
+    /// [`Solver::restore_state`] on a solver built from the same case continues bit for bit.
+    /// Called at exchange boundaries only. `None`: this solver cannot checkpoint (the coupler
+    /// then refuses `--checkpoint-every` with that message).
+    fn save_state(&self, _out: &mut dyn std::io::Write) -> Option<Result<(), Self::Error>> {
+        None
+    }
+    /// Replace the state with one written by [`Solver::save_state`] (on a solver just built
+    /// from the same case). `None`: this solver cannot checkpoint.
+    fn restore_state(&mut self, _input: &mut dyn std::io::Read) -> Option<Result<(), Self::Error>> {
+        None
+    }
     /// Write output files (fields, logs) into `dir`.
     fn write_output(&mut self, _dir: &Path) -> Result<(), Self::Error> {
         Ok(())
