@@ -24,6 +24,12 @@ pub enum CouplerError {
     /// A reference solution could not be read or computed.
     #[error("reference for cut `{cut}`: {reason}")]
     Reference { cut: String, reason: String },
+    /// A checkpoint could not be written or read.
+    #[error("checkpoint {path}: {reason}")]
+    Checkpoint { path: PathBuf, reason: String },
+    /// `coupler resume` refuses a checkpoint that does not fit (format, build, case, `--set`).
+    #[error("cannot resume from {path}: {reason}")]
+    ResumeRefused { path: PathBuf, reason: String },
     /// Bad command-line input.
     #[error("{0}")]
     Usage(String),

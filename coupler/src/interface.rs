@@ -39,7 +39,7 @@ use proto::channel::SampleMessage;
 use proto::payload::SampleRecord;
 
 /// One exchange window of an interface, as seen by the coupler.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 struct Row {
     /// Steps of the window alone (region a).
     steps: u64,
@@ -53,6 +53,7 @@ struct Row {
 }
 
 /// Stress state of every interface of a run (case units, per exchange point).
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct Interfaces {
     /// τ per interface and point: [τ_x, τ_y] on side b (side a gets the opposite).
     pub stress: Vec<Vec<[f64; 2]>>,

@@ -2,11 +2,14 @@
 //!
 //! ```text
 //! coupler run [CASE.toml] [--out DIR] [--region NAME.binary=PATH]... [--set KEY=VALUE]...
+//!             [--checkpoint-every N|INTERVAL]
+//! coupler resume RUN_DIR [--set KEY=VALUE]...
 //! coupler check CASE.toml [--set KEY=VALUE]...
 //! coupler bench exchange [--iterations N]
 //! ```
 
 mod bench;
+mod checkpoint;
 mod error;
 mod flux;
 mod interface;
@@ -16,6 +19,7 @@ mod plan;
 mod plot;
 mod reference;
 mod reference_run;
+mod resume;
 mod session;
 mod slow_mode;
 mod statistics;
@@ -56,6 +60,24 @@ enum Cmd {
         regions: Vec<String>,
         /// Override a case key: KEY=VALUE, e.g. schedule.mode=concurrent or
         /// region.middle.dt=0.01 (repeatable; lists are addressed by element name).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Write a checkpoint every N exchanges, or at the first exchange after a wall-clock
+        /// interval (30s, 10m, 2h), and at the end; `coupler resume` continues from it.
+        #[arg(long = "checkpoint-every", value_name = "N|INTERVAL")]
+        checkpoint_every: Option<String>,
+    },
+    /// Continue a run from its last checkpoint (killed, stopped, or finished: with --set a
+    /// later phase's end may be moved, e.g. phase.average.max_iterations=200).
+    Resume {
+        /// Run folder of the checkpointed run.
+        run_dir: PathBuf,
+        /// Change when a phase in progress or later ends: phase.NAME.{max_iterations,
+        /// min_iterations, tolerance, window, until}, schedule.{timeout_s,
+        /// startup_timeout_s} (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
         /// No progress bar.
@@ -120,7 +142,8 @@ fn main() -> ExitCode {
                     | proto::ProtoError::CaseParse { .. }
                     | proto::ProtoError::CaseRead { .. },
                 )
-                | CouplerError::Usage(_) => ExitCode::from(2),
+                | CouplerError::Usage(_)
+                | CouplerError::ResumeRefused { .. } => ExitCode::from(2),
                 _ => ExitCode::from(1),
             }
         }
@@ -187,7 +210,12 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             regions,
             set,
             quiet,
+            checkpoint_every,
         } => {
+            let checkpoint = checkpoint_every
+                .as_deref()
+                .map(checkpoint::Every::parse)
+                .transpose()?;
             let overrides = parse_overrides(&regions)?;
             let path = case.unwrap_or_else(default_case);
             let c = proto::Case::load_with(&path, &set)?;
@@ -202,9 +230,43 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
                 overrides,
                 progress: !quiet,
                 interrupted: Some(flag),
+                checkpoint,
+                resume: None,
             };
             eprintln!("running {} ({})", c.name, path.display());
             let outcome = session::run_case(&c, &opts)?;
+            Ok(print_outcome(&outcome))
+        }
+        Cmd::Resume {
+            run_dir,
+            set,
+            quiet,
+        } => {
+            let flag = Arc::new(AtomicBool::new(false));
+            {
+                let f = flag.clone();
+                let _ = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed));
+            }
+            let (c, mut opts) = resume::prepare(&run_dir, &set)?;
+            opts.progress = !quiet;
+            opts.interrupted = Some(flag);
+            eprintln!(
+                "resuming {} ({}) from {}",
+                c.name,
+                c.source_path.display(),
+                run_dir.display()
+            );
+            let outcome = session::run_case(&c, &opts)?;
+            Ok(print_outcome(&outcome))
+        }
+        Cmd::Bench(args) => bench::run(args),
+    }
+}
+
+/// Print a finished run's result; its exit code (0 converged, 4 not steady).
+fn print_outcome(outcome: &session::RunOutcome) -> ExitCode {
+    {
+        {
             let r = &outcome.report;
             println!("case {}: {} after {} iterations in {:.1} s (exchange overhead {:.2}% of the coupled time)", r.case, r.status, r.iterations, r.wall_s, 100.0 * r.exchange_s / r.coupled_s.max(1e-12));
             for c in &r.cuts {
@@ -250,12 +312,11 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
                 }
             }
             println!("run folder: {}", outcome.out_dir.display());
-            Ok(if r.status == "converged" {
+            if r.status == "converged" {
                 ExitCode::SUCCESS
             } else {
                 ExitCode::from(4)
-            })
+            }
         }
-        Cmd::Bench(args) => bench::run(args),
     }
 }

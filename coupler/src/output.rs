@@ -64,7 +64,7 @@ impl RegionReport {
 }
 
 /// One phase.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct PhaseReport {
     /// Name.
     pub name: String,

@@ -45,6 +45,8 @@ pub fn attach(case: &Case, plan: &mut Plan, out: &Path, opts: &RunOptions) -> Re
                 overrides,
                 progress: opts.progress,
                 interrupted: opts.interrupted.clone(),
+                checkpoint: None,
+                resume: None,
             };
             eprintln!(
                 "reference: running {} for cut `{}`",

@@ -15,6 +15,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+#[path = "session_checkpoint.rs"]
+mod session_checkpoint;
+
 /// How a run is started.
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
@@ -26,6 +29,10 @@ pub struct RunOptions {
     pub progress: bool,
     /// Set by Ctrl-C.
     pub interrupted: Option<Arc<AtomicBool>>,
+    /// Write checkpoints this often (`--checkpoint-every`).
+    pub checkpoint: Option<crate::checkpoint::Every>,
+    /// Continue from the checkpoint of the run folder `out` (`coupler resume`).
+    pub resume: Option<crate::checkpoint::Manifest>,
 }
 
 /// A finished run (converged or not).
@@ -217,7 +224,7 @@ impl<'a> Session<'a> {
             interfaces: crate::interface::Interfaces::new(case, plan),
         };
         let mut report = RunReport::empty(case);
-        let r = s.drive(&mut report, opts);
+        let r = s.drive(&mut report, opts, out);
         match r {
             Ok(()) => {
                 s.fleet.wait_all(Duration::from_secs(5));
@@ -237,7 +244,7 @@ impl<'a> Session<'a> {
         }
     }
 
-    fn drive(&mut self, report: &mut RunReport, opts: &RunOptions) -> Result<()> {
+    fn drive(&mut self, report: &mut RunReport, opts: &RunOptions, out: &Path) -> Result<()> {
         let case = self.case;
         // 1. everybody up
         let all: Vec<usize> = (0..case.regions.len()).collect();
@@ -268,30 +275,56 @@ impl<'a> Session<'a> {
                 )?;
             }
         }
-        let seqs: Vec<u64> = (0..all.len())
-            .map(|ri| self.links[ri].command(CommandKind::Sample, 0, 0, 0, 0.0))
-            .collect::<proto::Result<_>>()?;
-        self.wait_for(&all, StatusKind::Done, &seqs, self.timeout)?;
-        let _ = self.change_since_last(); // the initial state is the first reference point
-                                          // 3. phases
-        let mut iteration: u64 = 0;
-        let mut exchange_s = 0.0;
+        // a resumed run: the solvers take their checkpointed state, the coupler its own
+        let mut ckpt = session_checkpoint::Checkpointer::new(self.case, self.plan, out, opts)?;
+        let resumed = match &opts.resume {
+            Some(m) => Some(self.restore_checkpoint(m, out)?),
+            None => {
+                let seqs: Vec<u64> = (0..all.len())
+                    .map(|ri| self.links[ri].command(CommandKind::Sample, 0, 0, 0, 0.0))
+                    .collect::<proto::Result<_>>()?;
+                self.wait_for(&all, StatusKind::Done, &seqs, self.timeout)?;
+                let _ = self.change_since_last(); // the initial state is the first reference point
+                None
+            }
+        };
+        // 3. phases
+        let (mut at, mut run) = match resumed {
+            Some((at, run)) => (Some(at), run),
+            None => (None, session_checkpoint::Progress::new()),
+        };
         let t_run = Instant::now();
-        let mut status = "converged".to_string();
-        let mut residual_log = Vec::new();
+        let coupled_before = run.coupled_s;
         for (pi, ph) in case.phases.iter().enumerate() {
+            if at.as_ref().is_some_and(|a| a.position.phase > pi) {
+                continue; // finished before the checkpoint; its report is in `run.phases`
+            }
             let bar = progress_bar(opts.progress, ph.max_iterations, &ph.name);
-            let mut steady = Steadiness::new(ph.tolerance, ph.window, ph.min_iterations);
-            let mut reached = false;
-            if ph.until == Until::Settled {
-                self.stats.start_phase();
+            let (mut steady, k0, ended) = match at.take() {
+                Some(a) => (a.steady, a.position.done, a.position.ended),
+                None => {
+                    if ph.until == Until::Settled {
+                        self.stats.start_phase();
+                    }
+                    self.series.start_phase();
+                    if ph.average {
+                        self.stats.start_average();
+                    }
+                    (
+                        Steadiness::new(ph.tolerance, ph.window, ph.min_iterations),
+                        0,
+                        None,
+                    )
+                }
+            };
+            let mut reached = ended.unwrap_or(false);
+            if let Some(b) = &bar {
+                b.set_position(k0);
             }
-            self.series.start_phase();
-            if ph.average {
-                self.stats.start_average();
-            }
-            for k in 0..ph.max_iterations {
-                iteration += 1;
+            let mut k = k0;
+            while ended.is_none() && k < ph.max_iterations {
+                run.iteration += 1;
+                let iteration = run.iteration;
                 let flags = if ph.average && k > 0 {
                     FLAG_ACCUMULATE
                 } else {
@@ -300,8 +333,8 @@ impl<'a> Session<'a> {
                 let t_it = Instant::now();
                 let (residual, noise, compute) = self.iterate(pi, iteration, flags)?;
                 let wall = t_it.elapsed().as_secs_f64();
-                exchange_s += (wall - compute).max(0.0);
-                residual_log.push((iteration, pi, residual, noise));
+                run.exchange_s += (wall - compute).max(0.0);
+                run.residual_log.push((iteration, pi, residual, noise));
                 self.stats
                     .record(case, self.plan, &self.latest, flags & FLAG_ACCUMULATE != 0);
                 self.series
@@ -310,36 +343,56 @@ impl<'a> Session<'a> {
                     self.series.record_continuum(case, &self.latest);
                 }
                 let done = steady.push(residual, noise);
+                k += 1;
                 if let Some(b) = &bar {
-                    b.set_position(k + 1);
+                    b.set_position(k);
                     b.set_message(format!("residual {residual:.2e} (noise {noise:.1e})"));
                 }
-                if ph.until == Until::Steady && done {
+                let stop = (ph.until == Until::Steady && done)
+                    || (ph.until == Until::Settled
+                        && k >= ph.min_iterations
+                        && self
+                            .stats
+                            .settled(self.plan, ph.window as usize, ph.tolerance));
+                if stop {
                     reached = true;
-                    break;
                 }
-                if ph.until == Until::Settled
-                    && k + 1 >= ph.min_iterations
-                    && self
-                        .stats
-                        .settled(self.plan, ph.window as usize, ph.tolerance)
-                {
-                    reached = true;
+                if ckpt.due(iteration) {
+                    run.coupled_s = coupled_before + t_run.elapsed().as_secs_f64();
+                    let pos = session_checkpoint::Position {
+                        phase: pi,
+                        done: k,
+                        ended: stop.then_some(true),
+                    };
+                    self.write_checkpoint(&mut ckpt, &pos, &steady, &run)?;
+                }
+                if stop {
                     break;
                 }
             }
             if let Some(b) = bar {
                 b.finish_and_clear();
             }
+            if pi + 1 == case.phases.len() && ckpt.enabled() && !ckpt.written(run.iteration) {
+                // the final checkpoint: a resume can extend the last phase from here
+                run.coupled_s = coupled_before + t_run.elapsed().as_secs_f64();
+                let pos = session_checkpoint::Position {
+                    phase: pi,
+                    done: k,
+                    ended: reached.then_some(true),
+                };
+                self.write_checkpoint(&mut ckpt, &pos, &steady, &run)?;
+            }
             let iters = steady.count();
-            report.phases.push(output::PhaseReport {
+            run.phases.push(output::PhaseReport {
                 name: ph.name.clone(),
                 iterations: iters,
                 steady: ph.until == Until::Iterations || reached,
                 final_residual: steady.last(),
             });
+            report.phases = run.phases.clone();
             if matches!(ph.until, Until::Steady | Until::Settled) && !reached {
-                status = "max_iterations".into();
+                run.status = "max_iterations".into();
             }
             eprintln!(
                 "phase {:<12} {:>6} iterations, residual {:.2e}{}",
@@ -353,11 +406,12 @@ impl<'a> Session<'a> {
                 }
             );
         }
+        let iteration = run.iteration;
         report.iterations = iteration;
-        report.status = status;
-        report.exchange_s = exchange_s;
-        report.coupled_s = t_run.elapsed().as_secs_f64();
-        report.residuals = residual_log;
+        report.status = run.status;
+        report.exchange_s = run.exchange_s;
+        report.coupled_s = coupled_before + t_run.elapsed().as_secs_f64();
+        report.residuals = run.residual_log;
         // 4. cuts
         report.cuts = self.collect_cuts()?;
         let slow = self.slow_mode_estimate(&report.phases);

@@ -127,6 +127,7 @@ type Sums = (usize, Vec<[f64; 2]>);
 
 /// Per-window values of every particle region's probe sets: the windows that the latest
 /// samples average (all of an averaging phase so far, else the last window alone).
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct WindowSeries {
     /// [region][set] → windows (oldest first) of records of that window alone.
     windows: Vec<Vec<Vec<Vec<SampleRecord>>>>,
@@ -308,6 +309,7 @@ pub fn standard_error(rec: &SampleRecord, factor: f64) -> Option<[f64; 2]> {
 }
 
 /// Per-boundary bookkeeping.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct Tracker {
     /// The last ≤ [`LONG_HISTORY`] exchanged windows of each boundary (for [`slow_mode_sd`]);
     /// the newest ≤ [`HISTORY`] of them recorded since the phase began are the phase's

@@ -2,6 +2,7 @@
 //! stop changing beyond what their statistical noise explains.
 
 /// Tracks the per-iteration residual of one phase.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct Steadiness {
     tolerance: f64,
     window: u64,

@@ -64,6 +64,15 @@ fn io_err(path: &Path, what: &str, e: impl std::fmt::Display) -> ProtoError {
 /// Write `content` (and its trailer) to `path` atomically: a temporary file in the same folder,
 /// fsync, rename over `path`, fsync of the folder. Creates the folder if needed.
 pub fn write_atomic(path: &Path, content: &[u8]) -> Result<()> {
+    write_file(path, content, true)
+}
+
+/// As [`write_atomic`], without the trailer (text files: the manifest, the case copy).
+pub fn write_plain_atomic(path: &Path, content: &[u8]) -> Result<()> {
+    write_file(path, content, false)
+}
+
+fn write_file(path: &Path, content: &[u8], trailer: bool) -> Result<()> {
     let folder = path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(folder).map_err(|e| io_err(folder, "cannot create the folder", e))?;
     let name = path
@@ -74,9 +83,11 @@ pub fn write_atomic(path: &Path, content: &[u8]) -> Result<()> {
     let write = || -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(content)?;
-        f.write_all(MAGIC)?;
-        f.write_all(&(content.len() as u64).to_le_bytes())?;
-        f.write_all(&content_hash(content).to_le_bytes())?;
+        if trailer {
+            f.write_all(MAGIC)?;
+            f.write_all(&(content.len() as u64).to_le_bytes())?;
+            f.write_all(&content_hash(content).to_le_bytes())?;
+        }
         f.sync_all()?;
         drop(f);
         std::fs::rename(&tmp, path)?;

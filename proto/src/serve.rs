@@ -239,6 +239,7 @@ fn run_loop<S: Solver>(end: &SolverEnd, solver: &mut S, ctx: &SolverContext) -> 
                     s.steps = steps_total;
                     s.particles = solver.particles();
                     s.compute_s = compute.as_secs_f64();
+                    s.flux_correction = solver.flux_correction();
                     end.publish_status(s).map_err(ipc)?;
                 }
             }
