@@ -28,7 +28,11 @@ impl Every {
         };
         let t = s.trim();
         if let Ok(n) = t.parse::<u64>() {
-            return if n > 0 { Ok(Every::Exchanges(n)) } else { Err(bad()) };
+            return if n > 0 {
+                Ok(Every::Exchanges(n))
+            } else {
+                Err(bad())
+            };
         }
         let (num, unit) = t.split_at(t.len().saturating_sub(1));
         let scale = match unit {
@@ -46,7 +50,7 @@ impl Every {
     /// Whether a checkpoint is due after exchange `iteration`, `since` after the last one.
     pub fn due(&self, iteration: u64, since: Duration) -> bool {
         match *self {
-            Every::Exchanges(n) => iteration % n == 0,
+            Every::Exchanges(n) => iteration.is_multiple_of(n),
             Every::Seconds(s) => since.as_secs_f64() >= s,
         }
     }
@@ -209,7 +213,8 @@ pub fn check_changes(old: &proto::Case, new: &proto::Case, phase: usize) -> Resu
         match parts.as_slice() {
             ["schedule", k] => RESUMABLE_SCHEDULE_KEYS.contains(k),
             ["phase", i, k] => {
-                i.parse::<usize>().is_ok_and(|i| i >= phase && i < names.len())
+                i.parse::<usize>()
+                    .is_ok_and(|i| i >= phase && i < names.len())
                     && RESUMABLE_PHASE_KEYS.contains(k)
             }
             _ => false,
@@ -226,7 +231,12 @@ pub fn check_changes(old: &proto::Case, new: &proto::Case, phase: usize) -> Resu
         match parts.as_slice() {
             [k, i, rest @ ..] => match (list(k), i.parse::<usize>().ok()) {
                 (Some(l), Some(i)) if i < l.len() => {
-                    format!("{k}.{}{}{}", l[i], if rest.is_empty() { "" } else { "." }, rest.join("."))
+                    format!(
+                        "{k}.{}{}{}",
+                        l[i],
+                        if rest.is_empty() { "" } else { "." },
+                        rest.join(".")
+                    )
                 }
                 _ => key.to_string(),
             },
@@ -279,7 +289,11 @@ fn diff(at: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<St
                 diff(&join(&i.to_string()), p, q, out);
             }
         }
-        _ if a != b => out.push(if at.is_empty() { "(case)".into() } else { at.into() }),
+        _ if a != b => out.push(if at.is_empty() {
+            "(case)".into()
+        } else {
+            at.into()
+        }),
         _ => {}
     }
 }

@@ -93,7 +93,9 @@ fn clean_dead_run(run_dir: &Path) -> std::result::Result<(), String> {
     if let Some(pid) = v["coupler"].as_u64() {
         let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
         let cmdline = String::from_utf8_lossy(&cmdline);
-        let name = run_dir.file_name().map(|n| n.to_string_lossy().into_owned());
+        let name = run_dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned());
         if pid != u64::from(std::process::id())
             && cmdline.contains("coupler")
             && name.is_some_and(|n| cmdline.contains(&n))

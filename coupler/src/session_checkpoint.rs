@@ -200,9 +200,7 @@ impl Session<'_> {
         let all: Vec<usize> = (0..self.links.len()).collect();
         let seqs: Vec<u64> = all
             .iter()
-            .map(|&r| {
-                self.links[r].command(CommandKind::Checkpoint, 0, iteration, 0, 0.0)
-            })
+            .map(|&r| self.links[r].command(CommandKind::Checkpoint, 0, iteration, 0, 0.0))
             .collect::<proto::Result<_>>()?;
         let deadline = self.timeout.max(Duration::from_secs(120));
         self.wait_for(&all, StatusKind::Done, &seqs, deadline)?;

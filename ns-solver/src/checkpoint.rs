@@ -115,9 +115,14 @@ impl NsSolver {
         let sizes_ok = [&s.nu_prev, &s.nv_prev, &s.p, &s.phi, &s.du, &s.dv]
             .iter()
             .all(|a| a.len() == n)
-            && [(&s.u, &self.u), (&s.v, &self.v), (&s.u_prev, &self.u), (&s.v_prev, &self.v)]
-                .iter()
-                .all(|(a, b)| a.d.len() == b.d.len() && (a.w, a.h) == (b.w, b.h));
+            && [
+                (&s.u, &self.u),
+                (&s.v, &self.v),
+                (&s.u_prev, &self.u),
+                (&s.v_prev, &self.v),
+            ]
+            .iter()
+            .all(|(a, b)| a.d.len() == b.d.len() && (a.w, a.h) == (b.w, b.h));
         if !sizes_ok {
             return Err(bad("array sizes differ from this solver's grid"));
         }

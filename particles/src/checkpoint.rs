@@ -117,8 +117,7 @@ impl<F: PairForce> System<F> {
             && s.faces.iter().zip(&self.faces).all(|(a, b)| {
                 a.velocity.len() == b.velocity.len() && a.shear.is_some() == b.shear.is_some()
             });
-        if s.box_len != self.bx.len || s.dt != self.integ.dt || s.seed != self.seed || !same_faces
-        {
+        if s.box_len != self.bx.len || s.dt != self.integ.dt || s.seed != self.seed || !same_faces {
             return Err(bad(format!(
                 "written for box {:?}, dt {}, seed {} and {} faces; this region has box {:?}, dt {}, seed {} and {} faces",
                 s.box_len,

@@ -103,9 +103,11 @@ fn write_file(path: &Path, content: &[u8], trailer: bool) -> Result<()> {
 /// complete and undamaged.
 pub fn read_verified(path: &Path) -> Result<Vec<u8>> {
     let mut bytes = std::fs::read(path).map_err(|e| io_err(path, "cannot read", e))?;
-    let bad = |why: &str| ProtoError::Checkpoint {
+    let bad = |why: &str| {
+        ProtoError::Checkpoint {
         path: path.to_path_buf(),
         reason: format!("{why}: the file is not a complete checkpoint file (torn or damaged); resume from an intact checkpoint or start the run again"),
+    }
     };
     if bytes.len() < TRAILER {
         return Err(bad("too short"));

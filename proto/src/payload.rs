@@ -138,7 +138,9 @@ pub struct SampleHeader {
 }
 
 /// A sampled velocity at one probe point, in the sampling region's units.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 #[type_name("td_SampleRecord_v1")]
 #[repr(C)]
 pub struct SampleRecord {
