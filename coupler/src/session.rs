@@ -406,6 +406,9 @@ impl<'a> Session<'a> {
                 }
             );
         }
+        if let Some(line) = ckpt.summary() {
+            eprintln!("{line}");
+        }
         let iteration = run.iteration;
         report.iterations = iteration;
         report.status = run.status;

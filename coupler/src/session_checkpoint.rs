@@ -102,6 +102,10 @@ pub(super) struct Checkpointer {
     template: Option<Manifest>,
     last: Instant,
     last_iteration: Option<u64>,
+    /// Checkpoints written by this process, their wall time and the size of the last one.
+    written: u64,
+    seconds: f64,
+    bytes: u64,
 }
 
 fn failed(path: &Path, e: impl std::fmt::Display) -> CouplerError {
@@ -121,6 +125,9 @@ impl Checkpointer {
             template: None,
             last: Instant::now(),
             last_iteration: opts.resume.as_ref().map(|m| m.iteration),
+            written: 0,
+            seconds: 0.0,
+            bytes: 0,
         };
         let Some(every) = every else {
             return Ok(c);
@@ -178,6 +185,20 @@ impl Checkpointer {
                 .is_some_and(|e| e.due(iteration, self.last.elapsed()))
     }
 
+    /// One line on what was written, for the end of the run (None if nothing was).
+    pub fn summary(&self) -> Option<String> {
+        (self.written > 0).then(|| {
+            format!(
+                "checkpoints: {} written in {:.2} s each on average, the last (exchange {}) {:.1} MB in {}",
+                self.written,
+                self.seconds / self.written as f64,
+                self.last_iteration.unwrap_or(0),
+                self.bytes as f64 / 1e6,
+                proto::checkpoint::dir(&self.out).display()
+            )
+        })
+    }
+
     /// Whether the checkpoint of exchange `iteration` is the last one written.
     pub fn written(&self, iteration: u64) -> bool {
         self.last_iteration == Some(iteration)
@@ -196,6 +217,7 @@ impl Session<'_> {
         let Some(template) = ck.template.clone() else {
             return Ok(());
         };
+        let t0 = Instant::now();
         let iteration = progress.iteration;
         let all: Vec<usize> = (0..self.links.len()).collect();
         let seqs: Vec<u64> = all
@@ -239,6 +261,13 @@ impl Session<'_> {
         };
         manifest.store(&ck.out)?;
         checkpoint::remove_stale(&ck.out, iteration);
+        ck.written += 1;
+        ck.seconds += t0.elapsed().as_secs_f64();
+        ck.bytes = std::iter::once(&manifest.coupler_file)
+            .chain(&manifest.region_files)
+            .filter_map(|f| std::fs::metadata(proto::checkpoint::dir(&ck.out).join(f)).ok())
+            .map(|m| m.len())
+            .sum();
         ck.last = Instant::now();
         ck.last_iteration = Some(iteration);
         Ok(())
