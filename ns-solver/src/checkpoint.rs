@@ -1,7 +1,8 @@
 //! Checkpoint of an [`NsSolver`]: the velocity and pressure fields, the BDF2 history (previous
 //! velocity and advection terms), the last corrections and pressure increment (the initial
-//! guesses of the next step's solves, so they converge to the same bits), the Dirichlet data
-//! with its flux correction, the step count and time. What the configuration determines (grid,
+//! guesses of the next step's solves, so they converge to the same bits), the work arrays
+//! (entries a step does not overwrite enter the next step's solves), the Dirichlet data with
+//! its flux correction, the step count and time. What the configuration determines (grid,
 //! operators, multigrid hierarchies) is rebuilt from the case and checked against the file.
 
 use super::NsSolver;
@@ -30,6 +31,7 @@ struct StateRef<'a> {
     phi: &'a Vec<f64>,
     du: &'a Vec<f64>,
     dv: &'a Vec<f64>,
+    work: [&'a Vec<f64>; 7],
     steps: u64,
     time: f64,
     stats: [SolveStats; 3],
@@ -56,6 +58,7 @@ struct State {
     phi: Vec<f64>,
     du: Vec<f64>,
     dv: Vec<f64>,
+    work: [Vec<f64>; 7],
     steps: u64,
     time: f64,
     stats: [SolveStats; 3],
@@ -89,6 +92,15 @@ impl NsSolver {
             phi: &self.phi,
             du: &self.du,
             dv: &self.dv,
+            work: [
+                &self.nu_cur,
+                &self.nv_cur,
+                &self.bu,
+                &self.bv,
+                &self.ru,
+                &self.rv,
+                &self.div,
+            ],
             steps: self.steps,
             time: self.time,
             stats: self.stats,
@@ -114,6 +126,7 @@ impl NsSolver {
         let n = c.nx * c.ny;
         let sizes_ok = [&s.nu_prev, &s.nv_prev, &s.p, &s.phi, &s.du, &s.dv]
             .iter()
+            .chain(s.work.iter().collect::<Vec<_>>().iter())
             .all(|a| a.len() == n)
             && [
                 (&s.u, &self.u),
@@ -138,6 +151,15 @@ impl NsSolver {
         self.phi = s.phi;
         self.du = s.du;
         self.dv = s.dv;
+        [
+            self.nu_cur,
+            self.nv_cur,
+            self.bu,
+            self.bv,
+            self.ru,
+            self.rv,
+            self.div,
+        ] = s.work;
         self.steps = s.steps;
         self.time = s.time;
         self.stats = s.stats;

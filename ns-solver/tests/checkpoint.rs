@@ -13,7 +13,12 @@ fn cavity(n: usize) -> NsSolver {
         nu: 0.01,
         dt: 0.01,
         body_force: [0.0, 0.0],
-        sides: [SideKind::Wall; 4],
+        sides: [
+            SideKind::Periodic,
+            SideKind::Periodic,
+            SideKind::Coupled,
+            SideKind::Wall,
+        ],
     };
     let mut s = NsSolver::new(cfg).expect("solver");
     s.set_side_uniform(Side::Top, 1.0, 0.0).expect("lid");
@@ -28,17 +33,21 @@ fn restored_solver_continues_bit_for_bit() {
     let pts: Vec<[f64; 4]> = (0..=8)
         .map(|k| {
             let x = k as f64 / 8.0;
-            [x, 1.0, 1.0 - 0.3 * x, 0.0]
+            [x, 0.0, 0.3 * x, 0.02 * (6.0 * x).sin()]
         })
         .collect();
-    a.set_side_samples(Side::Top, &pts).expect("samples");
+    a.set_side_samples(Side::Bottom, &pts).expect("samples");
     a.advance(3).expect("steps");
     let mut state = Vec::new();
     a.save_state(&mut state).expect("save");
     let mut b = cavity(16);
     b.restore_state(&mut &state[..]).expect("restore");
-    a.advance(40).expect("steps");
-    b.advance(40).expect("steps");
+    // new boundary data after the restore, as at the next exchange
+    let pts2: Vec<[f64; 4]> = pts.iter().map(|p| [p[0], p[1], 0.8 * p[2], 0.01]).collect();
+    for s in [&mut a, &mut b] {
+        s.set_side_samples(Side::Bottom, &pts2).expect("samples");
+        s.advance(40).expect("steps");
+    }
     assert_eq!(a.steps(), b.steps());
     assert_eq!(a.time().to_bits(), b.time().to_bits());
     for (fa, fb) in a.cell_fields().iter().zip(b.cell_fields().iter()) {

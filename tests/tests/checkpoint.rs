@@ -1,6 +1,6 @@
 //! Checkpoint and resume (issue 11, item 2): a run killed (SIGKILL of the coupler) after a
 //! checkpoint and resumed gives bit-identical results to one that ran straight through, for an
-//! NS case and a particle case; a finished run's averaging phase can be extended by a resume
+//! NS case and the MD | DPD | NS case; a finished run's averaging phase can be extended by a resume
 //! (equal, bit for bit, to a run with the longer phase); a mismatched resume (format, build,
 //! executable, case text, a `--set` of the physics) and a damaged checkpoint are refused with
 //! exit 2 before anything is started; a torn later checkpoint is never read.
@@ -163,9 +163,10 @@ fn ns_run_killed_and_resumed_is_bit_identical() {
 
 #[test]
 fn particle_run_killed_resumed_and_extended_is_bit_identical() {
-    let c = case("dpd-ns-couette-small.toml");
-    // 40 exchanges of transient, then 12 windows of averaging (100 DPD steps each)
-    let base = ["phase.transient.max_iterations=40", "phase.average.tau=0.5"];
+    // MD (with USHER insertion) | DPD | NS: 20 exchanges of transient, then 12 windows of
+    // averaging of 100 steps each
+    let c = case("couette-small.toml");
+    let base = ["phase.transient.max_iterations=20", "phase.average.tau=0.5"];
     let with = |windows: u64| {
         let mut v: Vec<String> = base.iter().map(|s| s.to_string()).collect();
         v.push(format!("phase.average.max_iterations={windows}"));
@@ -180,8 +181,8 @@ fn particle_run_killed_resumed_and_extended_is_bit_identical() {
     k.extend(["--checkpoint-every".into(), "5".into()]);
     // killed inside the averaging phase: accumulators, window series and the adaptive force
     // state travel through the checkpoint
-    let at = run_and_kill(&c, &killed, &k, 45);
-    assert!(at > 40, "checkpoint {at} is not in the averaging phase");
+    let at = run_and_kill(&c, &killed, &k, 25);
+    assert!(at > 20, "checkpoint {at} is not in the averaging phase");
     let o = resume(&killed, &[]);
     assert!(o.status.success(), "{}", show(&o));
     assert_same(&straight, &killed, &["profile"]);
@@ -192,7 +193,7 @@ fn particle_run_killed_resumed_and_extended_is_bit_identical() {
     let o = resume(&killed, &sets(&["phase.average.max_iterations=16"]));
     assert!(o.status.success(), "{}", show(&o));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("resumed at exchange 52"), "{err}");
+    assert!(err.contains("resumed at exchange 32"), "{err}");
     assert_same(&longer, &killed, &["profile"]);
 }
 
