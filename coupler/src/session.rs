@@ -301,7 +301,12 @@ impl<'a> Session<'a> {
             }
             let bar = progress_bar(opts.progress, ph.max_iterations, &ph.name);
             let (mut steady, k0, ended) = match at.take() {
-                Some(a) => (a.steady, a.position.done, a.position.ended),
+                Some(a) => (
+                    a.steady
+                        .with_settings(ph.tolerance, ph.window, ph.min_iterations),
+                    a.position.done,
+                    a.position.ended,
+                ),
                 None => {
                     if ph.until == Until::Settled {
                         self.stats.start_phase();

@@ -26,6 +26,16 @@ impl Steadiness {
         }
     }
 
+    /// The same record judged with other settings (a resume that changes them).
+    pub fn with_settings(self, tolerance: f64, window: u64, min_iterations: u64) -> Self {
+        Steadiness {
+            tolerance,
+            window,
+            min_iterations,
+            ..self
+        }
+    }
+
     /// Record one iteration: `residual` = max |b_new − b_old| / U over all exchanged values,
     /// `noise` = largest standard error of a sampled mean / U. Two independent means differ by
     /// a normal variable of standard deviation √2·noise; a change within 3√2·noise (plus the
