@@ -2,6 +2,7 @@
 //! stop changing beyond what their statistical noise explains.
 
 /// Tracks the per-iteration residual of one phase.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct Steadiness {
     tolerance: f64,
     window: u64,
@@ -22,6 +23,16 @@ impl Steadiness {
             streak: 0,
             count: 0,
             last: f64::INFINITY,
+        }
+    }
+
+    /// The same record judged with other settings (a resume that changes them).
+    pub fn with_settings(self, tolerance: f64, window: u64, min_iterations: u64) -> Self {
+        Steadiness {
+            tolerance,
+            window,
+            min_iterations,
+            ..self
         }
     }
 

@@ -14,7 +14,7 @@ use crate::side::SideLine;
 pub use crate::side::{Side, SideKind};
 
 /// Dirichlet data of all sides plus the flux correction in force.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Boundary {
     kinds: [SideKind; 4],
     /// Tangential velocity at the side's tangential-component points (as given).

@@ -9,7 +9,7 @@ use crate::grid::{Array2, Grid};
 use crate::side::{Side, SideKind, SideLine};
 
 /// The excluded rectangle of cells `[i0, i1) × [j0, j1)` and the data of its edges.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Inner {
     cells: [usize; 4],
     kind: SideKind,

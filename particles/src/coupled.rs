@@ -113,23 +113,23 @@ fn params(r: &Region) -> Result<&ParticleParams, CoupledError> {
 
 /// A particle region serving the coupler.
 pub struct CoupledParticles<F: PairForce> {
-    sys: System<F>,
-    name: String,
+    pub(crate) sys: System<F>,
+    pub(crate) name: String,
     model: String,
     origin: [f64; 2],
     sample_cell: [f64; 2],
-    probes: HashMap<u32, Vec<[f64; 2]>>,
-    window_steps: u64,
+    pub(crate) probes: HashMap<u32, Vec<[f64; 2]>>,
+    pub(crate) window_steps: u64,
     /// Sides that are zero-overlap interfaces.
     interface: [bool; 4],
     /// Apply the mass-flux correction to the bins (`schedule.mass_flux_correction`).
     correct_flux: bool,
     /// Boundary values changed since the last correction.
-    flux_dirty: bool,
-    flux_corrections: u64,
-    last_flux_correction: f64,
-    max_flux_correction: f64,
-    initial_particles: u64,
+    pub(crate) flux_dirty: bool,
+    pub(crate) flux_corrections: u64,
+    pub(crate) last_flux_correction: f64,
+    pub(crate) max_flux_correction: f64,
+    pub(crate) initial_particles: u64,
 }
 
 impl<F: PairForce> CoupledParticles<F> {
@@ -429,6 +429,12 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
     /// The inward velocity removed from every coupled bin by the last mass-flux correction.
     fn flux_correction(&self) -> f64 {
         self.last_flux_correction
+    }
+    fn save_state(&self, out: &mut dyn std::io::Write) -> Option<Result<(), CoupledError>> {
+        Some(crate::coupled_checkpoint::save(self, out))
+    }
+    fn restore_state(&mut self, input: &mut dyn std::io::Read) -> Option<Result<(), CoupledError>> {
+        Some(crate::coupled_checkpoint::restore(self, input))
     }
     fn write_output(&mut self, dir: &std::path::Path) -> Result<(), CoupledError> {
         let faces: Vec<serde_json::Value> = self
