@@ -15,6 +15,25 @@ pub enum CouplerError {
         binary: String,
         reason: String,
     },
+    /// A region's solver binary cannot be found (a case or argument error).
+    #[error("region `{region}`: solver binary `{binary}`: {reason}")]
+    Binary {
+        region: String,
+        binary: String,
+        reason: String,
+    },
+    /// A region's binary announced another model than the region's `solver`.
+    #[error("region `{region}`: its binary {binary} runs `{announced}` ({describe}), but the case says solver = \"{expected}\": give the region a {expected} solver binary (region.binary or --region {region}.binary=PATH)")]
+    WrongSolver {
+        region: String,
+        binary: String,
+        announced: String,
+        describe: String,
+        expected: String,
+    },
+    /// The run folder is in use or holds an earlier run's files.
+    #[error("run folder {0}")]
+    RunFolder(String),
     /// A solver failed during the run.
     #[error("region `{region}` failed: {reason}")]
     SolverFailed { region: String, reason: String },
@@ -28,7 +47,10 @@ pub enum CouplerError {
     #[error("{0}")]
     Usage(String),
     /// The user interrupted the run.
-    #[error("interrupted")]
+    #[error(
+        "interrupted by {}: the solvers were stopped",
+        crate::interrupt::signal_name()
+    )]
     Interrupted,
 }
 

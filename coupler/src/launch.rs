@@ -95,18 +95,28 @@ impl Fleet {
         None
     }
 
-    /// Last lines of a region's log, formatted for an error message.
+    /// Last lines of a region's log, formatted for an error message; a panic or error line
+    /// above them (hidden by a backtrace) comes first.
     pub fn log_tail(&self, i: usize) -> String {
         let text = std::fs::read_to_string(&self.logs[i]).unwrap_or_default();
         let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
         if lines.is_empty() {
             return String::new();
         }
-        let tail = &lines[lines.len().saturating_sub(6)..];
+        let start = lines.len().saturating_sub(6);
+        let cause = lines[..start]
+            .iter()
+            .rposition(|l| l.contains("panicked at") || l.starts_with("error"))
+            .map(|k| {
+                // the panic message is the line after `panicked at`
+                let end = (k + 2).min(start);
+                format!("\n    {}\n    ...", lines[k..end].join("\n    "))
+            })
+            .unwrap_or_default();
         format!(
-            "\n  last lines of {}:\n    {}",
+            "\n  last lines of {}:{cause}\n    {}",
             self.logs[i].display(),
-            tail.join("\n    ")
+            lines[start..].join("\n    ")
         )
     }
 

@@ -1,7 +1,7 @@
 //! `coupler`: launches the region solvers of a case and runs the Schwarz exchanges.
 //!
 //! ```text
-//! coupler run [CASE.toml] [--out DIR] [--region NAME.binary=PATH]... [--set KEY=VALUE]...
+//! coupler run [CASE.toml] [--out DIR [--clear]] [--region NAME.binary=PATH]... [--set KEY=VALUE]...
 //! coupler check CASE.toml [--set KEY=VALUE]...
 //! coupler bench exchange [--iterations N]
 //! ```
@@ -10,12 +10,14 @@ mod bench;
 mod error;
 mod flux;
 mod interface;
+mod interrupt;
 mod launch;
 mod output;
 mod plan;
 mod plot;
 mod reference;
 mod reference_run;
+mod run_folder;
 mod session;
 mod slow_mode;
 mod statistics;
@@ -25,8 +27,6 @@ use clap::{Parser, Subcommand};
 use error::CouplerError;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 
 /// The case `coupler run` uses when none is given.
 pub const DEFAULT_CASE: &str = "couette-default.toml";
@@ -61,6 +61,10 @@ enum Cmd {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Remove the files of an earlier run from the run folder first (without it, a run
+        /// folder that holds files is refused).
+        #[arg(long)]
+        clear: bool,
     },
     /// Validate a case and print the plan (regions, exchanges, steps, cost).
     Check {
@@ -114,16 +118,26 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
-            match e {
-                CouplerError::Proto(
-                    proto::ProtoError::CaseInvalid { .. }
-                    | proto::ProtoError::CaseParse { .. }
-                    | proto::ProtoError::CaseRead { .. },
-                )
-                | CouplerError::Usage(_) => ExitCode::from(2),
-                _ => ExitCode::from(1),
-            }
+            ExitCode::from(exit_code(&e))
         }
+    }
+}
+
+/// Exit code of a failed command: 2 bad case file or arguments, 128 + signal when
+/// interrupted (130 SIGINT, 143 SIGTERM), 1 anything else.
+fn exit_code(e: &CouplerError) -> u8 {
+    match e {
+        CouplerError::Proto(
+            proto::ProtoError::CaseInvalid { .. }
+            | proto::ProtoError::CaseParse { .. }
+            | proto::ProtoError::CaseRead { .. },
+        )
+        | CouplerError::Usage(_)
+        | CouplerError::Binary { .. }
+        | CouplerError::WrongSolver { .. }
+        | CouplerError::RunFolder(_) => 2,
+        CouplerError::Interrupted => interrupt::exit_code(),
+        _ => 1,
     }
 }
 
@@ -177,6 +191,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             let overrides = parse_overrides(&regions)?;
             let c = proto::Case::load_with(&case, &set)?;
             let plan = plan::Plan::new(&c, &overrides)?;
+            reference_run::check(&c, &overrides)?;
             print!("{}", plan.describe(&c));
             println!("ok: {} is valid", case.display());
             Ok(ExitCode::SUCCESS)
@@ -187,21 +202,23 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             regions,
             set,
             quiet,
+            clear,
         } => {
             let overrides = parse_overrides(&regions)?;
             let path = case.unwrap_or_else(default_case);
             let c = proto::Case::load_with(&path, &set)?;
             build_solvers_under_cargo()?;
-            let flag = Arc::new(AtomicBool::new(false));
-            {
-                let f = flag.clone();
-                let _ = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed));
-            }
+            let flag = interrupt::install();
             let opts = session::RunOptions {
                 out,
                 overrides,
                 progress: !quiet,
                 interrupted: Some(flag),
+                existing: if clear {
+                    run_folder::Existing::Clear
+                } else {
+                    run_folder::Existing::Refuse
+                },
             };
             eprintln!("running {} ({})", c.name, path.display());
             let outcome = session::run_case(&c, &opts)?;

@@ -13,9 +13,9 @@ use std::path::{Path, PathBuf};
 /// What a region did.
 #[derive(Debug, Clone, Serialize)]
 pub struct RegionReport {
-    /// Model.
+    /// Model: the case's `solver`, then what the binary announced in the handshake.
     pub solver: String,
-    /// Executable used.
+    /// Executable that ran (absolute path).
     pub binary: String,
     /// Solver's own description (sent with `ready`).
     pub describe: String,
@@ -41,8 +41,12 @@ impl RegionReport {
     /// Empty report for a region.
     pub fn new(r: &Region, binary: &Path) -> Self {
         RegionReport {
-            solver: r.solver.default_binary().into(),
-            binary: binary.display().to_string(),
+            solver: r.solver.as_str().into(),
+            binary: binary
+                .canonicalize()
+                .unwrap_or_else(|_| binary.to_path_buf())
+                .display()
+                .to_string(),
             describe: String::new(),
             wall_s: 0.0,
             compute_s: 0.0,

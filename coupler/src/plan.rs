@@ -126,10 +126,14 @@ fn check_exe(region: &str, p: PathBuf) -> Result<PathBuf> {
     if p.is_file() {
         Ok(p)
     } else {
-        Err(CouplerError::Launch {
+        Err(CouplerError::Binary {
             region: region.into(),
             binary: p.display().to_string(),
-            reason: "no such file".into(),
+            reason: if p.is_dir() {
+                "is a directory, not an executable".into()
+            } else {
+                "no such file".into()
+            },
         })
     }
 }
@@ -153,7 +157,7 @@ fn which(region: &str, name: &str) -> Result<PathBuf> {
             }
         }
     }
-    Err(CouplerError::Launch {
+    Err(CouplerError::Binary {
         region: region.into(),
         binary: name.into(),
         reason: "not found next to the coupler or on PATH: build it (cargo build --release --workspace) or pass --region NAME.binary=PATH".into(),

@@ -65,6 +65,15 @@ impl Table {
             let row: std::result::Result<Vec<f64>, _> =
                 l.split(',').map(|s| s.trim().parse::<f64>()).collect();
             let row = row.map_err(|e| format!("{}: data row {}: {e}", path.display(), i + 1))?;
+            if let Some(k) = row.iter().position(|v| !v.is_finite()) {
+                return Err(format!(
+                    "{}: data row {}: column `{}` is {}, not a finite number",
+                    path.display(),
+                    i + 1,
+                    header.get(k).map_or("?", String::as_str),
+                    row[k]
+                ));
+            }
             if row.len() != header.len() {
                 return Err(format!(
                     "{}: data row {} has {} fields, header has {}",
@@ -119,9 +128,18 @@ pub fn exact(reference: &Reference, p: [f64; 2]) -> Option<[f64; 2]> {
 /// Where to sample a cut and its reference values (for `case` references the values come
 /// later, from the reference run: see [`attach_case_reference`]).
 pub fn stations(case: &Case, cut: &Cut) -> Result<CutStations> {
-    let bad = |reason: String| CouplerError::Reference {
-        cut: cut.name.clone(),
-        reason,
+    // what the reference holds is input of the case: reported under the cut's key (exit 2)
+    let ci = case
+        .cuts
+        .iter()
+        .position(|c| c.name == cut.name)
+        .unwrap_or(0);
+    let bad = |reason: String| {
+        CouplerError::Proto(proto::ProtoError::CaseInvalid {
+            path: case.source_path.clone(),
+            key: format!("cut[{ci}] ({}).reference", cut.name),
+            reason,
+        })
     };
     match &cut.reference {
         None | Some(Reference::Case { .. }) => {

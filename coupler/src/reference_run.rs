@@ -9,6 +9,57 @@ use proto::case::{Case, Reference};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+/// Check every `kind = "case"` reference before anything runs: the referenced case loads and
+/// is valid, has a cut of the same name, refers to no case itself (one level: a circular
+/// reference is refused here) and its plan can be made (binaries, reference files).
+pub fn check(case: &Case, overrides: &[(String, PathBuf)]) -> Result<()> {
+    for (ci, cut) in case.cuts.iter().enumerate() {
+        let Some(Reference::Case { path }) = &cut.reference else {
+            continue;
+        };
+        let full = case.resolve(path);
+        let bad = |reason: String| {
+            CouplerError::Proto(proto::ProtoError::CaseInvalid {
+                path: case.source_path.clone(),
+                key: format!("cut[{ci}] ({}).reference.path", cut.name),
+                reason,
+            })
+        };
+        let rc =
+            Case::load(&full).map_err(|e| bad(format!("the referenced case is invalid: {e}")))?;
+        if let Some(c) = rc
+            .cuts
+            .iter()
+            .find(|c| matches!(c.reference, Some(Reference::Case { .. })))
+        {
+            return Err(bad(format!(
+                "{} refers to a case itself (its cut `{}`): one level only, so a circular reference cannot arise",
+                full.display(),
+                c.name
+            )));
+        }
+        if !rc.cuts.iter().any(|c| c.name == cut.name) {
+            return Err(bad(format!(
+                "{} has no cut named `{}` to compare with (its cuts: {})",
+                full.display(),
+                cut.name,
+                rc.cuts
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+        let own: Vec<(String, PathBuf)> = overrides
+            .iter()
+            .filter(|(n, _)| rc.region(n).is_some())
+            .cloned()
+            .collect();
+        Plan::new(&rc, &own).map_err(|e| bad(format!("the referenced case cannot run: {e}")))?;
+    }
+    Ok(())
+}
+
 /// Run every referenced case once and fill the reference values of the cuts that use it.
 pub fn attach(case: &Case, plan: &mut Plan, out: &Path, opts: &RunOptions) -> Result<()> {
     let mut done: HashMap<PathBuf, crate::session::RunOutcome> = HashMap::new();
@@ -45,6 +96,7 @@ pub fn attach(case: &Case, plan: &mut Plan, out: &Path, opts: &RunOptions) -> Re
                 overrides,
                 progress: opts.progress,
                 interrupted: opts.interrupted.clone(),
+                existing: opts.existing,
             };
             eprintln!(
                 "reference: running {} for cut `{}`",

@@ -7,7 +7,7 @@ use crate::output::{self, CutResult, RegionReport, RunReport};
 use crate::plan::Plan;
 use crate::steady::Steadiness;
 use indicatif::{ProgressBar, ProgressStyle};
-use proto::case::{BoundaryValues, Case, Mode, Until};
+use proto::case::{BoundaryValues, Case, Mode, SolverKind, Until};
 use proto::channel::{create_node, CouplerWake, RegionLink, SampleMessage};
 use proto::payload::*;
 use std::path::{Path, PathBuf};
@@ -24,8 +24,10 @@ pub struct RunOptions {
     pub overrides: Vec<(String, PathBuf)>,
     /// Show a progress bar (when stderr is a terminal).
     pub progress: bool,
-    /// Set by Ctrl-C.
+    /// Set by SIGINT or SIGTERM.
     pub interrupted: Option<Arc<AtomicBool>>,
+    /// What to do when the run folder already holds files.
+    pub existing: crate::run_folder::Existing,
 }
 
 /// A finished run (converged or not).
@@ -68,11 +70,14 @@ fn default_out(case: &Case) -> PathBuf {
 /// run folder still gets a `summary.json` with `status = "failed"` and the reason.
 pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunOutcome> {
     let plan = Plan::new(case, &opts.overrides)?;
+    crate::reference_run::check(case, &opts.overrides)?;
     let out = opts.out.clone().unwrap_or_else(|| default_out(case));
-    std::fs::create_dir_all(&out).map_err(|e| CouplerError::Output {
-        path: out.clone(),
-        reason: e.to_string(),
-    })?;
+    let _folder = crate::run_folder::RunFolder::claim(&out, opts.existing)?;
+    // what dead runs left in shared memory (never a live run's)
+    let stale = proto::cleanup::remove_dead_runs(std::time::Duration::from_secs(2));
+    if stale > 0 {
+        tracing::debug!("removed {stale} files of dead runs");
+    }
     // references computed by other cases run first, so their failures show before the long run
     let mut plan = plan;
     crate::reference_run::attach(case, &mut plan, &out, opts)?;
@@ -103,7 +108,11 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunOutcome> {
             let (e, partial) = *failure;
             let failed_at = failure_time;
             let mut report = partial.unwrap_or_else(|| RunReport::empty(case));
-            report.status = "failed".into();
+            report.status = if matches!(e, CouplerError::Interrupted) {
+                "interrupted".into()
+            } else {
+                "failed".into()
+            };
             report.error = Some(e.to_string());
             report.failed_at_unix = report.failed_at_unix.or(Some(failed_at));
             report.wall_s = wall;
@@ -627,6 +636,19 @@ impl<'a> Session<'a> {
     ) -> Result<()> {
         while let Some(st) = self.links[r].next_status()? {
             self.last_heard[r] = Instant::now();
+            let answers = matches!(
+                StatusKind::from_u32(st.kind),
+                Some(StatusKind::Done | StatusKind::Heartbeat | StatusKind::Finished)
+            );
+            let (seq, _) = self.links[r].last_command();
+            if answers && st.seq != seq {
+                return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
+                    "region `{}` sent a {:?} status with field `seq` = {}, expected {seq} (the last command); not applied",
+                    self.case.regions[r].name,
+                    StatusKind::from_u32(st.kind).expect("matched above"),
+                    st.seq
+                ))));
+            }
             match StatusKind::from_u32(st.kind) {
                 Some(StatusKind::Error) => {
                     return Err(CouplerError::SolverFailed {
@@ -639,6 +661,18 @@ impl<'a> Session<'a> {
                     let rep = &mut self.regions[r];
                     if k == StatusKind::Ready {
                         rep.describe = st.text();
+                        let expected = self.case.regions[r].solver;
+                        let announced = SolverKind::from_u32(st.solver);
+                        rep.solver = announced.map_or("not stated", |k| k.as_str()).into();
+                        if announced != Some(expected) {
+                            return Err(CouplerError::WrongSolver {
+                                region: self.case.regions[r].name.clone(),
+                                binary: rep.binary.clone(),
+                                announced: rep.solver.clone(),
+                                describe: rep.describe.clone(),
+                                expected: expected.as_str().into(),
+                            });
+                        }
                     }
                     rep.steps = st.steps.max(rep.steps);
                     rep.particles = st.particles;
@@ -650,7 +684,7 @@ impl<'a> Session<'a> {
                 }
                 None => {
                     return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
-                        "region `{}` sent unknown status kind {}",
+                        "region `{}` sent a status with unknown field `kind` = {}; not applied",
                         self.case.regions[r].name, st.kind
                     ))))
                 }
@@ -673,17 +707,24 @@ impl<'a> Session<'a> {
         for &(r, _) in &pending {
             self.last_heard[r] = Instant::now();
         }
+        let deadline_key = match kind {
+            StatusKind::Ready => "schedule.startup_timeout_s",
+            _ => "schedule.timeout_s",
+        };
         loop {
+            // first: a Ctrl-C in a terminal also reaches the solvers, whose exits are no failure
+            if self
+                .interrupted
+                .as_ref()
+                .is_some_and(|f| f.load(Ordering::Relaxed))
+            {
+                return Err(CouplerError::Interrupted);
+            }
             for r in 0..self.links.len() {
                 self.drain_status(r, kind, &mut pending)?;
                 while let Some(m) = self.links[r].next_samples()? {
+                    self.check_samples(r, &m)?;
                     let set = m.header.set as usize;
-                    if set >= self.latest[r].len() {
-                        return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
-                            "region `{}` sent samples for unknown probe set {set}",
-                            self.case.regions[r].name
-                        ))));
-                    }
                     self.latest[r][set] = Some(m);
                 }
             }
@@ -710,7 +751,7 @@ impl<'a> Session<'a> {
                     return Err(CouplerError::SolverFailed {
                         region: self.case.regions[r].name.clone(),
                         reason: format!(
-                            "no message for {:.1} s while waiting for {:?} (hung or stopped?); deadline schedule.timeout_s = {}{}",
+                            "no message for {:.1} s while waiting for {:?} (hung or stopped?); deadline {deadline_key} = {}{}",
                             quiet.as_secs_f64(),
                             kind,
                             deadline.as_secs_f64(),
@@ -719,15 +760,72 @@ impl<'a> Session<'a> {
                     });
                 }
             }
-            if self
-                .interrupted
-                .as_ref()
-                .is_some_and(|f| f.load(Ordering::Relaxed))
-            {
-                return Err(CouplerError::Interrupted);
-            }
             self.wake.wait(Duration::from_millis(100))?;
         }
+    }
+
+    /// A samples message of region `r` before it is used: it answers the last command sent
+    /// (`seq`, `iteration`), names a probe set of the region (`set`), holds as many records as
+    /// its header says and the set has points (`len`), and finite values. Anything else is a
+    /// protocol error that names the region and the field; the message is not applied.
+    fn check_samples(&self, r: usize, m: &SampleMessage) -> Result<()> {
+        let h = &m.header;
+        let (seq, iteration) = self.links[r].last_command();
+        let sets = &self.plan.regions[r].probe_sets;
+        let bad = |field: &str, got: String, want: String| {
+            CouplerError::Proto(proto::ProtoError::Protocol(format!(
+                "region `{}` sent samples with field `{field}` = {got}, expected {want}; not applied",
+                self.case.regions[r].name
+            )))
+        };
+        if h.seq != seq {
+            return Err(bad(
+                "seq",
+                h.seq.to_string(),
+                format!("{seq} (the last command)"),
+            ));
+        }
+        if h.iteration != iteration {
+            return Err(bad(
+                "iteration",
+                h.iteration.to_string(),
+                format!("{iteration} (the last command's)"),
+            ));
+        }
+        let Some(points) = sets.get(h.set as usize) else {
+            return Err(bad(
+                "set",
+                h.set.to_string(),
+                format!("a probe set below {}", sets.len()),
+            ));
+        };
+        if h.len as usize != m.records.len() {
+            return Err(bad(
+                "len",
+                h.len.to_string(),
+                format!("{} (the records it carries)", m.records.len()),
+            ));
+        }
+        if m.records.len() != points.len() {
+            return Err(bad(
+                "len",
+                m.records.len().to_string(),
+                format!("{} (the points of probe set {})", points.len(), h.set),
+            ));
+        }
+        if let Some(k) = m
+            .records
+            .iter()
+            .position(|s| !(s.u.is_finite() && s.v.is_finite()))
+        {
+            let s = &m.records[k];
+            return Err(bad(
+                "u, v",
+                format!("({}, {}) at point {k} of probe set {}", s.u, s.v, h.set),
+                "finite velocities".into(),
+            ));
+        }
+        Ok(())
     }
 
     fn collect_cuts(&self) -> Result<Vec<CutResult>> {

@@ -98,6 +98,7 @@ impl ParticleFluid for DpdFluid {
     type Force = DpdForce;
     type Error = RegionError;
     const KIND: &'static str = "a DPD";
+    const SOLVER: proto::case::SolverKind = proto::case::SolverKind::Dpd;
     const PRESETS: &'static [Preset<Self>] = &[("table1", Self::table1), ("table2", Self::table2)];
 
     fn name(&self) -> &str {

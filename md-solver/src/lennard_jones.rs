@@ -128,6 +128,7 @@ impl ParticleFluid for MdFluid {
     type Force = LjForce;
     type Error = RegionError;
     const KIND: &'static str = "an MD";
+    const SOLVER: proto::case::SolverKind = proto::case::SolverKind::Md;
     const PRESETS: &'static [Preset<Self>] = &[("table1", Self::table1), ("table2", Self::table2)];
 
     fn name(&self) -> &str {

@@ -83,6 +83,9 @@ impl Solver for NsRegion {
             c.nx, c.ny, c.nu, c.dt
         )
     }
+    fn kind(&self) -> proto::case::SolverKind {
+        proto::case::SolverKind::Ns
+    }
     fn dt(&self) -> f64 {
         self.ns.config().dt
     }

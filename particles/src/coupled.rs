@@ -13,7 +13,7 @@ use crate::adaptive_shear::AdaptiveShearParams;
 use crate::boundary::{Face, FaceSpec};
 use crate::force::PairForce;
 use crate::system::System;
-use proto::case::{Boundary, ParticleParams, Region};
+use proto::case::{Boundary, ParticleParams, Region, SolverKind};
 use proto::payload::{PointValue, SampleRecord};
 use proto::{Solver, SolverContext};
 use std::collections::HashMap;
@@ -108,6 +108,7 @@ pub struct CoupledParticles<F: PairForce> {
     sys: System<F>,
     name: String,
     model: String,
+    kind: SolverKind,
     origin: [f64; 2],
     sample_cell: [f64; 2],
     probes: HashMap<u32, Vec<[f64; 2]>>,
@@ -117,8 +118,14 @@ pub struct CoupledParticles<F: PairForce> {
 }
 
 impl<F: PairForce> CoupledParticles<F> {
-    /// Wrap a built system; `model` describes the fluid for `describe`.
-    pub fn new(ctx: &SolverContext, sys: System<F>, model: String) -> Result<Self, CoupledError> {
+    /// Wrap a built system; `model` describes the fluid for `describe`, `kind` is what the
+    /// region announces itself as.
+    pub fn new(
+        ctx: &SolverContext,
+        sys: System<F>,
+        model: String,
+        kind: SolverKind,
+    ) -> Result<Self, CoupledError> {
         let r = ctx.region;
         let p = params(r)?;
         let l = ctx.units.length;
@@ -126,6 +133,7 @@ impl<F: PairForce> CoupledParticles<F> {
             sys,
             name: r.name.clone(),
             model,
+            kind,
             origin: [r.x[0] * l, r.y[0] * l],
             sample_cell: p.sample_cell,
             probes: HashMap::new(),
@@ -236,6 +244,9 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             self.sys.bx.len[2],
             self.sys.integ.dt
         )
+    }
+    fn kind(&self) -> SolverKind {
+        self.kind
     }
     fn dt(&self) -> f64 {
         self.sys.integ.dt

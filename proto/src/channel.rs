@@ -15,7 +15,7 @@
 
 use crate::error::{ProtoError, Result};
 use crate::payload::*;
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -231,12 +231,9 @@ impl SolverEnd {
         })
     }
 
-    /// Block until the coupler signals or `timeout` passes.
+    /// Block until the coupler signals or `timeout` passes (or a signal arrives).
     pub fn wait(&self, timeout: Duration) -> Result<()> {
-        self.wake
-            .timed_wait(|_| {}, timeout)
-            .map_err(|e| ProtoError::ipc("wait", "wake", e))?;
-        Ok(())
+        timed_wait(&self.wake, timeout, "wake")
     }
 
     /// Next command, if any.
@@ -278,6 +275,22 @@ impl SolverEnd {
         Ok(())
     }
 
+    /// Publish samples with `header` exactly as given (run hash and length unchecked): for
+    /// tests of the coupler's rejection of malformed messages.
+    #[doc(hidden)]
+    pub fn publish_samples_unchecked(
+        &self,
+        header: SampleHeader,
+        data: &[SampleRecord],
+    ) -> Result<()> {
+        publish_slice(&self.samples, &self.names[2], header, data)
+    }
+
+    /// The run hash stamped in this end's headers.
+    pub fn run_hash(&self) -> u64 {
+        self.run
+    }
+
     /// Publish a status and wake the coupler.
     pub fn publish_status(&self, status: Status) -> Result<()> {
         self.status
@@ -314,6 +327,7 @@ pub struct RegionLink {
     wake: Notifier<ipc::Service>,
     names: [String; 4],
     seq: u64,
+    iteration: u64,
 }
 
 /// One received samples message.
@@ -377,6 +391,7 @@ impl RegionLink {
             wake,
             names,
             seq: 0,
+            iteration: 0,
         })
     }
 
@@ -412,6 +427,7 @@ impl RegionLink {
         tau: f64,
     ) -> Result<u64> {
         self.seq += 1;
+        self.iteration = iteration;
         let c = Command {
             kind: kind as u32,
             flags,
@@ -425,6 +441,12 @@ impl RegionLink {
             .map_err(|e| ProtoError::ipc("send", &self.names[0], e))?;
         self.wake()?;
         Ok(self.seq)
+    }
+
+    /// Sequence number and iteration of the last command sent (what every status and sample
+    /// message of the solver must answer).
+    pub fn last_command(&self) -> (u64, u64) {
+        (self.seq, self.iteration)
     }
 
     /// Wake the solver.
@@ -456,8 +478,8 @@ impl RegionLink {
         let header = *s.user_header();
         if header.run != self.run {
             return Err(ProtoError::Protocol(format!(
-                "samples of another run on {}",
-                self.names[2]
+                "region `{}` sent samples with field `run` = {:#x}, not this run's {:#x} (on {}); not applied",
+                self.region, header.run, self.run, self.names[2]
             )));
         }
         Ok(Some(SampleMessage {
@@ -483,11 +505,18 @@ impl CouplerWake {
         Ok(CouplerWake { listener })
     }
 
-    /// Block until a solver signals or `timeout` passes.
+    /// Block until a solver signals or `timeout` passes (or a signal arrives).
     pub fn wait(&self, timeout: Duration) -> Result<()> {
-        self.listener
-            .timed_wait(|_| {}, timeout)
-            .map_err(|e| ProtoError::ipc("wait", "coupler/wake", e))?;
-        Ok(())
+        timed_wait(&self.listener, timeout, "coupler/wake")
+    }
+}
+
+/// A wait on an event listener. A wait that a signal cut short (EINTR: SIGSTOP and SIGCONT,
+/// Ctrl-Z and `fg`, or a handled SIGINT) is an early wake-up, not a failure: every caller
+/// loops and looks at its messages, its deadlines and its interrupt flag after a wait.
+fn timed_wait(listener: &Listener<ipc::Service>, timeout: Duration, name: &str) -> Result<()> {
+    match listener.timed_wait(|_| {}, timeout) {
+        Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+        Err(e) => Err(ProtoError::ipc("wait", name, e)),
     }
 }

@@ -4,6 +4,8 @@
 //! files; iceoryx2 sees its node `Dead` and can clean it. The coupler calls
 //! [`remove_dead_nodes`] after every run, then [`leftover_files`] / [`remove_leftovers`] as a
 //! last resort: every file of a run carries the run's prefix (see [`crate::channel::run_prefix`]).
+//! A run whose coupler was killed leaves files that no process of its own removes:
+//! [`remove_dead_runs`], called at every start, removes those of runs without a live node.
 
 use crate::channel::{run_config, run_prefix};
 use crate::error::Result;
@@ -26,6 +28,62 @@ pub fn remove_dead_nodes(run_id: &str) -> Result<usize> {
         let _ = view.blocking_remove_stale_resources(Duration::from_secs(2));
     }
     Ok(n)
+}
+
+/// Remove what dead runs left behind: every run id with files under the iceoryx2 directories
+/// whose nodes are all dead (or gone) and whose newest file is older than `min_age` (a run
+/// that is just starting has files before its first node). A run with a live node, or whose
+/// nodes cannot be inspected, is left alone. Returns how many files were removed.
+pub fn remove_dead_runs(min_age: Duration) -> usize {
+    let mut ids = std::collections::BTreeSet::new();
+    let mut files = Vec::new();
+    for r in roots() {
+        walk(&r, "td_", &mut files);
+    }
+    for f in &files {
+        if let Some(id) = f
+            .file_name()
+            .and_then(|n| n.to_str())
+            .and_then(|n| n.strip_prefix("td_"))
+            .and_then(|n| n.split('_').next())
+        {
+            if !id.is_empty() && id.chars().all(|c| c.is_ascii_alphanumeric()) {
+                ids.insert(id.to_string());
+            }
+        }
+    }
+    let mut removed = 0;
+    for id in ids {
+        if run_is_dead(&id, min_age) {
+            let _ = remove_dead_nodes(&id);
+            removed += remove_leftovers(&id);
+        }
+    }
+    removed
+}
+
+fn run_is_dead(run_id: &str, min_age: Duration) -> bool {
+    let newest = leftover_files(run_id)
+        .iter()
+        .filter_map(|f| std::fs::metadata(f).and_then(|m| m.modified()).ok())
+        .max();
+    let old = newest
+        .and_then(|t| t.elapsed().ok())
+        .is_some_and(|age| age >= min_age);
+    if !old {
+        return false;
+    }
+    let Ok(config) = run_config(run_id) else {
+        return false;
+    };
+    let mut live = false;
+    let listed = Node::<ipc::Service>::list(&config, |state| {
+        if !matches!(state, NodeState::Dead(_)) {
+            live = true;
+        }
+        CallbackProgression::Continue
+    });
+    listed.is_ok() && !live
 }
 
 /// Directories iceoryx2 writes into on this platform.

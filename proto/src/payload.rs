@@ -2,6 +2,7 @@
 //! carries an explicit type name; they are defined only here, so that every process agrees on
 //! their layout (DESIGN §2).
 
+use crate::case::SolverKind;
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Longest text a [`Status`] message carries (UTF-8, truncated on a character boundary).
@@ -184,13 +185,15 @@ impl StatusKind {
 
 /// Solver → coupler status (fixed size).
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("td_Status_v1")]
+#[type_name("td_Status_v2")]
 #[repr(C)]
 pub struct Status {
     /// [`StatusKind`] as u32.
     pub kind: u32,
     /// Length of `text` in bytes.
     pub text_len: u32,
+    /// On `Ready`: the model the solver runs, [`SolverKind::to_u32`] (0 = not stated).
+    pub solver: u32,
     /// Sequence number of the command this answers.
     pub seq: u64,
     /// Steps taken since start.
@@ -217,6 +220,7 @@ impl Status {
         Status {
             kind: kind as u32,
             text_len: n as u32,
+            solver: 0,
             seq,
             steps: 0,
             particles: 0,
@@ -229,6 +233,26 @@ impl Status {
     pub fn text(&self) -> String {
         let n = (self.text_len as usize).min(STATUS_TEXT);
         String::from_utf8_lossy(&self.text[..n]).into_owned()
+    }
+}
+
+impl SolverKind {
+    /// Wire value in [`Status::solver`].
+    pub fn to_u32(self) -> u32 {
+        match self {
+            SolverKind::Ns => 1,
+            SolverKind::Dpd => 2,
+            SolverKind::Md => 3,
+        }
+    }
+    /// Decode a wire value (None for 0 or an unknown value).
+    pub fn from_u32(v: u32) -> Option<Self> {
+        Some(match v {
+            1 => SolverKind::Ns,
+            2 => SolverKind::Dpd,
+            3 => SolverKind::Md,
+            _ => return None,
+        })
     }
 }
 

@@ -55,6 +55,8 @@ where
     S: Solver,
     F: FnOnce(&SolverContext) -> Result<S, S::Error>,
 {
+    // the coupler, taken first: a coupler that dies while this process sets up is noticed too
+    let parent = std::os::unix::process::parent_id();
     let case = match Case::load_with(&args.case, &args.set) {
         Ok(c) => c,
         Err(e) => {
@@ -96,7 +98,7 @@ where
     let result =
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<(), String> {
             let mut solver = build(&ctx).map_err(|e| format!("setup failed: {e}"))?;
-            run_loop(&end, &mut solver, &ctx)
+            run_loop(&end, &mut solver, &ctx, parent)
         }));
     let failure = match result {
         Ok(Ok(())) => None,
@@ -127,8 +129,12 @@ where
 
 const ORPHANED: &str = "\u{0}orphaned";
 
-fn run_loop<S: Solver>(end: &SolverEnd, solver: &mut S, ctx: &SolverContext) -> Result<(), String> {
-    let parent = std::os::unix::process::parent_id();
+fn run_loop<S: Solver>(
+    end: &SolverEnd,
+    solver: &mut S,
+    ctx: &SolverContext,
+    parent: u32,
+) -> Result<(), String> {
     let ipc = |e: ProtoError| e.to_string();
     let err = |e: S::Error| e.to_string();
     let mut sets: BTreeSet<u32> = BTreeSet::new();
@@ -139,18 +145,19 @@ fn run_loop<S: Solver>(end: &SolverEnd, solver: &mut S, ctx: &SolverContext) -> 
     let mut chunk = 1u64;
     let mut ready = Status::new(StatusKind::Ready, 0, &solver.describe());
     ready.particles = solver.particles();
+    ready.solver = solver.kind().to_u32();
     end.publish_status(ready).map_err(ipc)?;
     loop {
         end.wait(IDLE_WAIT).map_err(ipc)?;
         if std::os::unix::process::parent_id() != parent {
             return Err(ORPHANED.into());
         }
-        drain_bc(end, solver, &mut sets)?;
+        drain_bc(end, solver, &mut sets, ctx.region_index)?;
         while let Some(cmd) = end.next_command().map_err(ipc)? {
             // The coupler publishes boundary values before the command they belong to. Drain them
             // again now that the command is here: had the loop woken between the two, they would
             // otherwise be applied one command late, and the run would depend on timing.
-            drain_bc(end, solver, &mut sets)?;
+            drain_bc(end, solver, &mut sets, ctx.region_index)?;
             let Some(kind) = CommandKind::from_u32(cmd.kind) else {
                 return Err(format!("unknown command kind {}", cmd.kind));
             };
@@ -234,15 +241,35 @@ fn run_loop<S: Solver>(end: &SolverEnd, solver: &mut S, ctx: &SolverContext) -> 
 }
 
 /// Apply every waiting bc message: boundary values, probe definitions, interface stresses.
+/// A message for another region, with a length its records do not have, or for a side that
+/// does not exist, is a protocol error naming the field; it is not applied.
 fn drain_bc<S: Solver>(
     end: &SolverEnd,
     solver: &mut S,
     sets: &mut BTreeSet<u32>,
+    region: usize,
 ) -> Result<(), String> {
     let ipc = |e: ProtoError| e.to_string();
     let err = |e: S::Error| e.to_string();
     while let Some(msg) = end.next_bc().map_err(ipc)? {
         let h = msg.header;
+        let bad = |field: &str, got: u32, want: String| {
+            format!("protocol violation: bc message with field `{field}` = {got}, expected {want}; not applied")
+        };
+        if h.region as usize != region {
+            return Err(bad("region", h.region, format!("{region} (this region)")));
+        }
+        if h.len as usize != msg.records.len() {
+            return Err(bad(
+                "len",
+                h.len,
+                format!("{} (the records it carries)", msg.records.len()),
+            ));
+        }
+        let side_kind = h.kind == BcKind::Values as u32 || h.kind == BcKind::Stress as u32;
+        if side_kind && h.index >= 4 {
+            return Err(bad("index", h.index, "a side 0..3".into()));
+        }
         if h.kind == BcKind::Values as u32 {
             solver
                 .set_boundary(h.index as usize, &msg.records)

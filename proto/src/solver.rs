@@ -1,7 +1,7 @@
 //! The `Solver` trait: what every region solver implements so that [`crate::serve`] can drive
 //! it over the protocol. A solver knows only its own region, in its own units.
 
-use crate::case::{Case, Region, Units};
+use crate::case::{Case, Region, SolverKind, Units};
 use crate::payload::{PointValue, SampleRecord};
 use crate::units::UnitMap;
 use std::path::{Path, PathBuf};
@@ -34,6 +34,9 @@ pub trait Solver {
 
     /// Name and model, e.g. `ns-solver (MAC projection 64×64)`.
     fn describe(&self) -> String;
+    /// The model this solver runs; announced in the handshake, and a region of another
+    /// `solver` kind refuses it.
+    fn kind(&self) -> SolverKind;
     /// Time step.
     fn dt(&self) -> f64;
     /// Current time.

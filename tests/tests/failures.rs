@@ -266,3 +266,215 @@ fn two_runs_at_once_do_not_interfere() {
         assert!(proto::cleanup::leftover_files(id).is_empty());
     }
 }
+
+/// Spawn a coupler on the fault-solvers of `ns-ns-couette` with `slow:MS` steps (a healthy
+/// run of a few seconds), and wait until its solvers are up.
+fn slow_run(out: &Path, ms: u32) -> (std::process::Child, Vec<(String, u32)>) {
+    let child = coupler(out, &format!("slow:{ms}"), "")
+        .spawn()
+        .expect("coupler runs");
+    let pids = wait_for_pids(out);
+    (child, pids)
+}
+
+/// Ctrl-Z and `fg` (SIGSTOP, 1 s, SIGCONT) of the coupler or of a solver is no failure: the
+/// interrupted waits (EINTR) are early wake-ups, and 1 s is well inside every deadline.
+#[test]
+fn a_paused_process_does_not_kill_the_run() {
+    let _guard = serial();
+    for who in ["coupler", "middle"] {
+        let out = out_dir(&format!("pause-{who}"));
+        let (child, pids) = slow_run(&out, 20);
+        std::thread::sleep(Duration::from_millis(600));
+        let pid = if who == "coupler" {
+            child.id()
+        } else {
+            pids.iter().find(|(r, _)| r == who).expect("region").1
+        };
+        signal(pid, "STOP");
+        std::thread::sleep(Duration::from_secs(1));
+        signal(pid, "CONT");
+        let o = child.wait_with_output().expect("coupler finishes");
+        assert!(o.status.success(), "pausing the {who}:\n{}", show(&o));
+        assert_eq!(summary(&out)["status"], "converged");
+        assert_clean(&out);
+    }
+}
+
+/// SIGINT and SIGTERM to the coupler: it says "interrupted", exits 130 / 143, stops the
+/// solvers, removes the run's shared memory and leaves a summary with status `interrupted`.
+#[test]
+fn sigint_and_sigterm_interrupt_the_run_cleanly() {
+    let _guard = serial();
+    for (sig, code) in [("INT", 130), ("TERM", 143)] {
+        let out = out_dir(&format!("interrupt-{sig}"));
+        let (child, _) = slow_run(&out, 20);
+        std::thread::sleep(Duration::from_millis(600));
+        signal(child.id(), sig);
+        let o = child.wait_with_output().expect("coupler finishes");
+        let text = show(&o);
+        assert_eq!(o.status.code(), Some(code), "{text}");
+        assert!(text.contains(&format!("interrupted by SIG{sig}")), "{text}");
+        let s = summary(&out);
+        assert_eq!(s["status"], "interrupted", "{s}");
+        assert_clean(&out);
+    }
+}
+
+/// A SIGKILLed coupler cannot clean up; its solvers leave by themselves, and the next start
+/// removes what the dead run left, but nothing of a run that is alive.
+#[test]
+fn files_of_a_killed_coupler_are_removed_by_the_next_start() {
+    let _guard = serial();
+    let dead = out_dir("killed-coupler");
+    let (mut child, pids) = slow_run(&dead, 20);
+    let id = run_id_from_processes(&dead);
+    std::thread::sleep(Duration::from_millis(600)); // into the iterations
+    signal(child.id(), "KILL");
+    let _ = child.wait();
+    let t0 = Instant::now();
+    while pids.iter().any(|(_, p)| alive(*p)) {
+        assert!(t0.elapsed() < DETECT, "solvers outlive their coupler");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(
+        !proto::cleanup::leftover_files(&id).is_empty(),
+        "a killed coupler leaves files (else this test tests nothing)"
+    );
+    // older than the start-up grace of the cleanup (2 s): a run that is starting has files
+    // before its first node, and is left alone
+    std::thread::sleep(Duration::from_millis(2200));
+    let live = out_dir("killed-coupler-next");
+    let (next, _) = slow_run(&live, 20);
+    let left = proto::cleanup::leftover_files(&id);
+    assert!(left.is_empty(), "files of the dead run {id} left: {left:?}");
+    // a third run starting now must leave the live one alone
+    let third = out_dir("killed-coupler-third");
+    let o3 = coupler(&third, "slow:1", "").output().expect("third run");
+    assert!(o3.status.success(), "{}", show(&o3));
+    let o2 = next.wait_with_output().expect("second run");
+    assert!(o2.status.success(), "{}", show(&o2));
+    assert_eq!(summary(&live)["status"], "converged");
+}
+
+fn run_id_from_processes(out: &Path) -> String {
+    let text = std::fs::read_to_string(out.join("processes.json")).expect("processes.json");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("json");
+    v["run_id"].as_str().expect("run_id").to_string()
+}
+
+/// A solver binary of the wrong kind: the real MD solver in a DPD region is refused at the
+/// handshake (it announces `md`), with the binary named, and summary.json says what ran.
+#[test]
+fn a_solver_binary_of_the_wrong_kind_is_refused() {
+    let _guard = serial();
+    let out = out_dir("wrong-kind");
+    let md = bin("md-solver");
+    let _ = bin("ns-solver");
+    let o = tests::coupler()
+        .arg("run")
+        .arg(case("dpd-ns-couette-small.toml"))
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .arg("--region")
+        .arg(format!("dpd.binary={}", md.display()))
+        .output()
+        .expect("coupler");
+    let text = show(&o);
+    assert_eq!(o.status.code(), Some(2), "{text}");
+    assert!(
+        text.contains("region `dpd`")
+            && text.contains("runs `md`")
+            && text.contains("solver = \"dpd\""),
+        "{text}"
+    );
+    let s = summary(&out);
+    assert_eq!(s["status"], "failed");
+    let dpd = &s["regions"]["dpd"];
+    assert_eq!(dpd["solver"], "md", "{s}");
+    assert!(
+        dpd["binary"]
+            .as_str()
+            .unwrap_or_default()
+            .ends_with("md-solver"),
+        "{s}"
+    );
+    assert_clean(&out);
+}
+
+/// Two runs with one `--out`: the second is refused while the first holds the folder, and a
+/// folder holding an earlier run is refused unless `--clear` is given, which empties it.
+#[test]
+fn a_run_folder_is_locked_and_never_reused_silently() {
+    let _guard = serial();
+    let out = out_dir("locked");
+    let (first, _) = slow_run(&out, 20);
+    let o = coupler(&out, "slow:1", "").output().expect("second run");
+    let text = show(&o);
+    assert_eq!(o.status.code(), Some(2), "{text}");
+    assert!(
+        text.contains("in use by another run")
+            && text.contains(&format!("coupler pid {}", first.id())),
+        "{text}"
+    );
+    let o1 = first.wait_with_output().expect("first run");
+    assert!(o1.status.success(), "the first run goes on:\n{}", show(&o1));
+    assert_eq!(summary(&out)["status"], "converged");
+    // the folder now holds a finished run
+    let stale = out.join("stale-from-earlier.csv");
+    std::fs::write(&stale, "s,u\n").expect("write");
+    let o = coupler(&out, "slow:1", "").output().expect("reuse");
+    let text = show(&o);
+    assert_eq!(o.status.code(), Some(2), "{text}");
+    assert!(
+        text.contains("of an earlier run") && text.contains("--clear"),
+        "{text}"
+    );
+    assert!(stale.exists(), "a refused run touches nothing");
+    let o = coupler(&out, "slow:1", "")
+        .arg("--clear")
+        .output()
+        .expect("clear");
+    assert!(o.status.success(), "{}", show(&o));
+    assert!(!stale.exists(), "--clear removes the earlier run's files");
+    assert!(
+        !out.join(".coupler.lock").exists(),
+        "the lock goes with the run"
+    );
+    assert_eq!(summary(&out)["status"], "converged");
+}
+
+/// Malformed or out-of-order messages from a solver are rejected with the region and the
+/// field named, before they are used; the run stops and cleans up.
+#[test]
+fn malformed_messages_are_rejected_naming_region_and_field() {
+    let _guard = serial();
+    for (fault, needle) in [
+        ("bad-run:2", "samples with field `run`"),
+        (
+            "bad-iteration:2",
+            "samples with field `iteration` = 3, expected 2",
+        ),
+        ("bad-seq:2", "samples with field `seq`"),
+        ("bad-count:2", "samples with field `len` = 8, expected 9"),
+        ("bad-set:2", "samples with field `set` = 100"),
+        ("bad-kind:2", "status with unknown field `kind` = 99"),
+        ("bad-done:2", "Done status with field `seq`"),
+    ] {
+        let out = out_dir(&format!("proto-{}", fault.replace(':', "-")));
+        let o = coupler(&out, fault, "middle")
+            .output()
+            .expect("coupler runs");
+        let text = show(&o);
+        assert_eq!(o.status.code(), Some(1), "{fault}: {text}");
+        assert!(
+            text.contains("region `middle`")
+                && text.contains(needle)
+                && text.contains("not applied"),
+            "{fault}: {text}"
+        );
+        assert_eq!(summary(&out)["status"], "failed");
+        assert_clean(&out);
+    }
+}

@@ -40,5 +40,5 @@ pub fn build<F: ParticleFluid>(
             0.0,
         ]));
     }
-    CoupledParticles::new(ctx, sys, fluid.model())
+    CoupledParticles::new(ctx, sys, fluid.model(), F::SOLVER)
 }

@@ -60,6 +60,8 @@ pub trait ParticleFluid: Clone + Sized + 'static {
 
     /// How messages name a preset of this kind: `a DPD`, `an MD`.
     const KIND: &'static str;
+    /// The model a coupled region of this fluid announces in the handshake.
+    const SOLVER: proto::case::SolverKind;
     /// The presets by name.
     const PRESETS: &'static [Preset<Self>];
 

@@ -7,6 +7,7 @@
 
 mod overrides;
 mod schema;
+pub mod sizes;
 mod validate;
 
 pub use schema::*;
@@ -27,7 +28,8 @@ impl Case {
         Case::from_toml(&text, path)
     }
 
-    /// Read a case file and apply `KEY=VALUE` overrides (see `--set`) before validating.
+    /// Read a case file and apply `KEY=VALUE` overrides (see `--set`) before validating. An
+    /// error that an override brings in names that `--set`, not a line of the file.
     pub fn load_with(path: &Path, overrides: &[String]) -> Result<Case> {
         let text = std::fs::read_to_string(path).map_err(|source| ProtoError::CaseRead {
             path: path.to_path_buf(),
@@ -36,19 +38,36 @@ impl Case {
         if overrides.is_empty() {
             return Case::from_toml(&text, path);
         }
-        let mut doc: toml::Value = toml::from_str(&text).map_err(|e| ProtoError::CaseParse {
+        let parse_error = |message: String| ProtoError::CaseParse {
             path: path.to_path_buf(),
-            message: format!("{e}").trim_end().to_string(),
-        })?;
+            message: message.trim_end().to_string(),
+        };
+        let original: toml::Value =
+            toml::from_str(&text).map_err(|e| parse_error(format!("{e}")))?;
+        let mut doc = original.clone();
         overrides::apply(&mut doc, overrides, path)?;
-        let text = toml::to_string(&doc).map_err(|e| ProtoError::CaseParse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-        Case::from_toml(&text, path).map(|mut c| {
-            c.overrides = overrides.to_vec();
-            c
-        })
+        let mut case: Case = match doc.try_into() {
+            Ok(c) => c,
+            Err(e) => {
+                // the file alone (with its line numbers), then one override after the other
+                toml::from_str::<Case>(&text).map_err(|e| parse_error(format!("{e}")))?;
+                let mut doc = original;
+                for o in overrides {
+                    overrides::apply(&mut doc, std::slice::from_ref(o), path)?;
+                    if let Err(e) = doc.clone().try_into::<Case>() {
+                        return Err(parse_error(format!(
+                            "--set {o}: {}",
+                            e.to_string().trim_end().replace('\n', " ")
+                        )));
+                    }
+                }
+                return Err(parse_error(format!("with the --set overrides: {e}")));
+            }
+        };
+        case.source_path = path.to_path_buf();
+        case.overrides = overrides.to_vec();
+        validate::validate(&case)?;
+        Ok(case)
     }
 
     /// Parse and validate case text; `path` is used for messages and to resolve relative paths.

@@ -1,7 +1,14 @@
 //! Serde schema of the case file. Unknown keys are rejected everywhere.
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 use std::path::PathBuf;
+
+/// Exactly two numbers: a list of any other length is an error, not truncated or padded.
+fn pair<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    let v: Vec<f64> = Vec::deserialize(d)?;
+    <[f64; 2]>::try_from(v.as_slice())
+        .map_err(|_| serde::de::Error::invalid_length(v.len(), &"exactly two numbers, [a, b]"))
+}
 
 /// One coupled run.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -249,8 +256,10 @@ pub struct Region {
     /// Time step (region time units).
     pub dt: f64,
     /// Extent in x, case units.
+    #[serde(deserialize_with = "pair")]
     pub x: [f64; 2],
     /// Extent in y, case units.
+    #[serde(deserialize_with = "pair")]
     pub y: [f64; 2],
     /// Side x = x0.
     pub left: Boundary,
@@ -261,7 +270,7 @@ pub struct Region {
     /// Side y = y1.
     pub top: Boundary,
     /// Body force per unit mass (acceleration), case units.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "pair")]
     pub body_force: [f64; 2],
     /// Kinematic viscosity of a continuum region (required for `ns`).
     #[serde(default)]
@@ -342,7 +351,7 @@ pub enum Boundary {
     /// Solid wall moving with the given velocity (case units).
     Wall {
         /// Wall velocity [u, v].
-        #[serde(default)]
+        #[serde(default, deserialize_with = "pair")]
         velocity: [f64; 2],
     },
     /// Zero-overlap interface with another particle region (paper §3.3): both sides reflect
@@ -396,7 +405,7 @@ pub struct ParticleParams {
     pub bin_width: f64,
     /// Size (along x, along y) of the cells velocities are averaged over around each probe
     /// point (the full depth in z), region units. The paper's Couette uses 10 × 0.5.
-    #[serde(default = "default_cell")]
+    #[serde(default = "default_cell", deserialize_with = "pair")]
     pub sample_cell: [f64; 2],
     /// Apply the boundary pressure force (7) on walls and coupled faces.
     #[serde(default = "yes")]
@@ -479,8 +488,10 @@ pub struct Cut {
     /// Name; the run writes `<name>.csv` and `<name>.png`.
     pub name: String,
     /// Start point (case coordinates).
+    #[serde(deserialize_with = "pair")]
     pub from: [f64; 2],
     /// End point.
+    #[serde(deserialize_with = "pair")]
     pub to: [f64; 2],
     /// Equally spaced sample points (ignored where a file reference gives its own stations).
     #[serde(default = "default_cut_points")]

@@ -29,6 +29,10 @@ pub(super) fn validate(case: &Case) -> Result<()> {
     if case.phases.is_empty() {
         return Err(case.invalid("phase", "at least one [[phase]] is required"));
     }
+    // τ first: the integer-multiple test below divides by it
+    for (pi, ph) in case.phases.iter().enumerate() {
+        positive(case, &format!("phase[{pi}] ({}).tau", ph.name), ph.tau)?;
+    }
     let mut names = HashSet::new();
     for (ri, r) in case.regions.iter().enumerate() {
         let key = |k: &str| format!("region[{ri}] ({}).{k}", r.name);
@@ -199,12 +203,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                         ));
                     }
                     if let Some(n) = points {
-                        if *n < 2 {
-                            return Err(case.invalid(
-                                format!("{key}.points"),
-                                "need at least 2 exchange points",
-                            ));
-                        }
+                        points_in_range(case, &format!("{key}.points"), *n)?;
                     }
                     if !interior_covers(src, side, p0, p1) {
                         return Err(case.invalid(
@@ -245,12 +244,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                         ));
                     }
                     if let Some(n) = points {
-                        if *n < 2 {
-                            return Err(case.invalid(
-                                format!("{key}.points"),
-                                "need at least 2 exchange points",
-                            ));
-                        }
+                        points_in_range(case, &format!("{key}.points"), *n)?;
                     }
                     let facing = side ^ 1; // left<->right, bottom<->top
                     let back = matches!(other.side(facing), Boundary::Interface { partner: p, .. } if p == &r.name);
@@ -368,6 +362,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
             ));
         }
     }
+    super::sizes::check(case)?;
     // cuts
     let mut cut_names = HashSet::new();
     for (ci, c) in case.cuts.iter().enumerate() {
@@ -383,9 +378,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
         if !cut_names.insert(c.name.as_str()) {
             return Err(case.invalid(key("name"), "cut names must be unique"));
         }
-        if c.points < 2 {
-            return Err(case.invalid(key("points"), "need at least 2"));
-        }
+        points_in_range(case, &key("points"), c.points)?;
         if c.from == c.to {
             return Err(case.invalid(key("to"), "a cut needs two different end points"));
         }
@@ -404,15 +397,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                 ..
             }) => {
                 let full = case.resolve(path);
-                if !full.is_file() {
-                    return Err(case.invalid(
-                        key("reference.path"),
-                        format!(
-                            "{} does not exist (paths are relative to the case file)",
-                            full.display()
-                        ),
-                    ));
-                }
+                existing_file(case, &key("reference.path"), &full)?;
                 if coordinate != "x" && coordinate != "y" {
                     return Err(case.invalid(key("reference.coordinate"), "must be \"x\" or \"y\""));
                 }
@@ -424,15 +409,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
             }
             Some(Reference::Case { path }) => {
                 let full = case.resolve(path);
-                if !full.is_file() {
-                    return Err(case.invalid(
-                        key("reference.path"),
-                        format!(
-                            "{} does not exist (paths are relative to the case file)",
-                            full.display()
-                        ),
-                    ));
-                }
+                existing_file(case, &key("reference.path"), &full)?;
                 if full.canonicalize().ok() == case.source_path.canonicalize().ok() {
                     return Err(
                         case.invalid(key("reference.path"), "a case cannot be its own reference")
@@ -464,6 +441,36 @@ pub(super) fn validate(case: &Case) -> Result<()> {
             }
             None => {}
         }
+    }
+    Ok(())
+}
+
+/// A file that exists and is not a directory.
+fn existing_file(case: &Case, key: &str, full: &std::path::Path) -> Result<()> {
+    if full.is_dir() {
+        return Err(case.invalid(
+            key,
+            format!("{} is a directory, not a file", full.display()),
+        ));
+    }
+    if !full.is_file() {
+        return Err(case.invalid(
+            key,
+            format!(
+                "{} does not exist (paths are relative to the case file)",
+                full.display()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn points_in_range(case: &Case, key: &str, n: usize) -> Result<()> {
+    if !(2..=super::sizes::MAX_POINTS).contains(&n) {
+        return Err(case.invalid(
+            key,
+            format!("need 2 to {} points, got {n}", super::sizes::MAX_POINTS),
+        ));
     }
     Ok(())
 }

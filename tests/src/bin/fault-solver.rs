@@ -1,12 +1,23 @@
 //! A protocol-speaking stand-in solver for failure tests. Its "model" is trivial (it reports
 //! the mean of the boundary values it received); it fails on purpose as `TD_FAULT` says:
 //! `exit:N` (exit with code 3 at advance N), `error:N` (report an error), `panic:N`,
-//! `hang:N` (stop answering, still alive), `slow:MS` (sleep MS per step), `none`. `TD_FAULT_REGION` limits it to one region.
+//! `hang:N` (stop answering, still alive), `slow:MS` (sleep MS per step), `kind:MODEL`
+//! (announce MODEL, `ns`/`dpd`/`md`, in the handshake instead of the region's own), `none`.
+//! Malformed messages at advance N, through its own minimal loop instead of `proto::serve`:
+//! `bad-run:N` (samples stamped with another run's hash), `bad-iteration:N` (samples of
+//! another iteration), `bad-seq:N` (samples answering another command), `bad-count:N` (one
+//! sample short), `bad-set:N` (an unknown probe set), `bad-kind:N` (a status of unknown kind),
+//! `bad-done:N` (a `Done` answering another command). `TD_FAULT_REGION` limits it to one
+//! region.
 
 use clap::Parser;
-use proto::payload::{PointValue, SampleRecord};
+use proto::case::{Case, SolverKind};
+use proto::channel::SolverEnd;
+use proto::payload::{
+    BcKind, CommandKind, PointValue, SampleHeader, SampleRecord, Status, StatusKind,
+};
 use proto::{serve, Solver, SolverArgs};
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -24,9 +35,26 @@ enum Fault {
     Hang(u64),
     /// Sleep this many milliseconds per step (a slow but healthy solver).
     Slow(u64),
+    /// Announce this model in the handshake.
+    Kind(SolverKind),
+    /// Send this malformed message at this advance.
+    Malformed(Malformed, u64),
+}
+
+/// Which field of which message the fault-solver gets wrong.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Malformed {
+    Run,
+    Iteration,
+    Seq,
+    Count,
+    Set,
+    StatusKind,
+    DoneSeq,
 }
 
 struct Mock {
+    kind: SolverKind,
     dt: f64,
     t: f64,
     steps: u64,
@@ -57,6 +85,12 @@ impl Solver for Mock {
     type Error = MockError;
     fn describe(&self) -> String {
         format!("fault-solver ({:?})", self.fault)
+    }
+    fn kind(&self) -> SolverKind {
+        match self.fault {
+            Fault::Kind(k) => k,
+            _ => self.kind,
+        }
     }
     fn dt(&self) -> f64 {
         self.dt
@@ -132,8 +166,23 @@ fn parse_fault(region: &str) -> Fault {
     }
     let spec = std::env::var("TD_FAULT").unwrap_or_default();
     let (kind, n) = spec.split_once(':').unwrap_or((spec.as_str(), "1"));
+    if kind == "kind" {
+        return match n {
+            "ns" => Fault::Kind(SolverKind::Ns),
+            "dpd" => Fault::Kind(SolverKind::Dpd),
+            _ => Fault::Kind(SolverKind::Md),
+        };
+    }
     let n: u64 = n.parse().unwrap_or(1);
+    let bad = |m| Fault::Malformed(m, n);
     match kind {
+        "bad-run" => bad(Malformed::Run),
+        "bad-iteration" => bad(Malformed::Iteration),
+        "bad-seq" => bad(Malformed::Seq),
+        "bad-count" => bad(Malformed::Count),
+        "bad-set" => bad(Malformed::Set),
+        "bad-kind" => bad(Malformed::StatusKind),
+        "bad-done" => bad(Malformed::DoneSeq),
         "exit" => Fault::Exit(n),
         "error" => Fault::Error(n),
         "panic" => Fault::Panic(n),
@@ -146,8 +195,18 @@ fn parse_fault(region: &str) -> Fault {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let fault = parse_fault(&cli.args.region);
+    if let Fault::Malformed(what, at) = fault {
+        return match malformed(&cli.args, what, at) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(1)
+            }
+        };
+    }
     serve(&cli.args, |ctx| {
         Ok::<_, MockError>(Mock {
+            kind: ctx.region.solver,
             dt: ctx.region.dt,
             t: 0.0,
             steps: 0,
@@ -161,4 +220,110 @@ fn main() -> ExitCode {
                 .map(|d| d.join(format!("fault-{}.time", ctx.region.name))),
         })
     })
+}
+
+/// A solver loop that answers like `proto::serve` (samples at the probe points, then `Done`)
+/// until advance `at`, where it sends `what` wrong. Exits when the coupler says so or goes away.
+fn malformed(args: &SolverArgs, what: Malformed, at: u64) -> Result<(), String> {
+    let parent = std::os::unix::process::parent_id();
+    let case = Case::load_with(&args.case, &args.set).map_err(|e| e.to_string())?;
+    let ri = case
+        .region_index(&args.region)
+        .ok_or_else(|| format!("no region {}", args.region))?;
+    let region = &case.regions[ri];
+    let end = SolverEnd::open(&args.run_id, &region.name, case.regions.len(), 1024)
+        .map_err(|e| e.to_string())?;
+    let stamp = args
+        .out
+        .as_ref()
+        .map(|d| d.join(format!("fault-{}.time", region.name)));
+    let mut ready = Status::new(
+        StatusKind::Ready,
+        0,
+        &format!("fault-solver ({what:?} at {at})"),
+    );
+    ready.solver = region.solver.to_u32();
+    end.publish_status(ready).map_err(|e| e.to_string())?;
+    let mut probes: BTreeMap<u32, Vec<[f64; 2]>> = BTreeMap::new();
+    let mut advances = 0u64;
+    let ipc = |e: proto::ProtoError| e.to_string();
+    loop {
+        end.wait(std::time::Duration::from_millis(250))
+            .map_err(ipc)?;
+        if std::os::unix::process::parent_id() != parent {
+            return Ok(());
+        }
+        loop {
+            while let Some(m) = end.next_bc().map_err(ipc)? {
+                if m.header.kind == BcKind::Probes as u32 {
+                    probes.insert(
+                        m.header.index,
+                        m.records.iter().map(|r| [r.x, r.y]).collect(),
+                    );
+                }
+            }
+            let Some(cmd) = end.next_command().map_err(ipc)? else {
+                break;
+            };
+            match CommandKind::from_u32(cmd.kind) {
+                Some(CommandKind::Advance | CommandKind::Sample) => {
+                    if cmd.kind == CommandKind::Advance as u32 {
+                        advances += 1;
+                    }
+                    let due = cmd.kind == CommandKind::Advance as u32 && advances == at;
+                    if due {
+                        if let Some(p) = &stamp {
+                            let _ = std::fs::write(p, format!("{}", unix_now()));
+                        }
+                    }
+                    for (&set, pts) in &probes {
+                        let mut data: Vec<SampleRecord> = pts
+                            .iter()
+                            .map(|p| SampleRecord {
+                                x: p[0],
+                                y: p[1],
+                                ..Default::default()
+                            })
+                            .collect();
+                        let mut h = SampleHeader {
+                            run: end.run_hash(),
+                            seq: cmd.seq,
+                            iteration: cmd.iteration,
+                            set,
+                            len: data.len() as u32,
+                            time: 0.0,
+                            window_steps: 0,
+                        };
+                        if due {
+                            match what {
+                                Malformed::Run => h.run ^= 0x5a5a,
+                                Malformed::Iteration => h.iteration += 1,
+                                Malformed::Seq => h.seq += 7,
+                                Malformed::Count => {
+                                    data.pop();
+                                    h.len = data.len() as u32;
+                                }
+                                Malformed::Set => h.set += 100,
+                                Malformed::StatusKind | Malformed::DoneSeq => {}
+                            }
+                        }
+                        end.publish_samples_unchecked(h, &data).map_err(ipc)?;
+                    }
+                    let mut st = Status::new(StatusKind::Done, cmd.seq, "");
+                    if due && what == Malformed::StatusKind {
+                        st.kind = 99;
+                    }
+                    if due && what == Malformed::DoneSeq {
+                        st.seq = cmd.seq + 1;
+                    }
+                    end.publish_status(st).map_err(ipc)?;
+                }
+                Some(CommandKind::Finish) => {
+                    let st = Status::new(StatusKind::Finished, cmd.seq, "");
+                    return end.publish_status(st).map_err(ipc);
+                }
+                Some(CommandKind::Shutdown) | None => return Ok(()),
+            }
+        }
+    }
 }
