@@ -1,7 +1,7 @@
 //! `coupler`: launches the region solvers of a case and runs the Schwarz exchanges.
 //!
 //! ```text
-//! coupler run [CASE.toml] [--out DIR] [--region NAME.binary=PATH]... [--set KEY=VALUE]...
+//! coupler run [CASE.toml] [--out DIR [--clear]] [--region NAME.binary=PATH]... [--set KEY=VALUE]...
 //!             [--checkpoint-every N|INTERVAL]
 //! coupler resume RUN_DIR [--set KEY=VALUE]...
 //! coupler check CASE.toml [--set KEY=VALUE]...
@@ -13,6 +13,7 @@ mod checkpoint;
 mod error;
 mod flux;
 mod interface;
+mod interrupt;
 mod launch;
 mod output;
 mod plan;
@@ -20,6 +21,7 @@ mod plot;
 mod reference;
 mod reference_run;
 mod resume;
+mod run_folder;
 mod session;
 mod slow_mode;
 mod statistics;
@@ -29,8 +31,6 @@ use clap::{Parser, Subcommand};
 use error::CouplerError;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 
 /// The case `coupler run` uses when none is given.
 pub const DEFAULT_CASE: &str = "couette-default.toml";
@@ -65,6 +65,10 @@ enum Cmd {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Remove the files of an earlier run from the run folder first (without it, a run
+        /// folder that holds files is refused).
+        #[arg(long)]
+        clear: bool,
         /// Write a checkpoint every N exchanges, or at the first exchange after a wall-clock
         /// interval (30s, 10m, 2h), and at the end; `coupler resume` continues from it.
         #[arg(long = "checkpoint-every", value_name = "N|INTERVAL")]
@@ -136,17 +140,27 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
-            match e {
-                CouplerError::Proto(
-                    proto::ProtoError::CaseInvalid { .. }
-                    | proto::ProtoError::CaseParse { .. }
-                    | proto::ProtoError::CaseRead { .. },
-                )
-                | CouplerError::Usage(_)
-                | CouplerError::ResumeRefused { .. } => ExitCode::from(2),
-                _ => ExitCode::from(1),
-            }
+            ExitCode::from(exit_code(&e))
         }
+    }
+}
+
+/// Exit code of a failed command: 2 bad case file or arguments, 128 + signal when
+/// interrupted (130 SIGINT, 143 SIGTERM), 1 anything else.
+fn exit_code(e: &CouplerError) -> u8 {
+    match e {
+        CouplerError::Proto(
+            proto::ProtoError::CaseInvalid { .. }
+            | proto::ProtoError::CaseParse { .. }
+            | proto::ProtoError::CaseRead { .. },
+        )
+        | CouplerError::Usage(_)
+        | CouplerError::Binary { .. }
+        | CouplerError::WrongSolver { .. }
+        | CouplerError::RunFolder(_)
+        | CouplerError::ResumeRefused { .. } => 2,
+        CouplerError::Interrupted => interrupt::exit_code(),
+        _ => 1,
     }
 }
 
@@ -200,6 +214,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             let overrides = parse_overrides(&regions)?;
             let c = proto::Case::load_with(&case, &set)?;
             let plan = plan::Plan::new(&c, &overrides)?;
+            reference_run::check(&c, &overrides)?;
             print!("{}", plan.describe(&c));
             println!("ok: {} is valid", case.display());
             Ok(ExitCode::SUCCESS)
@@ -211,6 +226,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             set,
             quiet,
             checkpoint_every,
+            clear,
         } => {
             let checkpoint = checkpoint_every
                 .as_deref()
@@ -220,11 +236,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             let path = case.unwrap_or_else(default_case);
             let c = proto::Case::load_with(&path, &set)?;
             build_solvers_under_cargo()?;
-            let flag = Arc::new(AtomicBool::new(false));
-            {
-                let f = flag.clone();
-                let _ = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed));
-            }
+            let flag = interrupt::install();
             let opts = session::RunOptions {
                 out,
                 overrides,
@@ -232,6 +244,11 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
                 interrupted: Some(flag),
                 checkpoint,
                 resume: None,
+                existing: if clear {
+                    run_folder::Existing::Clear
+                } else {
+                    run_folder::Existing::Refuse
+                },
             };
             eprintln!("running {} ({})", c.name, path.display());
             let outcome = session::run_case(&c, &opts)?;
@@ -242,11 +259,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             set,
             quiet,
         } => {
-            let flag = Arc::new(AtomicBool::new(false));
-            {
-                let f = flag.clone();
-                let _ = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed));
-            }
+            let flag = interrupt::install();
             let (c, mut opts) = resume::prepare(&run_dir, &set)?;
             opts.progress = !quiet;
             opts.interrupted = Some(flag);

@@ -78,6 +78,8 @@ pub fn prepare(run_dir: &Path, set: &[String]) -> Result<(Case, RunOptions)> {
         overrides,
         checkpoint: Some(m.every),
         resume: Some(m),
+        // the folder holds the run being continued
+        existing: crate::run_folder::Existing::Keep,
         ..Default::default()
     };
     Ok((new, opts))

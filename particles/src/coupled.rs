@@ -14,7 +14,7 @@ use crate::boundary::{Face, FaceSpec};
 use crate::force::PairForce;
 use crate::open_boundary::{correct_mass_flux, OpenBoundaryReport};
 use crate::system::System;
-use proto::case::{Boundary, ParticleParams, Region};
+use proto::case::{Boundary, ParticleParams, Region, SolverKind};
 use proto::payload::{PointValue, SampleRecord};
 use proto::{Side, Solver, SolverContext};
 use std::collections::HashMap;
@@ -116,6 +116,7 @@ pub struct CoupledParticles<F: PairForce> {
     pub(crate) sys: System<F>,
     pub(crate) name: String,
     model: String,
+    kind: SolverKind,
     origin: [f64; 2],
     sample_cell: [f64; 2],
     pub(crate) probes: HashMap<u32, Vec<[f64; 2]>>,
@@ -133,14 +134,21 @@ pub struct CoupledParticles<F: PairForce> {
 }
 
 impl<F: PairForce> CoupledParticles<F> {
-    /// Wrap a built system; `model` describes the fluid for `describe`.
-    pub fn new(ctx: &SolverContext, sys: System<F>, model: String) -> Result<Self, CoupledError> {
+    /// Wrap a built system; `model` describes the fluid for `describe`, `kind` is what the
+    /// region announces itself as.
+    pub fn new(
+        ctx: &SolverContext,
+        sys: System<F>,
+        model: String,
+        kind: SolverKind,
+    ) -> Result<Self, CoupledError> {
         let r = ctx.region;
         let p = params(r)?;
         let l = ctx.units.length;
         Ok(CoupledParticles {
             name: r.name.clone(),
             model,
+            kind,
             origin: [r.x[0] * l, r.y[0] * l],
             sample_cell: p.sample_cell,
             probes: HashMap::new(),
@@ -285,6 +293,9 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             self.sys.bx.len[2],
             self.sys.integ.dt
         )
+    }
+    fn kind(&self) -> SolverKind {
+        self.kind
     }
     fn dt(&self) -> f64 {
         self.sys.integ.dt
