@@ -147,17 +147,19 @@ fn run_loop<S: Solver>(
     ready.particles = solver.particles();
     ready.solver = solver.kind().to_u32();
     end.publish_status(ready).map_err(ipc)?;
+    // the sides 0..3 and the inner edges of an excluded rectangle (Region::boundary_indices)
+    let boundaries = ctx.region.boundary_indices();
     loop {
         end.wait(IDLE_WAIT).map_err(ipc)?;
         if std::os::unix::process::parent_id() != parent {
             return Err(ORPHANED.into());
         }
-        drain_bc(end, solver, &mut sets, ctx.region_index)?;
+        drain_bc(end, solver, &mut sets, ctx.region_index, &boundaries)?;
         while let Some(cmd) = end.next_command().map_err(ipc)? {
             // The coupler publishes boundary values before the command they belong to. Drain them
             // again now that the command is here: had the loop woken between the two, they would
             // otherwise be applied one command late, and the run would depend on timing.
-            drain_bc(end, solver, &mut sets, ctx.region_index)?;
+            drain_bc(end, solver, &mut sets, ctx.region_index, &boundaries)?;
             let Some(kind) = CommandKind::from_u32(cmd.kind) else {
                 return Err(format!("unknown command kind {}", cmd.kind));
             };
@@ -262,6 +264,7 @@ fn drain_bc<S: Solver>(
     solver: &mut S,
     sets: &mut BTreeSet<u32>,
     region: usize,
+    boundaries: &[usize],
 ) -> Result<(), String> {
     let ipc = |e: ProtoError| e.to_string();
     let err = |e: S::Error| e.to_string();
@@ -281,8 +284,12 @@ fn drain_bc<S: Solver>(
             ));
         }
         let side_kind = h.kind == BcKind::Values as u32 || h.kind == BcKind::Stress as u32;
-        if side_kind && h.index >= 4 {
-            return Err(bad("index", h.index, "a side 0..3".into()));
+        if side_kind && !boundaries.contains(&(h.index as usize)) {
+            return Err(bad(
+                "index",
+                h.index,
+                format!("a boundary of this region {boundaries:?}"),
+            ));
         }
         if h.kind == BcKind::Values as u32 {
             solver
