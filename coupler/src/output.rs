@@ -468,6 +468,9 @@ pub struct RunReport {
     pub regions: Vec<RegionReport>,
     /// Per phase.
     pub phases: Vec<PhaseReport>,
+    /// Wall time of each phase's exchanges in this process, seconds (a resumed phase counts
+    /// from the resume).
+    pub phase_wall_s: BTreeMap<String, f64>,
     /// Cuts.
     pub cuts: Vec<CutResult>,
     /// Field maps.
@@ -496,6 +499,7 @@ impl RunReport {
             exchange_s: 0.0,
             regions: Vec::new(),
             phases: Vec::new(),
+            phase_wall_s: BTreeMap::new(),
             cuts: Vec::new(),
             maps: Vec::new(),
             residuals: Vec::new(),
@@ -535,6 +539,7 @@ impl RunReport {
             "exchange_s": self.exchange_s,
             "exchange_fraction": if self.coupled_s > 0.0 { self.exchange_s / self.coupled_s } else { 0.0 },
             "phases": self.phases,
+            "phase_wall_s": self.phase_wall_s,
             "regions": regions,
             "errors": errors,
             "maps": maps,

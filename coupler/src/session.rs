@@ -337,6 +337,7 @@ impl<'a> Session<'a> {
                 b.set_position(k0);
             }
             let mut k = k0;
+            let mut phase_wall = 0.0;
             while ended.is_none() && k < ph.max_iterations {
                 run.iteration += 1;
                 let iteration = run.iteration;
@@ -348,6 +349,7 @@ impl<'a> Session<'a> {
                 let t_it = Instant::now();
                 let (residual, noise, compute) = self.iterate(pi, iteration, flags)?;
                 let wall = t_it.elapsed().as_secs_f64();
+                phase_wall += wall;
                 run.exchange_s += (wall - compute).max(0.0);
                 run.residual_log.push((iteration, pi, residual, noise));
                 self.stats
@@ -406,6 +408,7 @@ impl<'a> Session<'a> {
                 final_residual: steady.last(),
             });
             report.phases = run.phases.clone();
+            *report.phase_wall_s.entry(ph.name.clone()).or_insert(0.0) += phase_wall;
             if matches!(ph.until, Until::Steady | Until::Settled) && !reached {
                 run.status = "max_iterations".into();
             }
