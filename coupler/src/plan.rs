@@ -90,6 +90,30 @@ pub struct MapPlan {
     pub owner: Vec<Option<(usize, u32, usize)>>,
 }
 
+/// [`assign_points`] for the points that lie in some region; `None` for the others.
+fn assign_inside(
+    case: &Case,
+    regions: &mut [RegionPlan],
+    points: &[[f64; 2]],
+    what: &str,
+) -> Result<Vec<Option<(usize, u32, usize)>>> {
+    let inside: Vec<bool> = points
+        .iter()
+        .map(|&p| case.regions.iter().any(|r| r.contains(p)))
+        .collect();
+    let kept: Vec<[f64; 2]> = points
+        .iter()
+        .zip(&inside)
+        .filter(|(_, &i)| i)
+        .map(|(p, _)| *p)
+        .collect();
+    let mut owners = assign_points(case, regions, &kept, what)?.into_iter();
+    Ok(inside
+        .iter()
+        .map(|&i| if i { owners.next() } else { None })
+        .collect())
+}
+
 /// Give each point to the region that holds it most deeply (farthest from its coupled sides),
 /// so that overlap points come from where the solution is best; one new probe set per region
 /// that gets any. Returns (region, probe set, index in set) per point.
@@ -350,22 +374,7 @@ impl Plan {
                             ]
                         })
                         .collect();
-                    let inside: Vec<bool> = pts
-                        .iter()
-                        .map(|&p| case.regions.iter().any(|r| r.contains(p)))
-                        .collect();
-                    let kept: Vec<[f64; 2]> = pts
-                        .iter()
-                        .zip(&inside)
-                        .filter(|(_, &i)| i)
-                        .map(|(p, _)| *p)
-                        .collect();
-                    let mut owners =
-                        assign_points(case, &mut regions, &kept, &cut.name)?.into_iter();
-                    let owner = inside
-                        .iter()
-                        .map(|&i| if i { owners.next() } else { None })
-                        .collect();
+                    let owner = assign_inside(case, &mut regions, &pts, &cut.name)?;
                     Some(StencilPlan { h, owner })
                 }
                 None => None,
@@ -393,21 +402,7 @@ impl Plan {
                     })
                 })
                 .collect();
-            let inside: Vec<bool> = points
-                .iter()
-                .map(|&p| case.regions.iter().any(|r| r.contains(p)))
-                .collect();
-            let kept: Vec<[f64; 2]> = points
-                .iter()
-                .zip(&inside)
-                .filter(|(_, &i)| i)
-                .map(|(p, _)| *p)
-                .collect();
-            let mut owners = assign_points(case, &mut regions, &kept, &m.name)?.into_iter();
-            let owner = inside
-                .iter()
-                .map(|&i| if i { owners.next() } else { None })
-                .collect();
+            let owner = assign_inside(case, &mut regions, &points, &m.name)?;
             maps.push(MapPlan {
                 map: mi,
                 points,

@@ -33,7 +33,8 @@ fn scales(case: &Case) -> (f64, f64, &'static str, &'static str) {
     }
 }
 
-fn range_of(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+/// Smallest and largest finite value; (0, 1) when there is none, widened when they are equal.
+fn extent_of(vals: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for x in vals.filter(|x| x.is_finite()) {
         lo = lo.min(x);
@@ -45,6 +46,12 @@ fn range_of(vals: impl Iterator<Item = f64>) -> (f64, f64) {
     if hi - lo <= 1e-12 * lo.abs().max(1.0) {
         return (lo - 0.5 * lo.abs().max(1e-3), hi + 0.5 * hi.abs().max(1e-3));
     }
+    (lo, hi)
+}
+
+/// [`extent_of`] with 5% padding on each side, for an axis.
+fn range_of(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = extent_of(vals);
     let pad = 0.05 * (hi - lo);
     (lo - pad, hi + pad)
 }
@@ -133,7 +140,7 @@ pub fn cut_divergence_plot(
     let Some(div) = &c.divergence else {
         return Ok(());
     };
-    let (ls, vs, lname, _) = scales(case);
+    let (ls, vs, ..) = scales(case);
     let pts =
         c.st.s
             .iter()
@@ -149,7 +156,6 @@ pub fn cut_divergence_plot(
         "{} — {}: divergence of the velocity ({y})",
         case.name, c.name
     );
-    let _ = lname;
     cut_series_plot(path, case, c, title, y, pts, true)
 }
 
@@ -189,20 +195,7 @@ pub fn map_plot(path: &Path, case: &Case, m: &MapResult) -> Result<(), Box<dyn s
             format!("speed |v| {vname}"),
         ),
     };
-    let (lo, hi) = {
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for v in vals.iter().flatten() {
-            lo = lo.min(*v);
-            hi = hi.max(*v);
-        }
-        if !lo.is_finite() {
-            (0.0, 1.0)
-        } else if hi - lo < 1e-12 {
-            (lo - 0.5, hi + 0.5)
-        } else {
-            (lo, hi)
-        }
-    };
+    let (lo, hi) = extent_of(vals.iter().flatten().cloned());
     const BANDS: f64 = 20.0;
     let level = |v: f64| ((v - lo) / (hi - lo) * BANDS).floor().min(BANDS - 1.0) / (BANDS - 1.0);
     let root = BitMapBackend::new(path, (900, 760)).into_drawing_area();
