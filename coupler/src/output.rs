@@ -1,4 +1,4 @@
-//! The run folder (DESIGN §1): `summary.json`, one `<cut>.csv` and `<cut>.png` per cut,
+//! The run folder (ARCHITECTURE.md §6): `summary.json`, one `<cut>.csv` and `<cut>.png` per cut,
 //! `residuals.csv`, and the solvers' own files (VTK fields, logs).
 
 use crate::error::{CouplerError, Result};

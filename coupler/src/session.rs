@@ -1,5 +1,5 @@
 //! One coupled run: launch, handshake, the Schwarz iteration through the case's phases, final
-//! sampling, output and cleanup (DESIGN §2, §4.5).
+//! sampling, output and cleanup (ARCHITECTURE.md §5).
 
 use crate::error::{CouplerError, Result};
 use crate::launch::Fleet;

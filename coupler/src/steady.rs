@@ -1,4 +1,4 @@
-//! Steady-state judgement of the Schwarz iteration (DESIGN §4.5): the boundary values must
+//! Steady-state judgement of the Schwarz iteration (ARCHITECTURE.md §5): the boundary values must
 //! stop changing beyond what their statistical noise explains.
 
 /// Tracks the per-iteration residual of one phase.

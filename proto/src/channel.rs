@@ -1,4 +1,4 @@
-//! iceoryx2 services of one run (DESIGN §2) and the two ends that use them.
+//! iceoryx2 services of one run (ARCHITECTURE.md §3) and the two ends that use them.
 //!
 //! Per region `R` of run `ID` (all files of the run carry the prefix `td_<ID>_`, so two runs on
 //! one machine never see each other):

@@ -1,6 +1,6 @@
 //! Payload types that travel on the iceoryx2 services. Each is `#[repr(C)]`, zero-copy and
 //! carries an explicit type name; they are defined only here, so that every process agrees on
-//! their layout (DESIGN §2).
+//! their layout (ARCHITECTURE.md §3).
 
 use crate::case::SolverKind;
 use iceoryx2::prelude::ZeroCopySend;

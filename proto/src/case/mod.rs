@@ -2,7 +2,7 @@
 //! phases, cuts and their references). Loaded and validated by [`Case::load`]; every solver
 //! binary reads its own region from the same file.
 //!
-//! Coordinates and velocities in the file are in the case's common units (DESIGN §4.6); a
+//! Coordinates and velocities in the file are in the case's common units (ARCHITECTURE.md §4); a
 //! region may state its own units, in which case [`crate::units::UnitMap`] converts.
 
 mod output_keys;

@@ -24,7 +24,7 @@ pub struct Case {
     /// Velocity scale U (wall or lid speed, or the exact maximum) that relative errors and the
     /// steady-state residual are measured against, in case units.
     pub velocity_scale: f64,
-    /// The case's common units (DESIGN §4.6); regions without their own units use these.
+    /// The case's common units (ARCHITECTURE.md §4); regions without their own units use these.
     #[serde(default)]
     pub units: Units,
     /// How and in which order regions advance.
