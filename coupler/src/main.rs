@@ -18,10 +18,12 @@ mod launch;
 mod output;
 mod plan;
 mod plot;
+mod predict;
 mod reference;
 mod reference_run;
 mod resume;
 mod run_folder;
+mod sampling_error;
 mod session;
 mod slow_mode;
 mod statistics;
@@ -98,6 +100,16 @@ enum Cmd {
         /// Replace a region's solver binary: NAME.binary=PATH (repeatable).
         #[arg(long = "region", value_name = "NAME.binary=PATH")]
         regions: Vec<String>,
+        /// Predict the wall time on this machine from a short probe run of the case (cached
+        /// per case, binaries, CPU and core count).
+        #[arg(long)]
+        predict: bool,
+        /// Iterations of the probe run.
+        #[arg(long, default_value_t = 3)]
+        probe_iterations: u64,
+        /// Measure the probe again even if a cached one exists.
+        #[arg(long)]
+        fresh: bool,
     },
     /// Benchmarks of the coupling machinery.
     Bench(bench::BenchArgs),
@@ -210,12 +222,32 @@ fn build_solvers_under_cargo() -> Result<(), CouplerError> {
 
 fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
     match cli.cmd {
-        Cmd::Check { case, set, regions } => {
+        Cmd::Check {
+            case,
+            set,
+            regions,
+            predict,
+            probe_iterations,
+            fresh,
+        } => {
             let overrides = parse_overrides(&regions)?;
             let c = proto::Case::load_with(&case, &set)?;
             let plan = plan::Plan::new(&c, &overrides)?;
             reference_run::check(&c, &overrides)?;
             print!("{}", plan.describe(&c));
+            print!(
+                "{}",
+                sampling_error::describe(&sampling_error::for_case(&c, &plan)?)
+            );
+            if predict {
+                build_solvers_under_cargo()?;
+                let (probe, cached) =
+                    predict::probe(&c, &plan, &overrides, probe_iterations, fresh)?;
+                print!(
+                    "{}",
+                    predict::predict(&c, &plan, probe, cached).describe(&c)
+                );
+            }
             println!("ok: {} is valid", case.display());
             Ok(ExitCode::SUCCESS)
         }

@@ -21,7 +21,8 @@ mkdir -p "$work" "$out"
 run() { # run folder, extra --set arguments
   local dir=$1; shift
   if [ ! -f "$dir/summary.json" ]; then
-    "$coupler" run "$case_file" --out "$dir" "$@"
+    # a long deadline: the reference runs are often run niced beside other work
+    "$coupler" run "$case_file" --out "$dir" --clear --quiet --set schedule.timeout_s=300 "$@"
   fi
   grep -q '"status": "converged"' "$dir/summary.json" || { echo "$dir did not converge" >&2; exit 1; }
 }
@@ -29,7 +30,8 @@ run "$work/re$re-256"
 run "$work/re$re-128" --set region.cavity.ns.nx=128 --set region.cavity.ns.ny=128 \
   --set region.cavity.dt=0.16
 lid=1.08
-for cut in vv dd; do
+for cut in vv dd vm; do
+  [ -f "$work/re$re-256/$cut.csv" ] || continue
   {
     echo "# source: ns-solver (triple-decker), steady lid-driven cavity L = 50, lid V = $lid, Re = $re, 256x256 MAC grid: $(basename "$case_file"), cut $cut"
     echo "# grid_change: max(|u_256 - u_128|, |v_256 - v_128|) / V at the point (the same case on 128x128, dt 0.16)"

@@ -23,6 +23,16 @@ pub enum Cmd<C: SolverCli> {
     PressureForce(PressureForceArgs<C>),
     /// Throughput of a periodic box at the fluid's density.
     Bench(BenchArgs<C>),
+    /// The fluid's state parameters (number density, k_B T, mass) that a priori sampling
+    /// errors need (Eq. 1), as JSON.
+    Describe(DescribeArgs<C>),
+}
+
+/// Flags of `describe`.
+#[derive(Args)]
+pub struct DescribeArgs<C: SolverCli> {
+    #[command(flatten)]
+    pub common: CommonArgs<C>,
 }
 
 /// Flags of `viscosity`.

@@ -2,7 +2,7 @@
 //! `--json`).
 
 use super::{bench, measure_viscosity, CliError, ParticleFluid, SolverCli};
-use super::{BenchArgs, Cmd, PressureForceArgs, ViscosityArgs};
+use super::{BenchArgs, Cmd, DescribeArgs, PressureForceArgs, ViscosityArgs};
 use crate::pressure_force::PressureTable;
 use crate::viscosity::ViscosityParams;
 use serde::Serialize;
@@ -13,7 +13,42 @@ pub fn run<C: SolverCli>(cmd: Cmd<C>) -> Result<(), CliError> {
         Cmd::Viscosity(a) => viscosity(a),
         Cmd::PressureForce(a) => pressure_force(a),
         Cmd::Bench(a) => bench_cmd(a),
+        Cmd::Describe(a) => describe(a),
     }
+}
+
+/// What `describe` prints: the state parameters of Eq. (1), M_v = k_B T / (v̄² ρ V E_v²)
+/// with ρ = m n.
+#[derive(Serialize)]
+struct FluidState {
+    /// Fluid name (preset, `-custom` if changed).
+    fluid: String,
+    /// Number density n (per unit volume, solver units).
+    density: f64,
+    /// k_B T (solver energy units).
+    kbt: f64,
+    /// Particle mass m.
+    mass: f64,
+}
+
+fn describe<C: SolverCli>(a: DescribeArgs<C>) -> Result<(), CliError> {
+    let mut fluid = a.common.fluid()?;
+    let name = fluid.name().to_string();
+    let s = fluid.shared_mut();
+    let state = FluidState {
+        fluid: name,
+        density: *s.density,
+        kbt: *s.kbt,
+        mass: 1.0,
+    };
+    if a.common.json {
+        return print_json(&state);
+    }
+    println!(
+        "{}: n = {}, k_B T = {}, m = {}",
+        state.fluid, state.density, state.kbt, state.mass
+    );
+    Ok(())
 }
 
 fn print_json<T: Serialize>(v: &T) -> Result<(), CliError> {

@@ -17,7 +17,8 @@ pub mod open_box;
 pub mod testing;
 
 pub use args::{
-    parse_box, BenchArgs, Cli, Cmd, CommonArgs, NoFlags, PressureForceArgs, ViscosityArgs,
+    parse_box, BenchArgs, Cli, Cmd, CommonArgs, DescribeArgs, NoFlags, PressureForceArgs,
+    ViscosityArgs,
 };
 pub use calibration::{bench, measure_viscosity};
 pub use commands::run;

@@ -1,0 +1,199 @@
+//! A priori statistical error of the velocities a particle region samples (paper Eqs. 1–2):
+//! M_v = k_B T / (v̄² ρ V E_v²) independent samples for error E_v in a cell of volume V, and
+//! M_v^c = 2 (τ_v/δt) M_v time steps when successive steps are correlated over τ_v; a window of
+//! N steps then has E_v = 0.05 √(M_v^c(5%) / N). Everything in the region's own units, with
+//! v̄ the case's `velocity_scale` mapped by Eq. (13) and ρ = m n.
+
+use crate::error::{CouplerError, Result};
+use crate::plan::Plan;
+use proto::case::Case;
+use std::path::Path;
+use std::process::Command;
+
+/// The error level Eqs. (1)–(2) are quoted at (5%, as the paper).
+pub const E_V_TARGET: f64 = 0.05;
+
+/// A particle fluid's state as its solver reports it (`SOLVER describe --json`).
+#[derive(Debug, Clone, serde::Deserialize)]
+pub struct FluidState {
+    /// Fluid name.
+    pub fluid: String,
+    /// Number density n.
+    pub density: f64,
+    /// k_B T.
+    pub kbt: f64,
+    /// Particle mass m.
+    pub mass: f64,
+}
+
+/// Eqs. (1)–(2) for one particle region.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SamplingError {
+    /// Region name.
+    pub region: String,
+    /// Fluid name.
+    pub fluid: String,
+    /// v̄: the case's velocity scale in region units.
+    pub v_bar: f64,
+    /// ρ = m n.
+    pub rho: f64,
+    /// k_B T.
+    pub kbt: f64,
+    /// Sampling-cell volume V (region units).
+    pub cell_volume: f64,
+    /// τ_v (region time units).
+    pub tau_v: f64,
+    /// Region time step δt.
+    pub dt: f64,
+    /// Eq. (1) at E_v = 5%.
+    pub m_v: f64,
+    /// Eq. (2) at E_v = 5%: time steps per window.
+    pub m_v_c: f64,
+    /// E_v of one exchange window of each phase (by phase name).
+    pub e_v_per_phase: Vec<(String, f64)>,
+}
+
+impl SamplingError {
+    /// Eqs. (1)–(2) from the state and sizes.
+    pub fn new(
+        region: &str,
+        state: &FluidState,
+        v_bar: f64,
+        cell_volume: f64,
+        tau_v: f64,
+        dt: f64,
+    ) -> Self {
+        let rho = state.mass * state.density;
+        let m_v = state.kbt / (v_bar * v_bar) / (rho * cell_volume * E_V_TARGET * E_V_TARGET);
+        let m_v_c = 2.0 * tau_v / dt * m_v;
+        SamplingError {
+            region: region.to_string(),
+            fluid: state.fluid.clone(),
+            v_bar,
+            rho,
+            kbt: state.kbt,
+            cell_volume,
+            tau_v,
+            dt,
+            m_v,
+            m_v_c,
+            e_v_per_phase: Vec::new(),
+        }
+    }
+
+    /// E_v of a window of `steps` time steps: 5% × √(M_v^c / steps).
+    pub fn e_v(&self, steps: u64) -> f64 {
+        E_V_TARGET * (self.m_v_c / steps.max(1) as f64).sqrt()
+    }
+}
+
+/// Ask a particle solver binary for its fluid's state.
+pub fn fluid_state(region: &str, binary: &Path, fluid: &str) -> Result<FluidState> {
+    let fail = |reason: String| CouplerError::Binary {
+        region: region.to_string(),
+        binary: binary.display().to_string(),
+        reason,
+    };
+    let out = Command::new(binary)
+        .args(["describe", "--fluid", fluid, "--json"])
+        .output()
+        .map_err(|e| fail(format!("cannot run `describe --fluid {fluid}`: {e}")))?;
+    if !out.status.success() {
+        return Err(fail(format!(
+            "`describe --fluid {fluid}` failed ({}): {}; a particle solver must answer it for \
+             the a priori sampling error (Eqs. 1–2)",
+            out.status,
+            String::from_utf8_lossy(&out.stderr).trim()
+        )));
+    }
+    serde_json::from_slice(&out.stdout).map_err(|e| {
+        fail(format!(
+            "`describe --fluid {fluid} --json` did not print {{fluid, density, kbt, mass}}: {e}"
+        ))
+    })
+}
+
+/// Eqs. (1)–(2) for every particle region of the case that states its τ_v.
+pub fn for_case(case: &Case, plan: &Plan) -> Result<Vec<SamplingError>> {
+    let mut out = Vec::new();
+    for (i, r) in case.regions.iter().enumerate() {
+        let Some(pp) = &r.particles else { continue };
+        let Some(tau_v) = pp.autocorrelation_time else {
+            continue;
+        };
+        let rp = &plan.regions[i];
+        let state = fluid_state(&r.name, &rp.binary, &pp.fluid)?;
+        let v_bar = case.velocity_scale * rp.map.velocity;
+        let volume = pp.sample_cell[0] * pp.sample_cell[1] * pp.depth;
+        let mut e = SamplingError::new(&r.name, &state, v_bar, volume, tau_v, r.dt);
+        e.e_v_per_phase = case
+            .phases
+            .iter()
+            .zip(&rp.steps)
+            .map(|(ph, &n)| (ph.name.clone(), e.e_v(n)))
+            .collect();
+        out.push(e);
+    }
+    Ok(out)
+}
+
+/// The lines `coupler check` prints for [`for_case`].
+pub fn describe(errors: &[SamplingError]) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    for e in errors {
+        let phases: Vec<String> = e
+            .e_v_per_phase
+            .iter()
+            .map(|(n, v)| format!("{n} {:.1}%", 100.0 * v))
+            .collect();
+        let _ = writeln!(
+            s,
+            "sampling {} ({}): v̄ = {:.4}, ρ = {}, k_BT = {}, V = {:.4}: M_v = {:.2}, M_v^c = {:.0} steps for E_v = 5% (Eqs. 1–2, τ_v = {}, δt = {}); E_v per window: {}",
+            e.region,
+            e.fluid,
+            e.v_bar,
+            e.rho,
+            e.kbt,
+            e.cell_volume,
+            e.m_v,
+            e.m_v_c,
+            e.tau_v,
+            e.dt,
+            phases.join(", ")
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper's own numbers (§3.2): the Re = 50 cavity (Table 1 MD, v̄ = 0.576,
+    /// V = (50/30) × 0.5 × 10, τ_v = 0.45, δt = 0.005: M_v = 48.225, M_v^c = 8680, τ = 450 steps
+    /// "approximately 22%") and the immiscible cavity (Table 2 MD, v̄ = 1.22, V = 33.2,
+    /// τ_v = 0.25, δt = 0.00375: M_v = 24.28, M_v^c = 3237).
+    #[test]
+    fn reproduces_the_papers_estimates() {
+        let t1 = FluidState {
+            fluid: "table1".into(),
+            density: 3.0,
+            kbt: 1.0,
+            mass: 1.0,
+        };
+        let e = SamplingError::new("md", &t1, 0.576, 50.0 / 30.0 * 0.5 * 10.0, 0.45, 0.005);
+        assert!((e.m_v - 48.225).abs() < 0.1, "M_v = {}", e.m_v);
+        assert!((e.m_v_c - 8680.0).abs() < 20.0, "M_v^c = {}", e.m_v_c);
+        assert!((e.e_v(450) - 0.22).abs() < 0.005, "E_v = {}", e.e_v(450));
+        let t2 = FluidState {
+            fluid: "table2".into(),
+            density: 0.6,
+            kbt: 1.8,
+            mass: 1.0,
+        };
+        let e = SamplingError::new("md", &t2, 1.22, 33.2, 0.25, 0.00375);
+        assert!((e.m_v - 24.28).abs() < 0.01, "M_v = {}", e.m_v);
+        assert!((e.m_v_c - 3237.0).abs() < 1.0, "M_v^c = {}", e.m_v_c);
+    }
+}
