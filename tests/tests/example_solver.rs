@@ -1,6 +1,7 @@
 //! The example solver of docs/protocol.md, `proto/examples/couette_region.rs`, runs under the
 //! real coupler: named for a region with `--region NAME.binary=PATH`, alone (all three layers of
-//! `ns-ns-couette`) and beside two `ns-solver` layers.
+//! `ns-ns-couette`) and beside two `ns-solver` layers; and its Python twin,
+//! `proto/examples/python/couette_region.py`, where a Python with the iceoryx2 package is found.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -86,4 +87,172 @@ fn example_solver_between_ns_layers() {
         s["iterations"]
     );
     assert!(e < 1e-6, "linf_rel {e}");
+}
+
+/// The launcher of the Python example, `proto/examples/python/couette_region`: it runs
+/// `couette_region.py` with `$TD_PYTHON`, else `python3`, as the coupler's child.
+fn python_example() -> PathBuf {
+    root().join("proto/examples/python/couette_region")
+}
+
+/// Whether the Python the launcher will use (`TD_PYTHON`, else `python3`) has `tomllib` and the
+/// iceoryx2 package of the Rust side's version (0.10, Cargo.lock); prints why not.
+fn python_ready(test: &str) -> bool {
+    let py = std::env::var("TD_PYTHON").unwrap_or_else(|_| "python3".into());
+    let probe = "import tomllib, importlib.metadata as m, iceoryx2; print(m.version('iceoryx2'))";
+    let why = match Command::new(&py).args(["-c", probe]).output() {
+        Err(e) => format!("cannot run `{py}`: {e}"),
+        Ok(o) if !o.status.success() => format!(
+            "`{py}` cannot import tomllib and iceoryx2: {}",
+            String::from_utf8_lossy(&o.stderr)
+                .lines()
+                .last()
+                .unwrap_or_default()
+        ),
+        Ok(o) => {
+            let v = String::from_utf8_lossy(&o.stdout).trim().to_string();
+            if v.starts_with("0.10.") {
+                return true;
+            }
+            format!("`{py}` has iceoryx2 {v}, the Rust side uses 0.10")
+        }
+    };
+    println!(
+        "skipped: {test}: {why} (set TD_PYTHON to a Python >= 3.11 with `pip install iceoryx2==0.10.0`)"
+    );
+    false
+}
+
+/// `ns-ns-couette` with every layer solved by `binary`, the `--set` overrides `sets`; returns
+/// the run folder after checking that the run converged with `binary`'s handshake.
+fn run_all_layers(tag: &str, binary: &std::path::Path, sets: &[&str], describe: &str) -> PathBuf {
+    let out = out_dir(tag);
+    let flags: Vec<String> = ["top", "middle", "bottom"]
+        .iter()
+        .map(|r| format!("{r}.binary={}", binary.display()))
+        .collect();
+    let mut extra: Vec<&str> = flags
+        .iter()
+        .flat_map(|f| ["--region", f.as_str()])
+        .collect();
+    extra.extend(sets.iter().flat_map(|s| ["--set", s]));
+    let o = coupler_run(&case("ns-ns-couette.toml"), &out, &extra);
+    assert!(o.status.success(), "{}", show(&o));
+    let s = summary(&out);
+    assert_eq!(s["status"], "converged", "{s:#}");
+    for name in ["top", "middle", "bottom"] {
+        let r = &s["regions"][name];
+        assert_eq!(r["solver"], "ns", "the handshake's announced model: {r}");
+        let d = r["describe"].as_str().unwrap_or_default();
+        assert!(d.starts_with(describe), "describe of {name}: {r}");
+    }
+    out
+}
+
+/// The Python solver and the Rust example in the same run: the three analytic layers (accuracy
+/// bound 1e-8·U as in `example_solver_runs_every_layer`), and the cut and the residual history
+/// byte for byte equal to those of the Rust example, which does the same IEEE-754 double
+/// operations in the same order (the layer's Couette profile, the mean of the side's values
+/// summed left to right, the unit factors of Eq. 13).
+fn python_against_rust(tag: &str, sets: &[&str]) {
+    let py = run_all_layers(
+        &format!("{tag}-py"),
+        &python_example(),
+        sets,
+        "couette_region.py",
+    );
+    let e = linf(&summary(&py));
+    println!("couette_region.py ×3 {sets:?}: linf_rel {e:.2e}");
+    assert!(e < 1e-8, "linf_rel {e}");
+    let rs = run_all_layers(&format!("{tag}-rs"), &example(), sets, "couette_region (");
+    for f in ["profile.csv", "residuals.csv"] {
+        let read = |d: &PathBuf| {
+            std::fs::read(d.join(f)).unwrap_or_else(|e| panic!("{}: {e}", d.join(f).display()))
+        };
+        assert!(
+            read(&py) == read(&rs),
+            "{f} of the Python solver ({}) differs from the Rust example's ({})",
+            py.display(),
+            rs.display()
+        );
+    }
+}
+
+/// docs/protocol.md is enough for a solver in another language: the Python example, written
+/// against it with the iceoryx2 Python package, solves every layer.
+#[test]
+fn python_solver_matches_the_rust_example() {
+    if python_ready("python_solver_matches_the_rust_example") {
+        python_against_rust("python-all", &[]);
+    }
+}
+
+/// The same with two layers in their own units (`[region.units]`, Eq. 13), given as `--set`
+/// overrides that the solver applies itself: the top layer converts its moving wall (u = 5 in
+/// case units, 7.5 in its own) and both their extents; a wall left unconverted is 1/3 U off.
+#[test]
+fn python_solver_in_its_own_units() {
+    if python_ready("python_solver_in_its_own_units") {
+        python_against_rust(
+            "python-units",
+            &[
+                "region.top.units={length = 2.0, nu = 3.0}",
+                "region.middle.units={length = 0.5, nu = 0.25}",
+            ],
+        );
+    }
+}
+
+/// A failure of the Python solver reaches the coupler as an `Error` status (§5.5): it cannot
+/// checkpoint, and the coupler fails the run with the solver's text.
+#[test]
+fn python_solver_reports_its_failure() {
+    if !python_ready("python_solver_reports_its_failure") {
+        return;
+    }
+    let out = out_dir("python-error");
+    let flag = format!("top.binary={}", python_example().display());
+    let o = coupler_run(
+        &case("ns-ns-couette.toml"),
+        &out,
+        &["--region", &flag, "--checkpoint-every", "3"],
+    );
+    assert!(!o.status.success(), "{}", show(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("region `top` failed: region top: this solver cannot checkpoint"),
+        "{}",
+        show(&o)
+    );
+    assert_eq!(summary(&out)["status"], "failed");
+}
+
+/// Bad arguments or case: `error: ...` on stderr and exit code 2, before any channel (§1).
+#[test]
+fn python_solver_refuses_a_bad_case() {
+    if !python_ready("python_solver_refuses_a_bad_case") {
+        return;
+    }
+    let case = case("ns-ns-couette.toml");
+    let case = case.to_string_lossy();
+    for (args, says) in [
+        (vec!["--region", "nowhere"], "nowhere"),
+        (
+            vec!["--region", "top", "--set", "region.top.ns.grid.nx=3"],
+            "region.top.ns.grid",
+        ),
+    ] {
+        let o = Command::new(python_example())
+            .args(["--case", &case, "--run-id", "0"])
+            .args(&args)
+            .output()
+            .expect("run the Python example");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", show(&o));
+        assert!(
+            err.starts_with("error:") && err.contains(says),
+            "{args:?}: {}",
+            show(&o)
+        );
+    }
 }
