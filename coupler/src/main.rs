@@ -10,6 +10,7 @@
 
 mod bench;
 mod checkpoint;
+mod density;
 mod error;
 mod flux;
 mod interface;

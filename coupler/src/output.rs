@@ -268,30 +268,22 @@ impl MapResult {
         }
     }
 
-    /// Median of the particle-sampled densities: the bulk density the map is normalised by
-    /// (robust to the accumulation in a corner that the map is drawn to show).
-    pub fn density_median(&self) -> Option<f64> {
-        let mut d: Vec<f64> = self.density.iter().flatten().cloned().collect();
-        if d.is_empty() {
-            return None;
-        }
-        d.sort_by(f64::total_cmp);
-        let n = d.len();
-        Some(if n % 2 == 1 {
-            d[n / 2]
-        } else {
-            0.5 * (d[n / 2 - 1] + d[n / 2])
-        })
+    /// Each sampling region's median density over the map, and every cell's density relative
+    /// to its own region's median ([`crate::density`]).
+    pub fn relative_density(&self) -> (Vec<(usize, f64)>, Vec<Option<f64>>) {
+        crate::density::relative(&self.density, &self.region, crate::density::Bulk::Median)
     }
 
-    /// `summary.json` entry: the density extremes relative to the median, and where.
-    pub fn summary(&self) -> serde_json::Value {
-        let Some(med) = self.density_median() else {
+    /// `summary.json` entry: the density extremes relative to the bulk of the region that
+    /// sampled them, where, and each region's bulk (median, case units).
+    pub fn summary(&self, region_names: &[String]) -> serde_json::Value {
+        let (bulks, rel) = self.relative_density();
+        if bulks.is_empty() {
             return serde_json::json!({ "points": self.points.len() });
-        };
+        }
         let ext = |better: fn(f64, f64) -> bool| {
             let mut best: Option<(f64, [f64; 2])> = None;
-            for (d, p) in self.density.iter().zip(&self.points) {
+            for (d, p) in rel.iter().zip(&self.points) {
                 if let Some(d) = d {
                     if best.is_none_or(|b| better(*d, b.0)) {
                         best = Some((*d, *p));
@@ -302,18 +294,35 @@ impl MapResult {
         };
         let max = ext(|a, b| a > b);
         let min = ext(|a, b| a < b);
+        let bulk: serde_json::Map<String, serde_json::Value> = bulks
+            .iter()
+            .map(|(r, b)| {
+                let name = region_names
+                    .get(*r)
+                    .cloned()
+                    .unwrap_or_else(|| r.to_string());
+                (name, serde_json::json!(b))
+            })
+            .collect();
         serde_json::json!({
             "points": self.points.len(),
-            "density_median": med,
-            "density_max_rel": max.map(|m| m.0 / med),
+            "density_median": bulk,
+            "density_max_rel": max.map(|m| m.0),
             "density_max_at": max.map(|m| m.1),
-            "density_min_rel": min.map(|m| m.0 / med),
+            "density_min_rel": min.map(|m| m.0),
             "density_min_at": min.map(|m| m.1),
         })
     }
 }
 
 impl CutResult {
+    /// Each sampling region's mean density along the cut, and every point's density relative
+    /// to its own region's mean ([`crate::density`]).
+    pub fn relative_density(&self) -> (Vec<(usize, f64)>, Vec<Option<f64>>) {
+        let region: Vec<Option<usize>> = self.region.iter().map(|r| Some(*r)).collect();
+        crate::density::relative(&self.density, &region, crate::density::Bulk::Mean)
+    }
+
     /// Empty result on the cut's stations.
     pub fn new(cut: &Cut, st: &CutStations) -> Self {
         let n = st.points.len();
@@ -384,20 +393,17 @@ impl CutResult {
             .flatten()
             .cloned()
             .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.max(b))));
-        let dens: Vec<f64> = self.density.iter().flatten().cloned().collect();
-        let density_dev = (!dens.is_empty()).then(|| {
-            let mean = dens.iter().sum::<f64>() / dens.len() as f64;
-            dens.iter()
-                .map(|d| (d / mean - 1.0).abs())
-                .fold(0.0, f64::max)
-        });
+        let (_, rel) = self.relative_density();
+        let density_dev = rel
+            .iter()
+            .flatten()
+            .map(|d| (d - 1.0).abs())
+            .reduce(f64::max);
         let density_se_rel = density_dev.and_then(|_| {
-            let mean = dens.iter().sum::<f64>() / dens.len() as f64;
-            self.density
-                .iter()
+            rel.iter()
+                .zip(&self.density)
                 .zip(&self.averaged)
-                .filter_map(|(d, a)| d.and(a.and_then(|a| a.density)))
-                .map(|se| se / mean)
+                .filter_map(|((r, d), a)| Some(a.as_ref()?.density? * (*r)? / (*d)?))
                 .reduce(f64::max)
         });
         let pairs: Vec<(f64, f64)> = self
@@ -525,7 +531,7 @@ impl RunReport {
         let maps: BTreeMap<String, serde_json::Value> = self
             .maps
             .iter()
-            .map(|m| (m.name.clone(), m.summary()))
+            .map(|m| (m.name.clone(), m.summary(&self.region_names)))
             .collect();
         serde_json::json!({
             "case": self.case,

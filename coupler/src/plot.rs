@@ -102,28 +102,32 @@ pub fn cut_density_plot(
     case: &Case,
     c: &CutResult,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let dens: Vec<f64> = c.density.iter().flatten().cloned().collect();
-    if dens.is_empty() {
+    let (bulks, rel) = c.relative_density();
+    if bulks.is_empty() {
         return Ok(());
     }
-    let mean = dens.iter().sum::<f64>() / dens.len() as f64;
+    let mean = bulks
+        .iter()
+        .map(|(r, b)| format!("{} {b:.3}", case.regions[*r].name))
+        .collect::<Vec<_>>()
+        .join(", ");
     let (ls, ..) = scales(case);
     let pts =
         c.st.s
             .iter()
-            .zip(&c.density)
-            .filter_map(|(s, d)| d.map(|d| (*s / ls, d / mean)))
+            .zip(&rel)
+            .filter_map(|(s, d)| d.map(|d| (*s / ls, d)))
             .collect();
     let dev = c.errors.as_ref().and_then(|e| e.density_dev);
     let title = match dev {
         Some(d) => format!(
-            "{} — {}: number density / mean ({mean:.3}), largest deviation {:.1}%",
+            "{} — {}: number density / its region's mean ({mean}), largest deviation {:.1}%",
             case.name,
             c.name,
             100.0 * d
         ),
         None => format!(
-            "{} — {}: number density / mean ({mean:.3})",
+            "{} — {}: number density / its region's mean ({mean})",
             case.name, c.name
         ),
     };
@@ -182,12 +186,17 @@ fn ramp(t: f64) -> RGBColor {
 pub fn map_plot(path: &Path, case: &Case, m: &MapResult) -> Result<(), Box<dyn std::error::Error>> {
     register_font()?;
     let (ls, vs, lname, vname) = scales(case);
-    let (vals, what): (Vec<Option<f64>>, String) = match m.density_median() {
-        Some(med) => (
-            m.density.iter().map(|d| d.map(|d| d / med)).collect(),
-            format!("number density / median ({med:.3})"),
-        ),
-        None => (
+    let (bulks, rel) = m.relative_density();
+    let (vals, what): (Vec<Option<f64>>, String) = match bulks.is_empty() {
+        false => {
+            let med = bulks
+                .iter()
+                .map(|(r, b)| format!("{} {b:.3}", case.regions[*r].name))
+                .collect::<Vec<_>>()
+                .join(", ");
+            (rel, format!("number density / its region's median ({med})"))
+        }
+        true => (
             m.u.iter()
                 .zip(&m.v)
                 .map(|(u, v)| Some((*u)?.hypot((*v)?) / vs))
