@@ -71,3 +71,90 @@ fn check_gives_the_papers_sampling_estimates() {
     let (_, _, ev) = sampling_line(&t, "dpd");
     assert!(ev[1] < 0.05, "DPD refinement windows: {ev:?}");
 }
+
+/// `cavity-re50-small` against the fine NS reference at Re = 50:
+///
+/// - u and v along VV′ (x = L/2) and DD′: L∞ (points within r_c of the lid corner (L, L) apart)
+///   within the 3% of V plus 4 standard errors of the worst particle-sampled point as the
+///   run measures them (`total_se_rel`: sampling, coupling noise and what the average keeps of
+///   the slow Schwarz mode), and the RMS error L2 within 3% + 1 standard error. The NS part on
+///   40 × 24 (h = L/40) is inside the 3%: the 50² NS-only corner-cavity cuts at h = L/50 were
+///   within 0.7% of V along VV′ (docs/results.md). This test-sized run stops its transient
+///   after 400 time units (0.58 L²/ν), about 3.5 times the slow Schwarz mode's relaxation time
+///   (~115, fitted on a shorter run): the mode's deviation, σ_s ≈ 9% of V as the run measures it
+///   before averaging, dominates `total_se_rel` (~9%, above the channels' 5% ceiling
+///   `MAX_TOTAL_SE`), and the errors it leaves (L∞ 2–10% of V, largest in the MD region under
+///   the lid and next to the singular corner) are of that size. The bound here therefore
+///   allows `total_se_rel` up to 12%; the full `cavity-re50` (docs/results.md) is where the 3%
+///   goal is measured.
+/// - the number density along VV′ uniform within the issue's ±3% plus 3 of its standard errors
+///   (test-sized: depth 4 and 20 windows), the lid-corner density below 2.0 × the bulk (the
+///   paper's limit for the Table 1 fluids);
+/// - both particle regions' open sides: particles inserted and deleted, N unchanged, the
+///   mass-flux correction applied every exchange; USHER places the MD insertions, and fails on
+///   fewer than 10% of them (a broken energy search fails on most).
+#[test]
+fn cavity_re50_small_matches_the_fine_reference() {
+    let out = out_dir("cavity-re50");
+    let o = coupler_run(&case("cavity-re50-small.toml"), &out, &[]);
+    assert!(o.status.success(), "{}", show(&o));
+    let s = summary(&out);
+    assert_eq!(s["status"], "converged", "{s:#}");
+    for cut in ["vv_u", "vv_v", "dd_u", "dd_v"] {
+        let e = &s["errors"][cut];
+        let linf = e["linf_rel"].as_f64().expect("linf_rel");
+        let l2 = e["l2_rel"].as_f64().expect("l2_rel");
+        let se = e["total_se_rel"].as_f64().expect("total_se_rel");
+        assert!(
+            se > 0.0 && se < 0.12,
+            "{cut}: implausible total_se_rel {se}: {e:#}"
+        );
+        let bound = 0.03 + PROFILE_K * se;
+        println!(
+            "{cut}: L∞ {linf:.4} V (bound {bound:.4}), L2 {l2:.4} V (bound {:.4})",
+            0.03 + se
+        );
+        assert!(linf <= bound, "{cut}: L∞ {linf} V > {bound}: {e:#}");
+        assert!(l2 <= 0.03 + se, "{cut}: L2 {l2} V > {}: {e:#}", 0.03 + se);
+    }
+    let e = &s["errors"]["vv_u"];
+    let dv = e["density_dev"].as_f64().expect("density_dev");
+    let dse = e["density_se_rel"].as_f64().expect("density_se_rel");
+    println!("VV′ density deviation {dv:.4} (se {dse:.4})");
+    assert!(dv <= 0.03 + 3.0 * dse, "density along VV′ deviates by {dv}");
+    let m = &s["maps"]["lid_corner_density"];
+    let dmax = m["density_max_rel"].as_f64().expect("density_max_rel");
+    println!(
+        "lid-corner density {dmax:.3} × median at {}",
+        m["density_max_at"]
+    );
+    assert!(dmax < 2.0, "lid-corner density {dmax} × bulk: {m}");
+    assert!(
+        s["errors"]["dd_u"]["singular"]["compared"]
+            .as_u64()
+            .unwrap_or(0)
+            >= 1
+    );
+    let iterations = s["iterations"].as_u64().expect("iterations");
+    for region in ["md", "dpd"] {
+        let ob = &s["regions"][region]["open_boundaries"];
+        println!("{region} open boundaries: {ob}");
+        let n = |k: &str| ob[k].as_u64().unwrap_or_else(|| panic!("{k} in {ob}"));
+        assert!(n("inserted") > 100 && n("deleted") > 100, "{region}: {ob}");
+        assert_eq!(
+            n("particles"),
+            n("initial_particles"),
+            "{region}: N changed: {ob}"
+        );
+        assert_eq!(n("flux_corrections"), iterations, "{region}: {ob}");
+    }
+    let p = &s["regions"]["md"]["open_boundaries"]["placement"];
+    let (attempts, failures) = (
+        p["attempts"].as_u64().expect("USHER attempts"),
+        p["failures"].as_u64().expect("USHER failures"),
+    );
+    assert!(
+        attempts > 100 && (failures as f64) < 0.1 * attempts as f64,
+        "{p}"
+    );
+}
