@@ -818,7 +818,7 @@ impl<'a> Session<'a> {
                     return Err(CouplerError::SolverFailed {
                         region: self.case.regions[r].name.clone(),
                         reason: format!(
-                            "no message for {:.1} s while waiting for {:?} (hung or stopped?); deadline {deadline_key} = {}{}",
+                            "no message for {:.1} s while waiting for {:?} (hung or stopped?); deadline {deadline_key} = {} (on a loaded or niced machine raise it, e.g. --set {deadline_key}=60){}",
                             quiet.as_secs_f64(),
                             kind,
                             deadline.as_secs_f64(),
