@@ -1,5 +1,6 @@
 //! `coupler check --predict`: the wall time of a case on this machine, from a short probe run
-//! of the case itself (its first phase for a few iterations, no cuts), or from the probe cached
+//! of the case itself (its first phase for a few iterations after two of warm-up), or from the
+//! probe cached
 //! for the same case, binaries, CPU and core count.
 //!
 //! One iteration of a phase costs t_it = o + Σ_r n_r c_r (sequential schedule; max_r n_r c_r
@@ -10,7 +11,7 @@
 use crate::error::{CouplerError, Result};
 use crate::plan::Plan;
 use crate::session::{run_case, RunOptions};
-use proto::case::{Case, Mode, Until};
+use proto::case::{Case, Mode, Reference, Until};
 use std::path::{Path, PathBuf};
 
 /// What the probe measured.
@@ -161,18 +162,28 @@ pub fn predict(case: &Case, plan: &Plan, probe: Probe, cached: bool) -> Predicti
     }
 }
 
-/// The probe case: the first phase for `iterations` iterations, no cuts or maps.
+/// Iterations of the probe's warm-up phase: the first exchanges after the random fill run
+/// slower (list rebuilds while the fill relaxes) and are counted with the start-up.
+const WARMUP: u64 = 2;
+
+/// The probe case: the first phase for [`WARMUP`] and then `iterations` iterations; its cuts
+/// and maps (their output is part of the start-up cost) except those whose reference is
+/// another case's run.
 fn probe_case(case: &Case, iterations: u64) -> Case {
     let mut c = case.clone();
     c.phases.truncate(1);
     let ph = &mut c.phases[0];
-    ph.name = "probe".into();
-    ph.max_iterations = iterations;
     ph.min_iterations = 0;
     ph.until = Until::Iterations;
     ph.average = false;
-    c.cuts.clear();
-    c.maps.clear();
+    let mut probe = ph.clone();
+    ph.name = "warmup".into();
+    ph.max_iterations = WARMUP;
+    probe.name = "probe".into();
+    probe.max_iterations = iterations;
+    c.phases.push(probe);
+    c.cuts
+        .retain(|cut| !matches!(cut.reference, Some(Reference::Case { .. })));
     c
 }
 
@@ -269,18 +280,11 @@ pub fn probe(
             report.error.as_deref().unwrap_or("no reason given")
         )));
     }
-    let step_s: Vec<f64> = report
-        .regions
-        .iter()
-        .map(|r| {
-            if r.steps > 0 {
-                r.compute_s / r.steps as f64
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    // the probe phase's wall time per iteration, split between the regions by their compute
+    // time over the whole probe and the exchange overhead by its share of the coupled time
     let n = iterations as f64;
+    let wall_of = |name: &str| report.phase_wall_s.get(name).copied().unwrap_or(0.0);
+    let t_it = wall_of("probe") / n;
     let compute: Vec<f64> = report.regions.iter().map(|r| r.compute_s).collect();
     let critical = if case.schedule.mode == Mode::Concurrent {
         compute.iter().cloned().fold(0.0, f64::max)
@@ -288,11 +292,30 @@ pub fn probe(
         compute.iter().sum()
     };
     let coupled: f64 = report.phase_wall_s.values().sum();
+    let overhead = if coupled > 0.0 {
+        ((coupled - critical) / coupled).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let steps = &plan.regions;
+    let step_s: Vec<f64> = compute
+        .iter()
+        .zip(steps)
+        .map(|(c, r)| {
+            let n_r = r.steps[0] as f64;
+            if critical > 0.0 && n_r > 0.0 {
+                (1.0 - overhead) * t_it * c / critical / n_r
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let warmup_excess = (wall_of("warmup") - WARMUP as f64 * t_it).max(0.0);
     let p = Probe {
         iterations,
-        startup_s: (report.wall_s - coupled).max(0.0),
+        startup_s: (report.wall_s - coupled).max(0.0) + warmup_excess,
         step_s,
-        overhead_s: ((coupled - critical) / n).max(0.0),
+        overhead_s: overhead * t_it,
         measured_at_unix: std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map(|d| d.as_secs_f64())
