@@ -4,7 +4,7 @@
 use crate::region::{pressure_table, pressure_table_key, DpdRegion, DpdRegionSpec, RegionError};
 use particles::cli::{ParticleFluid, Preset, SharedParams, SystemSetup};
 use particles::force::{BatchOut, PairBatch, BATCH};
-use particles::pressure_force::TabulationParams;
+use particles::pressure_tabulation::TabulationParams;
 use particles::{PairForce, PairNoise, PairOut, PressureTable, System};
 use proto::case::FluidParams;
 use serde::{Deserialize, Serialize};

@@ -1,7 +1,7 @@
 //! The DPD region model as a library type: a fluid in a box with per-face boundary specs.
 
 use crate::fluid::{DpdFluid, DpdForce};
-use particles::pressure_force::TabulationParams;
+use particles::pressure_tabulation::TabulationParams;
 use particles::region::{self, ParticleRegion, RegionBuild, TableFluid};
 use particles::{Face, FaceSpec, PressureTable, SystemError};
 use std::ops::{Deref, DerefMut};

@@ -144,7 +144,7 @@ fn cavity_lid_meets_side_walls() {
         );
     }
     let sys = r.system();
-    let lid = sys.faces[3].shear.as_ref().expect("lid shear");
+    let lid = sys.shear_at(3).expect("lid shear");
     let n = lid.c.len();
     eprintln!("lid C {:?}", lid.c.iter().map(|c| c[0]).collect::<Vec<_>>());
     assert_eq!(lid.follow[0], Some(1));
@@ -152,7 +152,7 @@ fn cavity_lid_meets_side_walls() {
     assert_eq!(lid.c[0], lid.c[1]);
     assert_eq!(lid.c[n - 1], lid.c[n - 2]);
     // walls at rest meeting walls at rest adapt every bin
-    let bottom = sys.faces[2].shear.as_ref().expect("bottom shear");
+    let bottom = sys.shear_at(2).expect("bottom shear");
     assert!(bottom.follow.iter().all(Option::is_none));
     let late = &lid.history[lid.history.len() / 2..];
     for b in 1..n - 1 {

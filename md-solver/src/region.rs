@@ -3,7 +3,7 @@
 
 use crate::lennard_jones::{LjForce, MdFluid};
 use crate::usher::{Usher, UsherParams, UsherStats};
-use particles::pressure_force::TabulationParams;
+use particles::pressure_tabulation::TabulationParams;
 use particles::region::{self, ParticleRegion, RegionBuild, TableFluid};
 use particles::rng::StreamRng;
 use particles::{Face, FaceKind, FaceSpec, Particles, PressureTable, System, SystemError};
@@ -252,7 +252,7 @@ impl MdRegion {
         let usher = if spec.faces.iter().any(|f| f.kind == FaceKind::Coupled) {
             let u = Usher::new(fl.force(), spec.usher.clone());
             let stats = u.stats();
-            sys.placer = Some(Box::new(u));
+            sys.set_placer(Box::new(u))?;
             Some(stats)
         } else {
             None

@@ -78,7 +78,7 @@ fn usher_insertions_hit_the_target_energy_without_overlaps() {
     }
     assert!(dmin > 0.75 * sig, "pair at {} sigma", dmin / sig);
     // the inflow face sees the insertions, the outflow face the deletions
-    let f = &r.sys.flux;
+    let f = r.sys.flux();
     assert!(f.net_in[0].iter().sum::<i64>() > 200 && f.net_in[1].iter().sum::<i64>() < -200);
 
     // one more insertion on the final state, checked by brute force over all particles

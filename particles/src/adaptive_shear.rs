@@ -20,7 +20,7 @@
 //! `curvature`) makes the bulk profile right but not the forcing layer, at 2-4.5x the noise in
 //! dv_t. Numbers and commands: docs/results.md (DPD wall-bounded channel).
 
-use crate::boundary::Face;
+use crate::face::Face;
 use serde::{Deserialize, Serialize};
 
 /// How v_est is extrapolated to the face from the estimation region

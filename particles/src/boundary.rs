@@ -1,111 +1,10 @@
 //! Non-periodic faces of a particle region: walls or coupled boundaries, split into bins along
-//! the face, each bin with a target boundary velocity.
+//! the face, each bin with a target boundary velocity; the near-boundary layer of insertion.
 
-use crate::adaptive_shear::{AdaptiveShear, AdaptiveShearParams};
-use crate::pressure_force::PressureTable;
+use crate::adaptive_shear::AdaptiveShearParams;
+pub use crate::face::Face;
 use crate::simbox::SimBox;
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
-
-/// One of the six axis-aligned faces of the box.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Face {
-    XLo,
-    XHi,
-    YLo,
-    YHi,
-    ZLo,
-    ZHi,
-}
-
-impl Face {
-    pub const ALL: [Face; 6] = [
-        Face::XLo,
-        Face::XHi,
-        Face::YLo,
-        Face::YHi,
-        Face::ZLo,
-        Face::ZHi,
-    ];
-
-    pub fn axis(self) -> usize {
-        match self {
-            Face::XLo | Face::XHi => 0,
-            Face::YLo | Face::YHi => 1,
-            Face::ZLo | Face::ZHi => 2,
-        }
-    }
-
-    pub fn is_lo(self) -> bool {
-        matches!(self, Face::XLo | Face::YLo | Face::ZLo)
-    }
-
-    /// +1 if the inward normal points along +axis (lower faces), -1 otherwise.
-    pub fn inward(self) -> f64 {
-        if self.is_lo() {
-            1.0
-        } else {
-            -1.0
-        }
-    }
-
-    /// Coordinate of the face plane.
-    pub fn position(self, bx: &SimBox) -> f64 {
-        let a = self.axis();
-        if self.is_lo() {
-            bx.lo[a]
-        } else {
-            bx.hi(a)
-        }
-    }
-
-    /// Distance h >= 0 (inside) of coordinate `c` (along the face's axis) from the face.
-    #[inline]
-    pub fn distance(self, bx: &SimBox, c: f64) -> f64 {
-        let a = self.axis();
-        if self.is_lo() {
-            c - bx.lo[a]
-        } else {
-            bx.hi(a) - c
-        }
-    }
-
-    /// Default axis along which a face is split into bins: the in-plane (x–y) tangential axis.
-    pub fn default_bin_axis(self) -> usize {
-        match self.axis() {
-            0 => 1,
-            1 => 0,
-            _ => 0,
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Face::XLo => "x-lo",
-            Face::XHi => "x-hi",
-            Face::YLo => "y-lo",
-            Face::YHi => "y-hi",
-            Face::ZLo => "z-lo",
-            Face::ZHi => "z-hi",
-        }
-    }
-
-    pub fn parse(s: &str) -> Option<Face> {
-        Face::ALL.into_iter().find(|f| f.name() == s)
-    }
-}
-
-impl From<proto::Side> for Face {
-    /// The face of a region side: left → x-lo, right → x-hi, bottom → y-lo, top → y-hi.
-    fn from(s: proto::Side) -> Face {
-        match s {
-            proto::Side::Left => Face::XLo,
-            proto::Side::Right => Face::XHi,
-            proto::Side::Bottom => Face::YLo,
-            proto::Side::Top => Face::YHi,
-        }
-    }
-}
 
 /// What a face is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -166,20 +65,15 @@ pub struct FaceBoundary {
     pub spec: FaceSpec,
     /// Target boundary velocity per bin (global frame).
     pub velocity: Vec<[f64; 3]>,
-    pub shear: Option<AdaptiveShear>,
-    pub pressure: Option<Arc<PressureTable>>,
     bin_lo: f64,
     bin_len: f64,
 }
 
 impl FaceBoundary {
-    pub fn new(spec: FaceSpec, bx: &SimBox, rc: f64) -> Self {
+    pub fn new(spec: FaceSpec, bx: &SimBox) -> Self {
         let nb = spec.nbins.max(1);
-        let shear = spec.shear.map(|p| AdaptiveShear::new(p, spec.face, nb, rc));
         Self {
             velocity: vec![spec.velocity; nb],
-            shear,
-            pressure: None,
             bin_lo: bx.lo[spec.bin_axis],
             bin_len: bx.len[spec.bin_axis] / nb as f64,
             spec: FaceSpec { nbins: nb, ..spec },
@@ -222,4 +116,15 @@ impl FaceBoundary {
     pub fn inward_velocity(&self, b: usize) -> f64 {
         self.velocity[b][self.spec.face.axis()] * self.spec.face.inward()
     }
+}
+
+/// Parameters of insertion/deletion.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InsertionParams {
+    /// Thickness of the near-boundary layer where particles are inserted or deleted.
+    pub layer: f64,
+    /// Temperature of the Maxwellian of inserted particles.
+    pub kbt: f64,
+    /// Number density n of the flux n dt A v_n.
+    pub density: f64,
 }

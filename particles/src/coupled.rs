@@ -173,8 +173,8 @@ impl<F: PairForce> CoupledParticles<F> {
             flux_corrections: self.flux_corrections,
             last_flux_correction: self.last_flux_correction,
             max_flux_correction: self.max_flux_correction,
-            placement: self.sys.placer.as_ref().and_then(|p| p.stats()),
-            ..OpenBoundaryReport::from_flux(&self.sys.flux)
+            placement: self.sys.placer_stats(),
+            ..OpenBoundaryReport::from_flux(self.sys.flux())
         }
     }
 
@@ -338,8 +338,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             let bins = self.to_bins(face, slot, stress)?;
             let (n, rc) = (self.sys.ins.density, self.sys.pf.cutoff());
             let a = face.axis();
-            let fb = &mut self.sys.faces[slot];
-            let Some(sh) = fb.shear.as_mut() else {
+            let Some(sh) = self.sys.shear_at_mut(slot) else {
                 return Err(CoupledError::Exchange {
                     region: self.name.clone(),
                     reason: "interface face has no adaptive force".into(),
@@ -452,17 +451,19 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             .sys
             .faces
             .iter()
-            .map(|f| {
+            .enumerate()
+            .map(|(slot, f)| {
+                let shear = self.sys.shear_at(slot);
                 serde_json::json!({
                     "face": f.face().name(),
                     "target_velocity": f.velocity,
-                    "adaptive_force_c": f.shear.as_ref().map(|s| s.c.clone()),
-                    "estimated_velocity": f.shear.as_ref().map(|s| s.last_vest.clone()),
-                    "velocity_error": f.shear.as_ref().map(|s| s.last_dv.clone()),
-                    "updates": f.shear.as_ref().map(|s| s.updates),
+                    "adaptive_force_c": shear.map(|s| s.c.clone()),
+                    "estimated_velocity": shear.map(|s| s.last_vest.clone()),
+                    "velocity_error": shear.map(|s| s.last_dv.clone()),
+                    "updates": shear.map(|s| s.updates),
                     // C averaged over the second half of its updates (the single last value
                     // carries the noise of one estimation window)
-                    "adaptive_force_c_late_mean": f.shear.as_ref().and_then(|s| {
+                    "adaptive_force_c_late_mean": shear.and_then(|s| {
                         let late = &s.history[s.history.len() / 2..];
                         (!late.is_empty()).then(|| {
                             let mut m = vec![[0.0f64; 3]; s.c.len()];
@@ -478,7 +479,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
                     }),
                     // the tangential stress that C stands for, n r_c C / (p + 1) (force per
                     // area on a fluid of uniform density n)
-                    "stress_per_c": f.shear.as_ref().map(|s| {
+                    "stress_per_c": shear.map(|s| {
                         s.params.stress_per_c(self.sys.ins.density, self.sys.pf.cutoff())
                     }),
                 })
@@ -491,8 +492,8 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             "steps": self.sys.step,
             // each insertion moves a particle, which invalidates the neighbour list
             "neighbour_builds": self.sys.nlist.builds(),
-            "inserted": self.sys.flux.inserted,
-            "deleted": self.sys.flux.deleted,
+            "inserted": self.sys.flux().inserted,
+            "deleted": self.sys.flux().deleted,
             "open_boundaries": self.open_boundary_report(),
             "faces": faces,
         }))

@@ -1,13 +1,15 @@
 //! First half of the Groot–Warren step (see [`crate::integrator`]):
 //! r ← r + dt v + dt²/2 f,  v ← v + dt/2 f,  predicted ṽ = v + λ dt f,
-//! with specular reflection (6) at the faces and wrapping on periodic axes. Particles are
+//! with the boundary models' `post_drift` hooks ([`crate::fix`]: reflection (6), exits) at the
+//! faces and wrapping on periodic axes. Particles are
 //! independent here, so the drift runs in parallel over chunks (about four per thread); the
 //! particles that left through a coupled face are reported in index order whatever the thread
 //! count. The same sweep measures the largest displacement since the neighbour list was built,
 //! so the list needs no pass of its own to decide whether to rebuild.
 
-use crate::boundary::{FaceBoundary, FaceKind};
-use crate::reflection::reflect;
+use crate::boundary::FaceBoundary;
+use crate::fix::{Crossing, Exit};
+use crate::fix_registry::Model;
 use crate::simbox::SimBox;
 use crate::storage::Particles;
 use crate::verlet::RefPositions;
@@ -16,15 +18,14 @@ use rayon::prelude::*;
 /// Fewest particles per parallel task.
 const MIN_CHUNK: usize = 256;
 
-/// A particle that left through a coupled face: (particle, face slot, bin).
-type Exit = (usize, usize, usize);
-
 /// What the drift needs to know about the region.
 pub(crate) struct DriftCtx<'a> {
     pub bx: &'a SimBox,
     pub faces: &'a [FaceBoundary],
     /// `face_slot[axis][0 = lo, 1 = hi]`: index into `faces`.
     pub face_slot: &'a [[Option<usize>; 2]; 3],
+    /// The boundary models, whose `post_drift` hooks see every particle beyond a face.
+    pub models: &'a [Model],
     pub dt: f64,
     pub lambda: f64,
     /// Positions at the last neighbour-list build (None: the list will be rebuilt anyway).
@@ -142,28 +143,25 @@ fn drift_chunk(ctx: &DriftCtx, mut c: Chunk) -> (Vec<Exit>, f64) {
                 continue;
             };
             let fb = &ctx.faces[slot];
-            let bin = fb.bin_of(new);
-            let xb = fb.face().position(bx);
-            let vbc = fb.velocity[bin][a];
-            match reflect(old[a], new[a], vb[a], xb, vbc, dt) {
-                Some((x, vr)) => {
-                    let dvr = vr - vb[a];
-                    new[a] = x;
-                    vb[a] = vr;
-                    pv[a] += dvr;
-                }
-                None => {
-                    // numerical corner case: mirror about the plane
-                    new[a] = 2.0 * xb - new[a];
-                    let vr = 2.0 * vbc - vb[a];
-                    pv[a] += vr - vb[a];
-                    vb[a] = vr;
-                }
+            let mut cross = Crossing {
+                slot,
+                axis: a,
+                bin: fb.bin_of(new),
+                old: old[a],
+                new: new[a],
+                v: vb[a],
+                pv: pv[a],
+                dt,
+                exit: false,
+            };
+            for m in ctx.models {
+                m.post_drift(fb, bx, &mut cross);
             }
+            (new[a], vb[a], pv[a]) = (cross.new, cross.v, cross.pv);
             let inside = new[a] >= bx.lo[a] && new[a] <= bx.hi(a);
             if !inside {
-                if fb.spec.kind == FaceKind::Coupled && !gone {
-                    exits.push((c.base + k, slot, bin));
+                if cross.exit && !gone {
+                    exits.push((c.base + k, slot, cross.bin));
                     gone = true;
                 }
                 new[a] = new[a].clamp(bx.lo[a], bx.hi(a));

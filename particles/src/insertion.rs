@@ -24,10 +24,10 @@ pub struct InsertionSite<'a> {
 /// A region's own choice of insertion positions (e.g. USHER in MD) instead of the built-in
 /// uniform random position in the layer. `None` means no acceptable position was found: the
 /// insertion stays due and the particle is not moved.
-pub trait InsertionPlacer: Send {
+pub trait InsertionPlacer: Send + Sync {
     fn place(&mut self, site: &InsertionSite<'_>, rng: &mut StreamRng) -> Option<[f64; 3]>;
     /// Counters of the placements so far (None: the placer keeps none).
-    fn stats(&self) -> Option<crate::open_boundary::PlacementStats> {
+    fn stats(&self) -> Option<PlacementStats> {
         None
     }
     /// The placer's state that later placements depend on, for a checkpoint (empty: none).
@@ -40,15 +40,17 @@ pub trait InsertionPlacer: Send {
     }
 }
 
-/// Parameters of insertion/deletion.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct InsertionParams {
-    /// Thickness of the near-boundary layer where particles are inserted or deleted.
-    pub layer: f64,
-    /// Temperature of the Maxwellian of inserted particles.
-    pub kbt: f64,
-    /// Number density n of the flux n dt A v_n.
-    pub density: f64,
+/// Counters of a region's own choice of insertion positions (USHER in MD).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlacementStats {
+    /// Insertions asked for.
+    pub attempts: u64,
+    /// Insertions that found no acceptable position.
+    pub failures: u64,
+    /// Iterations of all walks, failed ones included.
+    pub iterations: u64,
+    /// Walks restarted from a new random point.
+    pub restarts: u64,
 }
 
 /// Per-bin running balance of due insertions (positive) or deletions (negative).
@@ -68,6 +70,18 @@ pub struct FluxBalance {
 }
 
 impl FluxBalance {
+    /// The balance of a region without faces.
+    pub const fn empty() -> Self {
+        Self {
+            due: Vec::new(),
+            net_in: Vec::new(),
+            inserted: 0,
+            deleted: 0,
+            failed: 0,
+            open: Vec::new(),
+        }
+    }
+
     pub fn new(bins_per_face: &[usize]) -> Self {
         Self {
             due: bins_per_face.iter().map(|&n| vec![0; n]).collect(),

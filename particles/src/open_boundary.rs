@@ -3,7 +3,7 @@
 //! reports.
 
 use crate::boundary::{FaceBoundary, FaceKind};
-use crate::insertion::FluxBalance;
+use crate::insertion::{FluxBalance, PlacementStats};
 use crate::simbox::SimBox;
 use serde::{Deserialize, Serialize};
 
@@ -40,19 +40,6 @@ pub fn correct_mass_flux(faces: &mut [FaceBoundary], bx: &SimBox) -> f64 {
         }
     }
     dv
-}
-
-/// Counters of a region's own choice of insertion positions (USHER in MD).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PlacementStats {
-    /// Insertions asked for.
-    pub attempts: u64,
-    /// Insertions that found no acceptable position.
-    pub failures: u64,
-    /// Iterations of all walks, failed ones included.
-    pub iterations: u64,
-    /// Walks restarted from a new random point.
-    pub restarts: u64,
 }
 
 /// Insertion and deletion at the open faces since the region was built.

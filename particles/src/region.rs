@@ -8,7 +8,8 @@ use crate::body_force::BodyForce;
 use crate::boundary::{Face, FaceSpec};
 use crate::force::PairForce;
 use crate::integrator::GrootWarren;
-use crate::pressure_force::{PressureTable, TabulationParams};
+use crate::pressure_force::PressureTable;
+use crate::pressure_tabulation::TabulationParams;
 use crate::sampling::Sample;
 use crate::simbox::SimBox;
 use crate::system::{System, SystemConfig, SystemError};
@@ -115,12 +116,7 @@ impl<F: PairForce> ParticleRegion<F> {
         };
         let mut sys = System::new(force, bx, b.faces.to_vec(), cfg)?;
         if b.faces.iter().any(|f| f.pressure) {
-            let t = Arc::new(table()?);
-            for fb in sys.faces.iter_mut() {
-                if fb.spec.pressure {
-                    fb.pressure = Some(t.clone());
-                }
-            }
+            sys.set_pressure_table(Arc::new(table()?));
         }
         Ok(Self { sys, sample_cell })
     }

@@ -1,43 +1,28 @@
-//! A particle region: storage, box, cell list, pair force, Groot–Warren integrator, faces with
-//! their boundary models, body force and sampling.
+//! A particle region: storage, box, cell list, pair force, Groot–Warren integrator, faces and
+//! the boundary models acting at them ([`crate::fix`]), body force and sampling.
 
+use crate::adaptive_shear::AdaptiveShear;
 use crate::body_force::BodyForce;
-use crate::boundary::{FaceBoundary, FaceKind, FaceSpec};
+use crate::boundary::{FaceBoundary, FaceSpec, InsertionParams};
 use crate::drift::{drift, DriftCtx};
+pub use crate::error::SystemError;
+use crate::fix::{EndOfStep, Exit, PreForce, Setup};
+use crate::fix_adaptive_shear::AdaptiveShearForce;
+use crate::fix_insertion::Insertion;
+use crate::fix_pressure::PressureForce;
+use crate::fix_registry::{external_force, Model, Registered};
 use crate::force::PairForce;
-use crate::insertion::{FluxBalance, InsertionParams, InsertionPlacer, InsertionSite};
+use crate::insertion::{FluxBalance, InsertionPlacer, PlacementStats};
 use crate::integrator::GrootWarren;
+use crate::pressure_force::PressureTable;
 use crate::rng::{pair_step_key, StreamRng};
 use crate::sampling::{Sample, SampleGrid};
 use crate::simbox::SimBox;
 use crate::storage::Particles;
 use crate::verlet::{Finish, VerletList, DEFAULT_SKIN};
-use thiserror::Error;
 
 #[path = "checkpoint.rs"]
 mod checkpoint;
-
-#[derive(Debug, Error)]
-pub enum SystemError {
-    #[error("axis {axis} is periodic but has a face spec ({face})")]
-    FaceOnPeriodicAxis { axis: usize, face: &'static str },
-    #[error("non-periodic axis {0} needs face specs on both sides")]
-    MissingFace(usize),
-    #[error("periodic box length {len} along axis {axis} is shorter than 2 r_c = {two_rc}")]
-    BoxTooSmall { axis: usize, len: f64, two_rc: f64 },
-    #[error("invalid parameter: {0}")]
-    Invalid(String),
-    #[error("thread pool: {0}")]
-    Pool(String),
-    #[error("face {0} is not a boundary of this region")]
-    NoSuchFace(&'static str),
-    #[error("face {face} has {expected} bins, got {got} velocities")]
-    BinCount {
-        face: &'static str,
-        expected: usize,
-        got: usize,
-    },
-}
 
 /// Run-time configuration of a [`System`].
 #[derive(Clone, Debug)]
@@ -89,18 +74,16 @@ pub struct System<F: PairForce> {
     pub grid: SampleGrid,
     /// Accumulate the sampling grid every step.
     pub sampling: bool,
-    pub flux: FluxBalance,
     pub ins: InsertionParams,
-    /// Region-chosen insertion positions (None: uniform random in the layer).
-    pub placer: Option<Box<dyn InsertionPlacer>>,
+    /// The boundary models of the faces, in registration order.
+    models: Vec<Model>,
     /// Number of force evaluations (keys the pair noise).
     force_evals: u64,
     /// Worker threads; shared so that a whole run can execute inside the pool.
     pool: std::sync::Arc<rayon::ThreadPool>,
     pv: [Vec<f64>; 3],
     face_slot: [[Option<usize>; 2]; 3],
-    rng: StreamRng,
-    exited: Vec<(usize, usize, usize)>,
+    exited: Vec<Exit>,
     forces_ready: bool,
     /// Largest squared displacement since the list was built, measured by the last drift.
     moved2: Option<f64>,
@@ -132,7 +115,7 @@ impl<F: PairForce> System<F> {
                 });
             }
             face_slot[a][usize::from(!spec.face.is_lo())] = Some(fb.len());
-            fb.push(FaceBoundary::new(spec, &bx, rc));
+            fb.push(FaceBoundary::new(spec, &bx));
         }
         for a in 0..3 {
             if bx.periodic[a] {
@@ -147,7 +130,13 @@ impl<F: PairForce> System<F> {
                 return Err(SystemError::MissingFace(a));
             }
         }
-        mark_singular_corners(&mut fb, &face_slot, &bx);
+        let models = Model::build_all(&Setup {
+            bx: &bx,
+            faces: &fb,
+            face_slot: &face_slot,
+            rc,
+            seed: cfg.seed,
+        });
         let mut builder = rayon::ThreadPoolBuilder::new();
         if cfg.threads > 0 {
             builder = builder.num_threads(cfg.threads);
@@ -155,13 +144,6 @@ impl<F: PairForce> System<F> {
         let pool = builder
             .build()
             .map_err(|e| SystemError::Pool(e.to_string()))?;
-        let bins: Vec<usize> = fb.iter().map(|f| f.nbins()).collect();
-        let mut flux = FluxBalance::new(&bins);
-        // an exited particle is re-inserted at a coupled face, never at a wall
-        flux.open = fb
-            .iter()
-            .map(|f| f.spec.kind == FaceKind::Coupled)
-            .collect();
         Ok(Self {
             nlist: VerletList::new(&bx, rc, cfg.skin),
             grid: SampleGrid::new(&bx, cfg.sample_res),
@@ -174,18 +156,16 @@ impl<F: PairForce> System<F> {
             faces: fb,
             body: BodyForce::None,
             sampling: true,
-            flux,
             ins: InsertionParams {
                 layer: cfg.insertion_layer,
                 kbt: cfg.kbt,
                 density: cfg.density,
             },
-            placer: None,
+            models,
             force_evals: 0,
             pool: std::sync::Arc::new(pool),
             pv: [Vec::new(), Vec::new(), Vec::new()],
             face_slot,
-            rng: StreamRng::new(cfg.seed, 0xb0b),
             exited: Vec::new(),
             forces_ready: false,
             moved2: None,
@@ -268,8 +248,12 @@ impl<F: PairForce> System<F> {
         self.force_evals += 1;
         let rc = self.pf.cutoff();
         let (pf, nlist, p, pv) = (&self.pf, &mut self.nlist, &mut self.p, &self.pv);
-        let (faces, body, bx) = (&self.faces[..], &self.body, &self.bx);
-        let external = |pos: [f64; 3]| external_force(faces, body, bx, rc, pos);
+        let (faces, models, body, bx) = (&self.faces[..], &self.models[..], &self.body, &self.bx);
+        let external = |pos: [f64; 3]| {
+            let mut f = body.at(pos);
+            external_force(models, faces, bx, rc, pos, &mut f);
+            f
+        };
         let has_external = !body.is_none() || !faces.is_empty();
         let what = Finish {
             external: has_external.then_some(&external as &(dyn Fn([f64; 3]) -> [f64; 3] + Sync)),
@@ -335,6 +319,7 @@ impl<F: PairForce> System<F> {
                 bx: &self.bx,
                 faces: &self.faces,
                 face_slot: &self.face_slot,
+                models: &self.models,
                 dt,
                 lambda: lam,
                 reference: self.nlist.reference_positions(n),
@@ -343,170 +328,46 @@ impl<F: PairForce> System<F> {
             let (p, exited) = (&mut self.p, &mut self.exited);
             self.moved2 = self.pool.install(|| drift(&ctx, p, pv, exited));
         }
-        self.insert_delete();
+        self.pre_force();
         // the pair forces at t + dt, then v(t + dt) = v + dt/2 (f(t) + f(t + dt))
         self.compute_forces(true);
         self.after_step();
         self.step += 1;
     }
 
+    /// The models' `pre_force` hooks: insertion and deletion from the normal flux.
+    fn pre_force(&mut self) {
+        let mut ctx = PreForce {
+            bx: &self.bx,
+            faces: &self.faces,
+            ins: &self.ins,
+            dt: self.integ.dt,
+            p: &mut self.p,
+            pv: &mut self.pv,
+            exited: &self.exited,
+            moved: false,
+        };
+        for m in self.models.iter_mut() {
+            m.pre_force(&mut ctx);
+        }
+        if ctx.moved {
+            self.nlist.invalidate();
+        }
+    }
+
+    /// The models' `end_of_step` hooks, then the sampling grid.
     fn after_step(&mut self) {
-        for fb in self.faces.iter_mut() {
-            let Some(sh) = fb.shear.as_mut() else {
-                continue;
-            };
-            let a = fb.spec.face.axis();
-            let hmax = sh.params.layer_offset + 2.0 * sh.params.layer_width;
-            for i in 0..self.p.len() {
-                let pos = [self.p.x[i], self.p.y[i], self.p.z[i]];
-                let h = fb.spec.face.distance(&self.bx, pos[a]);
-                if h < hmax {
-                    let b = {
-                        let bl = self.bx.len[fb.spec.bin_axis] / fb.spec.nbins as f64;
-                        crate::simbox::bin_index(
-                            (pos[fb.spec.bin_axis] - self.bx.lo[fb.spec.bin_axis]) / bl,
-                            fb.spec.nbins,
-                        )
-                    };
-                    sh.accumulate_particle(b, h, [self.p.vx[i], self.p.vy[i], self.p.vz[i]]);
-                }
-            }
-            sh.end_step(&fb.velocity);
+        let ctx = EndOfStep {
+            bx: &self.bx,
+            faces: &self.faces,
+            p: &self.p,
+        };
+        for m in self.models.iter_mut() {
+            m.end_of_step(&ctx);
         }
         if self.sampling {
             self.grid.accumulate(&self.p);
         }
-    }
-
-    /// Insertion/deletion from the normal flux at coupled faces, keeping N constant.
-    fn insert_delete(&mut self) {
-        let dt = self.integ.dt;
-        let mut any = false;
-        for (s, fb) in self.faces.iter().enumerate() {
-            if fb.spec.kind != FaceKind::Coupled {
-                continue;
-            }
-            let area = fb.bin_area(&self.bx);
-            for b in 0..fb.nbins() {
-                let vin = fb.inward_velocity(b);
-                if vin == 0.0 {
-                    continue;
-                }
-                let q = self.ins.density * dt * area * vin;
-                let k = FluxBalance::stochastic_round(q, self.rng.uniform());
-                self.flux.due[s][b] += k;
-                any = true;
-            }
-        }
-        // particles that left through a coupled face: their deletion is counted in their bin
-        // and they are re-inserted where an insertion is most due.
-        let exited = std::mem::take(&mut self.exited);
-        for &(i, s, b) in &exited {
-            self.flux.due[s][b] += 1;
-            self.flux.net_in[s][b] -= 1;
-            self.flux.deleted += 1;
-            let target = self.flux.best_insertion().unwrap_or((s, b));
-            if !self.relocate(i, target.0, target.1) {
-                // no acceptable position: the particle stays (reflected) and is not deleted
-                self.flux.due[s][b] -= 1;
-                self.flux.net_in[s][b] += 1;
-                self.flux.deleted -= 1;
-                self.flux.failed += 1;
-            }
-        }
-        self.exited = exited;
-        if !any {
-            return;
-        }
-        while let (Some(ins), Some(del)) = (self.flux.max_insertion(), self.flux.max_deletion()) {
-            let Some(i) = self.nearest_in_bin(del.0, del.1) else {
-                break;
-            };
-            self.flux.due[del.0][del.1] += 1;
-            self.flux.net_in[del.0][del.1] -= 1;
-            self.flux.deleted += 1;
-            if !self.relocate(i, ins.0, ins.1) {
-                self.flux.due[del.0][del.1] -= 1;
-                self.flux.net_in[del.0][del.1] += 1;
-                self.flux.deleted -= 1;
-                self.flux.failed += 1;
-                break;
-            }
-        }
-    }
-
-    /// The particle closest to face slot `s` within bin `b` (deletion candidate).
-    fn nearest_in_bin(&self, s: usize, b: usize) -> Option<usize> {
-        let fb = &self.faces[s];
-        let a = fb.face().axis();
-        let mut best: Option<(usize, f64)> = None;
-        for i in 0..self.p.len() {
-            let pos = self.p.pos(i);
-            let h = fb.face().distance(&self.bx, pos[a]);
-            if h <= self.ins.layer && fb.bin_of(pos) == b && best.is_none_or(|(_, bh)| h < bh) {
-                best = Some((i, h));
-            }
-        }
-        best.map(|(i, _)| i)
-    }
-
-    /// Move particle i to a random position in the insertion layer of (s, b) with a
-    /// Maxwellian velocity around the bin's boundary velocity. With a [`InsertionPlacer`] the
-    /// position is the placer's; returns false (particle untouched) if it finds none.
-    fn relocate(&mut self, i: usize, s: usize, b: usize) -> bool {
-        let fb = &self.faces[s];
-        let a = fb.face().axis();
-        let (blo, bhi) = fb.bin_range(b);
-        let mut pos = [0.0; 3];
-        if let Some(placer) = self.placer.as_mut() {
-            let site = InsertionSite {
-                bx: &self.bx,
-                p: &self.p,
-                face: fb,
-                bin: b,
-                layer: self.ins.layer,
-                moving: i,
-            };
-            match placer.place(&site, &mut self.rng) {
-                Some(q) => pos = q,
-                None => return false,
-            }
-        }
-        if self.placer.is_none() {
-            for (k, q) in pos.iter_mut().enumerate() {
-                if k == a {
-                    let h = self.ins.layer * self.rng.uniform();
-                    *q = if fb.face().is_lo() {
-                        self.bx.lo[a] + h
-                    } else {
-                        self.bx.hi(a) - h
-                    };
-                } else if k == fb.spec.bin_axis {
-                    *q = blo + (bhi - blo) * self.rng.uniform();
-                } else {
-                    *q = self.bx.lo[k] + self.bx.len[k] * self.rng.uniform();
-                }
-            }
-        }
-        let sd = self.ins.kbt.sqrt();
-        let vb = fb.velocity[b];
-        let mut v = [0.0; 3];
-        for k in 0..3 {
-            v[k] = vb[k] + sd * self.rng.gaussian();
-        }
-        self.p.set_pos(i, pos);
-        self.p.set_vel(i, v);
-        // the particle jumped: its neighbours are not in the list
-        self.nlist.invalidate();
-        if self.pv[0].len() == self.p.len() {
-            for k in 0..3 {
-                self.pv[k][i] = v[k];
-            }
-        }
-        self.flux.due[s][b] -= 1;
-        self.flux.net_in[s][b] += 1;
-        self.flux.inserted += 1;
-        true
     }
 
     /// Virial pressure P = n k_B T + sum(r.F)/(3V) at the last force evaluation.
@@ -544,13 +405,67 @@ impl<F: PairForce> System<F> {
         Ok(())
     }
 
+    /// The registered model of type `T`, if the region has one.
+    pub fn model<T: Registered>(&self) -> Option<&T> {
+        self.models.iter().find_map(T::of)
+    }
+
+    /// The registered model of type `T`, mutably.
+    pub fn model_mut<T: Registered>(&mut self) -> Option<&mut T> {
+        self.models.iter_mut().find_map(T::of_mut)
+    }
+
+    /// The region's boundary models in hook order.
+    pub fn models(&self) -> &[Model] {
+        &self.models
+    }
+
+    /// Adaptive shear state of face slot `slot`.
+    pub fn shear_at(&self, slot: usize) -> Option<&AdaptiveShear> {
+        self.model::<AdaptiveShearForce>()?
+            .faces
+            .get(slot)?
+            .as_ref()
+    }
+
+    /// Adaptive shear state of face slot `slot`, mutably.
+    pub fn shear_at_mut(&mut self, slot: usize) -> Option<&mut AdaptiveShear> {
+        self.model_mut::<AdaptiveShearForce>()?
+            .faces
+            .get_mut(slot)?
+            .as_mut()
+    }
+
     /// Adaptive shear state of a face.
-    pub fn shear(
-        &self,
-        face: crate::boundary::Face,
-    ) -> Option<&crate::adaptive_shear::AdaptiveShear> {
-        let s = self.face_slot(face).ok()?;
-        self.faces[s].shear.as_ref()
+    pub fn shear(&self, face: crate::boundary::Face) -> Option<&AdaptiveShear> {
+        self.shear_at(self.face_slot(face).ok()?)
+    }
+
+    /// Use the pressure table F_p(h) (7) at every face that asks for the pressure force.
+    pub fn set_pressure_table(&mut self, table: std::sync::Arc<PressureTable>) {
+        if let Some(m) = self.model_mut::<PressureForce>() {
+            m.set_table(table);
+        }
+    }
+
+    /// Choose insertion positions with `placer` (e.g. USHER) instead of uniformly in the layer.
+    pub fn set_placer(&mut self, placer: Box<dyn InsertionPlacer>) -> Result<(), SystemError> {
+        let m = self
+            .model_mut::<Insertion>()
+            .ok_or_else(|| SystemError::Invalid("an insertion placer needs faces".into()))?;
+        m.placer = Some(placer);
+        Ok(())
+    }
+
+    /// Counters of the insertion placer, if there is one that keeps them.
+    pub fn placer_stats(&self) -> Option<PlacementStats> {
+        self.model::<Insertion>()?.placer_stats()
+    }
+
+    /// Insertion/deletion balance (empty for a region without faces).
+    pub fn flux(&self) -> &FluxBalance {
+        static NONE: FluxBalance = FluxBalance::empty();
+        self.model::<Insertion>().map_or(&NONE, |m| &m.flux)
     }
 
     /// Replace the body force.
@@ -562,6 +477,9 @@ impl<F: PairForce> System<F> {
     /// Reset the sampling window.
     pub fn reset_window(&mut self) {
         self.grid.reset();
+        for m in self.models.iter_mut() {
+            m.reset_window();
+        }
     }
 
     /// Window statistics at points (x, y) over cells of size `cell`.
@@ -576,55 +494,4 @@ impl<F: PairForce> System<F> {
             8 * self.pv.iter().map(|v| v.capacity()).sum::<usize>() + self.nlist.heap_bytes();
         self.p.bytes_per_particle() + extra as f64 / n
     }
-}
-
-/// A wall whose bins end at another wall moving with a different velocity (the lid of a cavity
-/// at its side walls) cannot reach its target in the end bin: the end bin takes the adaptive
-/// force of its inner neighbour ([`crate::adaptive_shear::AdaptiveShear::follow`]). Corners of
-/// walls with equal velocities, and of walls with coupled sides, adapt every bin.
-fn mark_singular_corners(faces: &mut [FaceBoundary], slot: &[[Option<usize>; 2]; 3], bx: &SimBox) {
-    for f in 0..faces.len() {
-        let (ba, n) = (faces[f].spec.bin_axis, faces[f].nbins());
-        if faces[f].spec.kind != FaceKind::Wall || bx.periodic[ba] || n < 2 {
-            continue;
-        }
-        for (end, bin, inner) in [(0, 0, 1), (1, n - 1, n - 2)] {
-            let Some(o) = slot[ba][end] else { continue };
-            let other = &faces[o];
-            if other.spec.kind == FaceKind::Wall && other.spec.velocity != faces[f].spec.velocity {
-                if let Some(sh) = faces[f].shear.as_mut() {
-                    sh.follow[bin] = Some(inner);
-                }
-            }
-        }
-    }
-}
-
-/// External force on a particle at `pos`: body force plus, within r_c of each face, the
-/// adaptive shear force (5) of its bin and the pressure force (7) along the inward normal.
-fn external_force(
-    faces: &[FaceBoundary],
-    body: &BodyForce,
-    bx: &SimBox,
-    rc: f64,
-    pos: [f64; 3],
-) -> [f64; 3] {
-    let mut f = body.at(pos);
-    for fb in faces {
-        let a = fb.face().axis();
-        let h = fb.face().distance(bx, pos[a]);
-        if h >= rc {
-            continue;
-        }
-        if let Some(sh) = &fb.shear {
-            let ft = sh.force(fb.bin_of(pos), h);
-            for k in 0..3 {
-                f[k] += ft[k];
-            }
-        }
-        if let Some(tab) = &fb.pressure {
-            f[a] += fb.face().inward() * tab.eval(h);
-        }
-    }
-    f
 }

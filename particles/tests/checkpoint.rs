@@ -40,7 +40,7 @@ fn restored_system_continues_bit_for_bit() {
     b.restore_state(&mut &state[..]).expect("restore");
     a.run(200);
     b.run(200);
-    assert!(a.flux.inserted > 0, "the run must exercise insertion");
+    assert!(a.flux().inserted > 0, "the run must exercise insertion");
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     for (x, y) in [
         (&a.p.x, &b.p.x),
@@ -57,12 +57,12 @@ fn restored_system_continues_bit_for_bit() {
     }
     assert_eq!(a.p.tag, b.p.tag);
     assert_eq!(a.step, b.step);
-    assert_eq!(a.flux.net_in, b.flux.net_in);
-    assert_eq!(a.flux.inserted, b.flux.inserted);
-    for (fa, fb) in a.faces.iter().zip(&b.faces) {
+    assert_eq!(a.flux().net_in, b.flux().net_in);
+    assert_eq!(a.flux().inserted, b.flux().inserted);
+    for slot in 0..a.faces.len() {
         let (sa, sb) = (
-            fa.shear.as_ref().expect("shear"),
-            fb.shear.as_ref().expect("shear"),
+            a.shear_at(slot).expect("shear"),
+            b.shear_at(slot).expect("shear"),
         );
         assert!(sa.updates > 0);
         assert_eq!(sa.c, sb.c);

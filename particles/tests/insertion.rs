@@ -45,8 +45,8 @@ fn insertion_and_deletion_keep_n_and_match_flux() {
         }
     }
     let mu = 3.0 * 16.0 * 0.5 * steps as f64 * 0.005;
-    let net_lo: i64 = s.flux.net_in[0].iter().sum();
-    let net_hi: i64 = s.flux.net_in[1].iter().sum();
+    let net_lo: i64 = s.flux().net_in[0].iter().sum();
+    let net_hi: i64 = s.flux().net_in[1].iter().sum();
     assert!(
         (net_lo as f64 - mu).abs() < 5.0 * mu.sqrt(),
         "net in at y-lo {net_lo}, expected {mu}"
@@ -56,12 +56,12 @@ fn insertion_and_deletion_keep_n_and_match_flux() {
         "net in at y-hi {net_hi}, expected -{mu}"
     );
     assert_eq!(net_lo + net_hi, 0);
-    assert_eq!(s.flux.inserted, s.flux.deleted);
+    assert_eq!(s.flux().inserted, s.flux().deleted);
     // churn stays of the order of the flux
     assert!(
-        (s.flux.inserted as f64) < 4.0 * mu,
+        (s.flux().inserted as f64) < 4.0 * mu,
         "inserted {}",
-        s.flux.inserted
+        s.flux().inserted
     );
     // tags stay unique
     let mut t = s.p.tag.clone();
@@ -95,7 +95,7 @@ fn a_corner_exit_is_one_deletion() {
     s.p.push([2.0, 2.0, 2.0], [0.0, 0.0, 0.0]);
     s.invalidate_forces();
     s.run(1);
-    assert_eq!((s.flux.deleted, s.flux.inserted), (1, 1));
+    assert_eq!((s.flux().deleted, s.flux().inserted), (1, 1));
     assert_eq!(s.p.len(), 2);
     for i in 0..2 {
         let q = s.p.pos(i);
