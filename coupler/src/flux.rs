@@ -24,7 +24,7 @@ pub fn correct(
     }
     // walls with a normal velocity (rare) also move fluid across the boundary
     for side in 0..4 {
-        if let Boundary::Wall { velocity } = region.side(side) {
+        if let Boundary::Wall { velocity } = region.side(proto::Side::ALL[side]) {
             let (p0, p1) = region.side_segment(side);
             let len = ((p1[0] - p0[0]).powi(2) + (p1[1] - p0[1]).powi(2)).sqrt();
             let n = [[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]][side];

@@ -324,7 +324,7 @@ impl Plan {
         let mut interfaces = Vec::new();
         for (ri, r) in case.regions.iter().enumerate() {
             for side in 0..4 {
-                if let Boundary::Interface { partner, points } = r.side(side) {
+                if let Boundary::Interface { partner, points } = r.side(proto::Side::ALL[side]) {
                     let pi = case.region_index(partner).expect("validated");
                     if pi < ri {
                         continue; // listed from the other side

@@ -10,8 +10,9 @@
 use crate::error::NsError;
 use crate::grid::{Array2, Grid};
 use crate::inner::Inner;
-use crate::side::SideLine;
-pub use crate::side::{Side, SideKind};
+pub use crate::side_kind::SideKind;
+use crate::side_line::SideLine;
+pub use proto::Side;
 
 /// Dirichlet data of all sides plus the flux correction in force.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -34,7 +35,7 @@ impl Boundary {
     /// Zero velocity on every Dirichlet side.
     pub fn new(grid: &Grid, kinds: [SideKind; 4]) -> Self {
         let len = |s: Side| -> (usize, usize) {
-            if s.is_x() {
+            if s.normal_axis() == 0 {
                 (grid.ny + 1, grid.ny)
             } else {
                 (grid.nx + 1, grid.nx)
@@ -70,7 +71,7 @@ impl Boundary {
     }
 
     fn check_dirichlet(&self, side: Side) -> Result<(), NsError> {
-        if self.kinds[side as usize] == SideKind::Periodic {
+        if self.kinds[side.index()] == SideKind::Periodic {
             return Err(NsError::InvalidBoundary {
                 side: side.to_string(),
                 reason: "the side is periodic and takes no velocity data; make it Wall or Coupled \
@@ -90,9 +91,13 @@ impl Boundary {
                 reason: format!("velocity ({u}, {v}) is not finite; pass finite values"),
             });
         }
-        let (t, n) = if side.is_x() { (v, u) } else { (u, v) };
-        self.tan[side as usize].fill(t);
-        self.nrm[side as usize].fill(n);
+        let (t, n) = if side.normal_axis() == 0 {
+            (v, u)
+        } else {
+            (u, v)
+        };
+        self.tan[side.index()].fill(t);
+        self.nrm[side.index()].fill(n);
         Ok(())
     }
 
@@ -113,9 +118,9 @@ impl Boundary {
             Side::Bottom => grid.y0,
             Side::Top => grid.y0 + ly,
         };
-        let si = side as usize;
+        let si = side.index();
         let line = SideLine {
-            vertical: side.is_x(),
+            vertical: side.normal_axis() == 0,
             at: side_coord,
             tol: 1e-6 * lx.max(ly),
         };
@@ -145,7 +150,13 @@ impl Boundary {
     /// normal velocity on the Coupled sides (all Dirichlet sides if none is Coupled). The
     /// correction is skipped when the net inflow is at round-off level of the gross flux.
     pub fn correct_flux(&mut self, grid: &Grid) {
-        let ds = |s: Side| if s.is_x() { grid.hy } else { grid.hx };
+        let ds = |s: Side| {
+            if s.normal_axis() == 0 {
+                grid.hy
+            } else {
+                grid.hx
+            }
+        };
         // Boundary faces next to an inactive (masked) cell carry no flux.
         let open = |s: Side, k: usize| -> bool {
             let (nx, ny) = (grid.nx as isize, grid.ny as isize);
@@ -159,12 +170,12 @@ impl Boundary {
         };
         let (mut q, mut gross) = (0.0, 0.0);
         for s in Side::ALL {
-            if self.kinds[s as usize] == SideKind::Periodic {
+            if self.kinds[s.index()] == SideKind::Periodic {
                 continue;
             }
-            for (k, &n) in self.nrm[s as usize].iter().enumerate() {
+            for (k, &n) in self.nrm[s.index()].iter().enumerate() {
                 if open(s, k) {
-                    q -= s.outward() * n * ds(s);
+                    q -= s.outward_sign() * n * ds(s);
                     gross += (n * ds(s)).abs();
                 }
             }
@@ -189,10 +200,10 @@ impl Boundary {
         };
         let length: f64 = Side::ALL
             .iter()
-            .filter(|s| corrected(self.kinds[**s as usize]))
+            .filter(|s| corrected(self.kinds[s.index()]))
             .map(|&s| {
                 ds(s)
-                    * (0..self.nrm[s as usize].len())
+                    * (0..self.nrm[s.index()].len())
                         .filter(|&k| open(s, k))
                         .count() as f64
             })
@@ -209,9 +220,9 @@ impl Boundary {
         };
         self.correction = delta;
         for s in Side::ALL {
-            let si = s as usize;
+            let si = s.index();
             let add = if corrected(self.kinds[si]) {
-                s.outward() * delta
+                s.outward_sign() * delta
             } else {
                 0.0
             };
@@ -334,7 +345,7 @@ impl Boundary {
 
     fn fill_outer(&self, grid: &Grid, u: &mut Array2, v: &mut Array2) {
         let (nx, ny) = (grid.nx as isize, grid.ny as isize);
-        let [l, r, b, t] = [Side::Left, Side::Right, Side::Bottom, Side::Top].map(|s| s as usize);
+        let [l, r, b, t] = [Side::Left, Side::Right, Side::Bottom, Side::Top].map(|s| s.index());
         // u along x.
         for j in 0..ny {
             if grid.periodic[0] {

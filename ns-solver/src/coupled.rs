@@ -9,8 +9,6 @@ use proto::{Solver, SolverContext};
 use std::collections::HashMap;
 use std::path::Path;
 
-const SIDES: [Side; 4] = [Side::Left, Side::Right, Side::Bottom, Side::Top];
-
 /// An NS region: the solver, its probe sets and its name.
 pub struct NsRegion {
     ns: NsSolver,
@@ -29,15 +27,13 @@ impl NsRegion {
             value: "missing".into(),
             reason: format!("region {} has no [region.ns] section", r.name),
         })?;
-        let kinds: Vec<SideKind> = (0..4)
-            .map(|i| match r.side(i) {
-                Boundary::Periodic => SideKind::Periodic,
-                Boundary::Wall { .. } => SideKind::Wall,
-                Boundary::Coupled { .. } => SideKind::Coupled,
-                // validation admits interfaces only between particle regions
-                Boundary::Interface { .. } => SideKind::Wall,
-            })
-            .collect();
+        let kinds = Side::ALL.map(|s| match r.side(s) {
+            Boundary::Periodic => SideKind::Periodic,
+            Boundary::Wall { .. } => SideKind::Wall,
+            Boundary::Coupled { .. } => SideKind::Coupled,
+            // validation admits interfaces only between particle regions
+            Boundary::Interface { .. } => SideKind::Wall,
+        });
         // body force is an acceleration: velocity per time
         let acc = m.velocity / m.time();
         let cfg = NsConfig {
@@ -48,13 +44,13 @@ impl NsRegion {
             nu: r.nu.unwrap_or(0.0),
             dt: r.dt,
             body_force: [r.body_force[0] * acc, r.body_force[1] * acc],
-            sides: [kinds[0], kinds[1], kinds[2], kinds[3]],
+            sides: kinds,
         };
         let mut solver = NsSolver::new(cfg)?;
-        for (i, side) in SIDES.iter().enumerate() {
-            if let Boundary::Wall { velocity } = r.side(i) {
+        for side in Side::ALL {
+            if let Boundary::Wall { velocity } = r.side(side) {
                 solver.set_side_uniform(
-                    *side,
+                    side,
                     velocity[0] * m.velocity,
                     velocity[1] * m.velocity,
                 )?;
@@ -71,7 +67,7 @@ impl NsRegion {
                 kind,
             )?;
             if let Boundary::Wall { velocity } = x.boundary {
-                for edge in SIDES {
+                for edge in Side::ALL {
                     if solver.excluded().is_some_and(|i| i.has_edge(edge)) {
                         solver.set_inner_uniform(
                             edge,
@@ -116,15 +112,17 @@ impl Solver for NsRegion {
     }
     fn set_boundary(&mut self, side: usize, values: &[PointValue]) -> Result<(), NsError> {
         let samples: Vec<[f64; 4]> = values.iter().map(|p| [p.x, p.y, p.u, p.v]).collect();
-        if let Some(&edge) = side.checked_sub(INNER_BASE).and_then(|e| SIDES.get(e)) {
+        if let Some(&edge) = side.checked_sub(INNER_BASE).and_then(|e| Side::ALL.get(e)) {
             return self.ns.set_inner_samples(edge, &samples);
         }
-        let s = *SIDES.get(side).ok_or_else(|| NsError::InvalidBoundary {
-            side: side.to_string(),
-            reason: "boundary index does not exist (0 left, 1 right, 2 bottom, 3 top, 4–7 the \
+        let s = *Side::ALL
+            .get(side)
+            .ok_or_else(|| NsError::InvalidBoundary {
+                side: side.to_string(),
+                reason: "boundary index does not exist (0 left, 1 right, 2 bottom, 3 top, 4–7 the \
                      excluded rectangle's left, right, bottom, top edges)"
-                .into(),
-        })?;
+                    .into(),
+            })?;
         self.ns.set_side_samples(s, &samples)
     }
     fn define_probes(&mut self, set: u32, points: &[[f64; 2]]) -> Result<(), NsError> {

@@ -23,7 +23,7 @@ pub enum NsError {
     /// Boundary data were given for a side that cannot take them.
     #[error("boundary data for side {side}: {reason}")]
     InvalidBoundary {
-        /// The side (`Left`, `Right`, `Bottom`, `Top`).
+        /// The side (`left`, `right`, `bottom`, `top`).
         side: String,
         /// What is wrong and how to fix it.
         reason: String,

@@ -6,7 +6,9 @@
 //! fluid lies at x < x0 (outward normal of the fluid +x).
 
 use crate::grid::{Array2, Grid};
-use crate::side::{Side, SideKind, SideLine};
+use crate::side_kind::SideKind;
+use crate::side_line::SideLine;
+use proto::Side;
 
 /// The excluded rectangle of cells `[i0, i1) × [j0, j1)` and the data of its edges.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -29,7 +31,13 @@ impl Inner {
     pub fn new(grid: &Grid, cells: [usize; 4], kind: SideKind) -> Self {
         let [i0, i1, j0, j1] = cells;
         let present = [i0 > 0, i1 < grid.nx, j0 > 0, j1 < grid.ny];
-        let along = |s: Side| if s.is_x() { j1 - j0 } else { i1 - i0 };
+        let along = |s: Side| {
+            if s.normal_axis() == 0 {
+                j1 - j0
+            } else {
+                i1 - i0
+            }
+        };
         let tan = Side::ALL.map(|s| vec![0.0; along(s) + 1]);
         let nrm = Side::ALL.map(|s| vec![0.0; along(s)]);
         Self {
@@ -55,7 +63,7 @@ impl Inner {
     /// Whether the rectangle's edge `edge` lies inside the domain (and so carries data); an
     /// edge on a side of the domain is part of that side.
     pub fn has_edge(&self, edge: Side) -> bool {
-        self.present[edge as usize]
+        self.present[edge.index()]
     }
 
     /// The coordinate of edge `edge` (x for Left/Right, y for Bottom/Top).
@@ -70,7 +78,7 @@ impl Inner {
     }
 
     fn check(&self, edge: Side) -> Result<(), String> {
-        if self.present[edge as usize] {
+        if self.present[edge.index()] {
             Ok(())
         } else {
             Err(format!(
@@ -78,7 +86,7 @@ impl Inner {
                  data of its own; set that side instead (edges inside the domain: {})",
                 Side::ALL
                     .iter()
-                    .filter(|s| self.present[**s as usize])
+                    .filter(|s| self.present[s.index()])
                     .map(|s| s.to_string())
                     .collect::<Vec<_>>()
                     .join(", ")
@@ -94,9 +102,13 @@ impl Inner {
                 "velocity ({u}, {v}) is not finite; pass finite values"
             ));
         }
-        let (t, n) = if edge.is_x() { (v, u) } else { (u, v) };
-        self.tan[edge as usize].fill(t);
-        self.nrm[edge as usize].fill(n);
+        let (t, n) = if edge.normal_axis() == 0 {
+            (v, u)
+        } else {
+            (u, v)
+        };
+        self.tan[edge.index()].fill(t);
+        self.nrm[edge.index()].fill(n);
         Ok(())
     }
 
@@ -111,27 +123,27 @@ impl Inner {
         self.check(edge)?;
         let (lx, ly) = (grid.hx * grid.nx as f64, grid.hy * grid.ny as f64);
         let line = SideLine {
-            vertical: edge.is_x(),
+            vertical: edge.normal_axis() == 0,
             at: self.edge_coord(grid, edge),
             tol: 1e-6 * lx.max(ly),
         };
-        let first = if edge.is_x() {
+        let first = if edge.normal_axis() == 0 {
             self.cells[2]
         } else {
             self.cells[0]
         };
-        let e = edge as usize;
+        let e = edge.index();
         line.interpolate(grid, samples, first, &mut self.tan[e], &mut self.nrm[e])
     }
 
     /// Sign of the fluid's outward normal on edge `edge` along its normal axis: the fluid lies
     /// outside the rectangle.
     fn fluid_outward(edge: Side) -> f64 {
-        -edge.outward()
+        -edge.outward_sign()
     }
 
     fn ds(grid: &Grid, edge: Side) -> f64 {
-        if edge.is_x() {
+        if edge.normal_axis() == 0 {
             grid.hy
         } else {
             grid.hx
@@ -142,9 +154,9 @@ impl Inner {
     /// as given, and the gross flux |u_n| ds.
     pub fn net_inflow(&self, grid: &Grid) -> (f64, f64) {
         let (mut q, mut gross) = (0.0, 0.0);
-        for e in Side::ALL.into_iter().filter(|e| self.present[*e as usize]) {
+        for e in Side::ALL.into_iter().filter(|e| self.present[e.index()]) {
             let ds = Self::ds(grid, e);
-            for &n in &self.nrm[e as usize] {
+            for &n in &self.nrm[e.index()] {
                 q -= Self::fluid_outward(e) * n * ds;
                 gross += (n * ds).abs();
             }
@@ -156,8 +168,8 @@ impl Inner {
     pub fn normal_length(&self, grid: &Grid) -> f64 {
         Side::ALL
             .into_iter()
-            .filter(|e| self.present[*e as usize])
-            .map(|e| Self::ds(grid, e) * self.nrm[e as usize].len() as f64)
+            .filter(|e| self.present[e.index()])
+            .map(|e| Self::ds(grid, e) * self.nrm[e.index()].len() as f64)
             .sum()
     }
 
@@ -165,7 +177,7 @@ impl Inner {
     pub fn correct(&mut self, add: f64) {
         for e in Side::ALL {
             let a = Self::fluid_outward(e) * add;
-            let i = e as usize;
+            let i = e.index();
             for (c, n) in self.nrm_corr[i].iter_mut().zip(&self.nrm[i]) {
                 *c = n + a;
             }
@@ -176,7 +188,7 @@ impl Inner {
     /// rectangle (after the mask's walls at rest were filled).
     pub fn fill(&self, u: &mut Array2, v: &mut Array2) {
         let [i0, i1, j0, j1] = self.cells.map(|c| c as isize);
-        let [l, r, b, t] = [Side::Left, Side::Right, Side::Bottom, Side::Top].map(|s| s as usize);
+        let [l, r, b, t] = [Side::Left, Side::Right, Side::Bottom, Side::Top].map(|s| s.index());
         if self.present[l] {
             for j in j0..j1 {
                 u.set(i0, j, self.nrm_corr[l][(j - j0) as usize]);

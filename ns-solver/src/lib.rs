@@ -50,7 +50,8 @@ pub mod inner;
 pub mod multigrid;
 pub(crate) mod par;
 pub mod poisson;
-pub mod side;
+pub mod side_kind;
+pub mod side_line;
 pub mod solver;
 pub mod vtk;
 

@@ -109,7 +109,7 @@ impl NsConfig {
             );
         }
         for (a, b) in [(Side::Left, Side::Right), (Side::Bottom, Side::Top)] {
-            let (ka, kb) = (self.sides[a as usize], self.sides[b as usize]);
+            let (ka, kb) = (self.sides[a.index()], self.sides[b.index()]);
             if (ka == SideKind::Periodic) != (kb == SideKind::Periodic) {
                 return bad(
                     "sides",

@@ -115,15 +115,15 @@ fn bad_boundary_data_name_side_and_reason() {
         .set_side_uniform(Side::Left, 1.0, 0.0)
         .unwrap_err()
         .to_string();
-    assert!(msg.contains("Left") && msg.contains("periodic"), "{msg}");
+    assert!(msg.contains("left") && msg.contains("periodic"), "{msg}");
     let msg = s.set_side_samples(Side::Top, &[]).unwrap_err().to_string();
-    assert!(msg.contains("Top") && msg.contains("at least one"), "{msg}");
+    assert!(msg.contains("top") && msg.contains("at least one"), "{msg}");
     let msg = s
         .set_side_samples(Side::Top, &[[0.5, 0.7, 1.0, 0.0]])
         .unwrap_err()
         .to_string();
     assert!(
-        msg.contains("Top") && msg.contains("not on the side") && msg.contains("y = 1"),
+        msg.contains("top") && msg.contains("not on the side") && msg.contains("y = 1"),
         "{msg}"
     );
     let msg = s
@@ -131,7 +131,7 @@ fn bad_boundary_data_name_side_and_reason() {
         .unwrap_err()
         .to_string();
     assert!(
-        msg.contains("Bottom") && msg.contains("not finite"),
+        msg.contains("bottom") && msg.contains("not finite"),
         "{msg}"
     );
     let msg = s
@@ -139,7 +139,7 @@ fn bad_boundary_data_name_side_and_reason() {
         .unwrap_err()
         .to_string();
     assert!(
-        msg.contains("Bottom") && msg.contains("not finite"),
+        msg.contains("bottom") && msg.contains("not finite"),
         "{msg}"
     );
     // Valid data still work after the errors.

@@ -47,9 +47,9 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
     });
     let mut faces = Vec::new();
     for s in Side::ALL {
-        let (side, face) = (s.index(), Face::from(s));
+        let face = Face::from(s);
         let along = box_len[face.default_bin_axis()];
-        let mut spec = match r.side(side) {
+        let mut spec = match r.side(s) {
             Boundary::Periodic => continue,
             Boundary::Wall { velocity } => {
                 let mut w = FaceSpec::wall(face, [velocity[0] * v, velocity[1] * v, 0.0]);
@@ -59,7 +59,7 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
                 let mut ends = Side::ALL
                     .into_iter()
                     .filter(|e| e.normal_axis() == s.along_axis());
-                if ends.any(|e| !matches!(r.side(e.index()), Boundary::Periodic)) {
+                if ends.any(|e| !matches!(r.side(e), Boundary::Periodic)) {
                     w.nbins = ((along / p.bin_width).round() as usize).max(1);
                 }
                 w
@@ -86,7 +86,7 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
                 continue;
             }
         };
-        if matches!(r.side(side), Boundary::Wall { velocity } if velocity[s.normal_axis()] != 0.0) {
+        if matches!(r.side(s), Boundary::Wall { velocity } if velocity[s.normal_axis()] != 0.0) {
             return Err(CoupledError::Setup {
                 region: r.name.clone(),
                 reason: format!(
@@ -153,7 +153,7 @@ impl<F: PairForce> CoupledParticles<F> {
             sample_cell: p.sample_cell,
             probes: HashMap::new(),
             window_steps: 0,
-            interface: [0, 1, 2, 3].map(|i| matches!(r.side(i), Boundary::Interface { .. })),
+            interface: Side::ALL.map(|s| matches!(r.side(s), Boundary::Interface { .. })),
             correct_flux: ctx.case.schedule.mass_flux_correction,
             flux_dirty: false,
             flux_corrections: 0,

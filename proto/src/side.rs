@@ -1,5 +1,5 @@
 //! The four in-plane sides of a rectangular region, in the order of the protocol's boundary
-//! indices (0 left, 1 right, 2 bottom, 3 top; [`crate::case::SIDES`] names them).
+//! indices (0 left, 1 right, 2 bottom, 3 top), with their case-file names.
 
 use serde::{Deserialize, Serialize};
 
@@ -17,6 +17,9 @@ impl Side {
     /// All sides in boundary-index order.
     pub const ALL: [Side; 4] = [Side::Left, Side::Right, Side::Bottom, Side::Top];
 
+    /// Case-file names of [`Side::ALL`].
+    pub const NAMES: [&'static str; 4] = ["left", "right", "bottom", "top"];
+
     /// Boundary index of the protocol.
     pub fn index(self) -> usize {
         self as usize
@@ -29,7 +32,7 @@ impl Side {
 
     /// Case-file name: `left`, `right`, `bottom`, `top`.
     pub fn name(self) -> &'static str {
-        crate::case::SIDES[self.index()]
+        Side::NAMES[self.index()]
     }
 
     /// Axis normal to the side: 0 (x) for left and right, 1 (y) for bottom and top.
@@ -47,11 +50,19 @@ impl Side {
         matches!(self, Side::Left | Side::Bottom)
     }
 
+    /// Sign of the outward normal along the normal axis: −1 for left and bottom, +1 otherwise.
+    pub fn outward_sign(self) -> f64 {
+        if self.is_lo() {
+            -1.0
+        } else {
+            1.0
+        }
+    }
+
     /// Unit normal pointing out of the region.
     pub fn outward_normal(self) -> [f64; 2] {
-        let s = if self.is_lo() { -1.0 } else { 1.0 };
         let mut n = [0.0; 2];
-        n[self.normal_axis()] = s;
+        n[self.normal_axis()] = self.outward_sign();
         n
     }
 

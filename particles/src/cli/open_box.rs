@@ -144,7 +144,7 @@ ns = {{ nx = 8, ny = 8 }}
 pub fn impose<S: Solver>(r: &mut S, case: &Case, field: impl Fn(f64, f64) -> [f64; 2]) {
     let reg = &case.regions[0];
     for side in 0..4 {
-        if !matches!(reg.side(side), Boundary::Coupled { .. }) {
+        if !matches!(reg.side(proto::Side::ALL[side]), Boundary::Coupled { .. }) {
             continue;
         }
         let (p0, p1) = reg.side_segment(side);

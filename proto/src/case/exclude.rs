@@ -4,6 +4,7 @@
 use super::validate::interior_covers;
 use super::{Boundary, Case, SolverKind, INNER_BASE};
 use crate::error::Result;
+use crate::side::Side;
 
 /// Relative tolerance of the grid-line and coincidence tests.
 const REL_EPS: f64 = 1e-9;
@@ -62,9 +63,9 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                 "the rectangle covers the whole region; exclude less of it",
             ));
         }
-        if [0, 2]
-            .iter()
-            .any(|&s| matches!(r.side(s), Boundary::Periodic))
+        if [Side::Left, Side::Bottom]
+            .into_iter()
+            .any(|s| matches!(r.side(s), Boundary::Periodic))
         {
             return Err(case.invalid(
                 key("x"),

@@ -1,5 +1,6 @@
 //! Serde schema of the case file. Unknown keys are rejected everywhere.
 
+use crate::side::Side;
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::PathBuf;
 
@@ -294,16 +295,16 @@ pub struct Region {
 }
 
 /// Sides of a rectangular region, in the order used for boundary indices.
-pub const SIDES: [&str; 4] = ["left", "right", "bottom", "top"];
+pub const SIDES: [&str; 4] = Side::NAMES;
 
 impl Region {
-    /// Boundary of side `i` (0 left, 1 right, 2 bottom, 3 top).
-    pub fn side(&self, i: usize) -> &Boundary {
-        match i {
-            0 => &self.left,
-            1 => &self.right,
-            2 => &self.bottom,
-            _ => &self.top,
+    /// Boundary of a side.
+    pub fn side(&self, s: Side) -> &Boundary {
+        match s {
+            Side::Left => &self.left,
+            Side::Right => &self.right,
+            Side::Bottom => &self.bottom,
+            Side::Top => &self.top,
         }
     }
     /// End points of side `i` in case coordinates, in increasing along-side coordinate.
@@ -358,7 +359,7 @@ impl Region {
     pub fn boundary(&self, i: usize) -> &Boundary {
         match self.exclude() {
             Some(x) if i >= INNER_BASE => &x.boundary,
-            _ => self.side(i),
+            _ => self.side(Side::ALL[i.min(3)]),
         }
     }
     /// End points of boundary `i`, in increasing along-side coordinate.
@@ -406,9 +407,10 @@ impl Region {
             p[1] - self.y[0],
             self.y[1] - p[1],
         ];
-        (0..4)
-            .filter(|&i| matches!(self.side(i), Boundary::Coupled { .. }))
-            .map(|i| d[i])
+        Side::ALL
+            .into_iter()
+            .filter(|&s| matches!(self.side(s), Boundary::Coupled { .. }))
+            .map(|s| d[s.index()])
             .fold(f64::INFINITY, f64::min)
             .min(match self.exclude() {
                 Some(x) if matches!(x.boundary, Boundary::Coupled { .. }) => {

@@ -1,7 +1,8 @@
 //! Load-time validation: every rule names the key it checks and says how to fix it.
 
-use super::{Boundary, Case, Reference, SolverKind, Until, CASE_VERSION, SIDES};
+use super::{Boundary, Case, Reference, SolverKind, Until, CASE_VERSION};
 use crate::error::Result;
+use crate::side::Side;
 use std::collections::HashSet;
 
 /// Relative tolerance for "integer multiple" and geometric coincidence tests.
@@ -66,17 +67,14 @@ pub(super) fn validate(case: &Case) -> Result<()> {
             positive(case, &key("units.nu"), u.nu)?;
         }
         // periodic sides come in pairs
-        for (a, b) in [(0, 1), (2, 3)] {
+        for (a, b) in [(Side::Left, Side::Right), (Side::Bottom, Side::Top)] {
             let pa = matches!(r.side(a), Boundary::Periodic);
             let pb = matches!(r.side(b), Boundary::Periodic);
             if pa != pb {
+                let (p, q) = if pa { (a, b) } else { (b, a) };
                 return Err(case.invalid(
-                    key(SIDES[if pa { b } else { a }]),
-                    format!(
-                        "{} is periodic, so {} must be periodic too",
-                        SIDES[if pa { a } else { b }],
-                        SIDES[if pa { b } else { a }]
-                    ),
+                    key(q.name()),
+                    format!("{p} is periodic, so {q} must be periodic too"),
                 ));
             }
         }
@@ -185,10 +183,10 @@ pub(super) fn validate(case: &Case) -> Result<()> {
     }
     // coupled boundaries: the source exists, is another region, and its interior covers the side
     for (ri, r) in case.regions.iter().enumerate() {
-        for (side, side_name) in SIDES.iter().enumerate() {
-            let key = format!("region[{ri}] ({}).{side_name}", r.name);
-            let (p0, p1) = r.side_segment(side);
-            match r.side(side) {
+        for s in Side::ALL {
+            let key = format!("region[{ri}] ({}).{s}", r.name);
+            let (p0, p1) = r.side_segment(s.index());
+            match r.side(s) {
                 Boundary::Coupled { source, points } => {
                     let Some(src) = case.region(source) else {
                         return Err(case.invalid(
@@ -205,7 +203,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                     if let Some(n) = points {
                         points_in_range(case, &format!("{key}.points"), *n)?;
                     }
-                    if !interior_covers(src, side, p0, p1) {
+                    if !interior_covers(src, s.index(), p0, p1) {
                         return Err(case.invalid(
                             format!("{key}.source"),
                             format!(
@@ -221,7 +219,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                     }
                     // overlaps consistent: a wall may not stand inside another region's fluid
                     for other in case.regions.iter().filter(|o| o.name != r.name) {
-                        if interior_covers(other, side, p0, p1) {
+                        if interior_covers(other, s.index(), p0, p1) {
                             return Err(case.invalid(
                                 key.clone(),
                                 format!("this wall lies inside region `{}`'s fluid: make it `coupled` with source `{}`, or move it", other.name, other.name),
@@ -246,18 +244,18 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                     if let Some(n) = points {
                         points_in_range(case, &format!("{key}.points"), *n)?;
                     }
-                    let facing = side ^ 1; // left<->right, bottom<->top
+                    let facing = s.opposite();
                     let back = matches!(other.side(facing), Boundary::Interface { partner: p, .. } if p == &r.name);
                     if !back {
                         return Err(case.invalid(
                             k,
                             format!(
-                                "region `{}`'s {} must be an interface with partner `{}`",
-                                other.name, SIDES[facing], r.name
+                                "region `{}`'s {facing} must be an interface with partner `{}`",
+                                other.name, r.name
                             ),
                         ));
                     }
-                    let (q0, q1) = other.side_segment(facing);
+                    let (q0, q1) = other.side_segment(facing.index());
                     if !(close(p0[0], q0[0])
                         && close(p0[1], q0[1])
                         && close(p1[0], q1[0])
@@ -281,9 +279,10 @@ pub(super) fn validate(case: &Case) -> Result<()> {
     for a in &case.regions {
         for b in &case.regions {
             if a.name < b.name {
-                for (dir, sa, sb, ea, eb) in [("x", 0, 0, a.x, b.x), ("y", 2, 2, a.y, b.y)] {
-                    let pa = matches!(a.side(sa), Boundary::Periodic);
-                    let pb = matches!(b.side(sb), Boundary::Periodic);
+                for (dir, s, ea, eb) in [("x", Side::Left, a.x, b.x), ("y", Side::Bottom, a.y, b.y)]
+                {
+                    let pa = matches!(a.side(s), Boundary::Periodic);
+                    let pb = matches!(b.side(s), Boundary::Periodic);
                     if pa && pb && !(close(ea[0], eb[0]) && close(ea[1], eb[1])) {
                         return Err(case.invalid(
                             format!("region ({}).{dir}", b.name),

@@ -1,45 +1,7 @@
-//! The sides of the rectangle, what they are, and the straight boundary lines Dirichlet samples
-//! are given on (sides and the edges of an excluded rectangle).
+//! The straight boundary lines Dirichlet samples are given on (sides and the edges of an
+//! excluded rectangle).
 
 use crate::grid::Grid;
-
-/// A side of the rectangle: `Left` is x = x0, `Right` x = x1, `Bottom` y = y0, `Top` y = y1.
-/// `Side as usize` indexes per-side arrays.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Side {
-    /// x = x0.
-    Left,
-    /// x = x1.
-    Right,
-    /// y = y0.
-    Bottom,
-    /// y = y1.
-    Top,
-}
-
-impl Side {
-    /// All sides in index order.
-    pub const ALL: [Side; 4] = [Side::Left, Side::Right, Side::Bottom, Side::Top];
-
-    /// True for Left and Right (sides normal to x).
-    pub fn is_x(self) -> bool {
-        matches!(self, Side::Left | Side::Right)
-    }
-
-    /// Sign of the outward normal along the side's normal axis.
-    pub fn outward(self) -> f64 {
-        match self {
-            Side::Left | Side::Bottom => -1.0,
-            Side::Right | Side::Top => 1.0,
-        }
-    }
-}
-
-impl std::fmt::Display for Side {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{self:?}")
-    }
-}
 
 /// A straight boundary line of the grid that Dirichlet samples are given on: vertical
 /// (x = `at`) or horizontal (y = `at`).
@@ -130,17 +92,4 @@ impl SideLine {
         }
         Ok(())
     }
-}
-
-/// What a side is. `Wall` and `Coupled` both impose Dirichlet velocity; the flux compatibility
-/// correction acts on `Coupled` sides (or on all Dirichlet sides if none is coupled).
-/// `Periodic` must be paired: Left with Right, Bottom with Top.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum SideKind {
-    /// Periodic image of the opposite side.
-    Periodic,
-    /// Solid wall with a prescribed (possibly moving) velocity.
-    Wall,
-    /// Dirichlet velocity from a coupled (particle) region.
-    Coupled,
 }
