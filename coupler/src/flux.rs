@@ -27,7 +27,7 @@ pub fn correct(
         if let Boundary::Wall { velocity } = region.side(proto::Side::ALL[side]) {
             let (p0, p1) = region.side_segment(side);
             let len = ((p1[0] - p0[0]).powi(2) + (p1[1] - p0[1]).powi(2)).sqrt();
-            let n = [[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]][side];
+            let n = proto::Side::ALL[side].outward_normal();
             flux += len * (velocity[0] * n[0] + velocity[1] * n[1]);
         }
     }

@@ -252,14 +252,13 @@ impl<F: PairForce> CoupledParticles<F> {
     }
 
     /// The side of an interface a local point lies on, if any.
-    fn on_interface(&self, q: [f64; 2]) -> Option<usize> {
+    fn on_interface(&self, q: [f64; 2]) -> Option<Side> {
         let l = self.sys.bx.len;
         let eps = 1e-9 * l[0].max(l[1]).max(1.0);
-        Side::ALL.into_iter().map(Side::index).find(|&side| {
-            let s = Side::ALL[side];
+        Side::ALL.into_iter().find(|&s| {
             let a = s.normal_axis();
             let at = if s.is_lo() { 0.0 } else { l[a] };
-            self.interface[side] && (q[a] - at).abs() < eps
+            self.interface[s.index()] && (q[a] - at).abs() < eps
         })
     }
 }
@@ -395,9 +394,9 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
         let w = 0.5;
         for (k, q) in local.iter().enumerate() {
             if let Some(side) = self.on_interface(*q) {
-                let out = Side::ALL[side].outward_normal();
+                let out = side.outward_normal();
                 let at = |h: f64| [q[0] - out[0] * h, q[1] - out[1] * h];
-                let cell = if Side::ALL[side].normal_axis() == 0 {
+                let cell = if side.normal_axis() == 0 {
                     [w, self.sample_cell[1]]
                 } else {
                     [self.sample_cell[0], w]

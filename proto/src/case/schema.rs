@@ -381,12 +381,11 @@ impl Region {
     /// Outward unit normal of the region's fluid on boundary `i` (on an inner edge it points
     /// into the excluded rectangle).
     pub fn boundary_normal(&self, i: usize) -> [f64; 2] {
-        let n = [[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]];
         if i >= INNER_BASE {
-            let m = n[(i - INNER_BASE).min(3)];
+            let m = Side::ALL[(i - INNER_BASE).min(3)].outward_normal();
             [-m[0], -m[1]]
         } else {
-            n[i.min(3)]
+            Side::ALL[i.min(3)].outward_normal()
         }
     }
     /// Name of boundary `i`: `left` … `top`, `exclude.left` … `exclude.top`.
