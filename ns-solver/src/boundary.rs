@@ -91,11 +91,7 @@ impl Boundary {
                 reason: format!("velocity ({u}, {v}) is not finite; pass finite values"),
             });
         }
-        let (t, n) = if side.normal_axis() == 0 {
-            (v, u)
-        } else {
-            (u, v)
-        };
+        let (t, n) = side.tangential_normal(u, v);
         self.tan[side.index()].fill(t);
         self.nrm[side.index()].fill(n);
         Ok(())

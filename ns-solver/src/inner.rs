@@ -102,11 +102,7 @@ impl Inner {
                 "velocity ({u}, {v}) is not finite; pass finite values"
             ));
         }
-        let (t, n) = if edge.normal_axis() == 0 {
-            (v, u)
-        } else {
-            (u, v)
-        };
+        let (t, n) = edge.tangential_normal(u, v);
         self.tan[edge.index()].fill(t);
         self.nrm[edge.index()].fill(n);
         Ok(())

@@ -48,6 +48,15 @@ pub struct Crossing {
     pub exit: bool,
 }
 
+/// A particle at `pos` within r_c of face `face` (slot `slot`), at distance 0 <= h < r_c.
+#[derive(Clone, Copy)]
+pub struct Near<'a> {
+    pub slot: usize,
+    pub face: &'a FaceBoundary,
+    pub h: f64,
+    pub pos: [f64; 3],
+}
+
 /// The region as insertion and deletion see it, between the drift and the force evaluation.
 pub struct PreForce<'a> {
     pub bx: &'a SimBox,
@@ -84,16 +93,8 @@ pub trait BoundaryModel: Send + Sync {
     /// After the drift, before the pair forces at t + dt.
     fn pre_force(&mut self, _ctx: &mut PreForce<'_>) {}
 
-    /// Add the force on a particle at `pos`, at distance 0 <= h < r_c from face `slot`, to `f`.
-    fn external_force(
-        &self,
-        _slot: usize,
-        _face: &FaceBoundary,
-        _h: f64,
-        _pos: [f64; 3],
-        _f: &mut [f64; 3],
-    ) {
-    }
+    /// Add the force on a particle near a face to `f`.
+    fn external_force(&self, _at: &Near<'_>, _f: &mut [f64; 3]) {}
 
     /// After the second half kick.
     fn end_of_step(&mut self, _ctx: &EndOfStep<'_>) {}

@@ -3,8 +3,8 @@
 //! are accumulated, every m steps C is updated ([`AdaptiveShear::end_step`]).
 
 use crate::adaptive_shear::AdaptiveShear;
-use crate::boundary::{FaceBoundary, FaceKind};
-use crate::fix::{BoundaryModel, EndOfStep, Setup};
+use crate::boundary::FaceKind;
+use crate::fix::{BoundaryModel, EndOfStep, Near, Setup};
 
 /// Adaptive shear state per face slot (None: the face has no tangential forcing).
 #[derive(Clone, Debug)]
@@ -56,16 +56,9 @@ impl BoundaryModel for AdaptiveShearForce {
     }
 
     #[inline]
-    fn external_force(
-        &self,
-        slot: usize,
-        face: &FaceBoundary,
-        h: f64,
-        pos: [f64; 3],
-        f: &mut [f64; 3],
-    ) {
-        if let Some(sh) = &self.faces[slot] {
-            let ft = sh.force(face.bin_of(pos), h);
+    fn external_force(&self, at: &Near<'_>, f: &mut [f64; 3]) {
+        if let Some(sh) = &self.faces[at.slot] {
+            let ft = sh.force(at.face.bin_of(at.pos), at.h);
             for k in 0..3 {
                 f[k] += ft[k];
             }

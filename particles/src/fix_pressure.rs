@@ -1,8 +1,7 @@
 //! Boundary pressure force, Eq. (7), as a [`BoundaryModel`]: F_p(h) along the inward normal on
 //! a particle at distance h < r_c from every face whose spec asks for it, once a table is set.
 
-use crate::boundary::FaceBoundary;
-use crate::fix::{BoundaryModel, Setup};
+use crate::fix::{BoundaryModel, Near, Setup};
 use crate::pressure_force::PressureTable;
 use std::sync::Arc;
 
@@ -35,16 +34,10 @@ impl BoundaryModel for PressureForce {
     }
 
     #[inline]
-    fn external_force(
-        &self,
-        slot: usize,
-        face: &FaceBoundary,
-        h: f64,
-        _pos: [f64; 3],
-        f: &mut [f64; 3],
-    ) {
-        if let Some(tab) = &self.tables[slot] {
-            f[face.face().axis()] += face.face().inward() * tab.eval(h);
+    fn external_force(&self, at: &Near<'_>, f: &mut [f64; 3]) {
+        if let Some(tab) = &self.tables[at.slot] {
+            let face = at.face.face();
+            f[face.axis()] += face.inward() * tab.eval(at.h);
         }
     }
 }

@@ -5,7 +5,7 @@
 //! adaptive shear force before the pressure force, face by face).
 
 use crate::boundary::FaceBoundary;
-use crate::fix::{BoundaryModel, Crossing, EndOfStep, PreForce, Setup};
+use crate::fix::{BoundaryModel, Crossing, EndOfStep, Near, PreForce, Setup};
 use crate::simbox::SimBox;
 
 /// A registered model type: how to find it among a region's models.
@@ -54,16 +54,9 @@ macro_rules! register {
             }
 
             #[inline]
-            pub fn external_force(
-                &self,
-                slot: usize,
-                face: &FaceBoundary,
-                h: f64,
-                pos: [f64; 3],
-                f: &mut [f64; 3],
-            ) {
+            pub fn external_force(&self, at: &Near<'_>, f: &mut [f64; 3]) {
                 match self {
-                    $(Model::$variant(m) => m.external_force(slot, face, h, pos, f)),+
+                    $(Model::$variant(m) => m.external_force(at, f)),+
                 }
             }
 
@@ -136,14 +129,14 @@ pub fn external_force(
     pos: [f64; 3],
     f: &mut [f64; 3],
 ) {
-    for (slot, fb) in faces.iter().enumerate() {
-        let a = fb.face().axis();
-        let h = fb.face().distance(bx, pos[a]);
+    for (slot, face) in faces.iter().enumerate() {
+        let h = face.face().distance(bx, pos[face.face().axis()]);
         if h >= rc {
             continue;
         }
+        let at = Near { slot, face, h, pos };
         for m in models {
-            m.external_force(slot, fb, h, pos, f);
+            m.external_force(&at, f);
         }
     }
 }

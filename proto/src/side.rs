@@ -66,6 +66,15 @@ impl Side {
         n
     }
 
+    /// (tangential, normal) components of a velocity (u, v) on the side.
+    pub fn tangential_normal(self, u: f64, v: f64) -> (f64, f64) {
+        if self.normal_axis() == 0 {
+            (v, u)
+        } else {
+            (u, v)
+        }
+    }
+
     /// The side facing this one across the region.
     pub fn opposite(self) -> Side {
         Side::ALL[self.index() ^ 1]
