@@ -1,8 +1,8 @@
-//! Particle insertion and deletion at coupled boundaries from the normal flux n dt A v_n
-//! (stochastic rounding), with random positions in the near-boundary layer and Maxwellian
-//! velocities around the local boundary velocity. The particle count is kept constant: a
-//! deletion moves a particle to where an insertion is due; unmatched requests stay in a
-//! running balance per bin.
+//! Bookkeeping of particle insertion and deletion at coupled boundaries (the step is
+//! [`crate::fix_insertion`]): the per-bin running balance of the normal flux n dt A v_n
+//! (stochastic rounding) and a region's own choice of insertion positions. The particle count
+//! is kept constant: a deletion moves a particle to where an insertion is due; unmatched
+//! requests stay in the balance.
 
 use crate::boundary::FaceBoundary;
 use crate::rng::StreamRng;

@@ -450,9 +450,13 @@ impl<F: PairForce> System<F> {
 
     /// Choose insertion positions with `placer` (e.g. USHER) instead of uniformly in the layer.
     pub fn set_placer(&mut self, placer: Box<dyn InsertionPlacer>) -> Result<(), SystemError> {
-        let m = self
-            .model_mut::<Insertion>()
-            .ok_or_else(|| SystemError::Invalid("an insertion placer needs faces".into()))?;
+        let m = self.model_mut::<Insertion>().ok_or_else(|| {
+            SystemError::Invalid(
+                "an insertion placer was given to a region without faces: give the region a \
+                     coupled face (FaceSpec::coupled), or no placer"
+                    .into(),
+            )
+        })?;
         m.placer = Some(placer);
         Ok(())
     }
