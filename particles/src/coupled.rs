@@ -47,9 +47,9 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
     });
     let mut faces = Vec::new();
     for s in Side::ALL {
-        let (side, face) = (s.index(), Face::from(s));
+        let face = Face::from(s);
         let along = box_len[face.default_bin_axis()];
-        let mut spec = match r.side(side) {
+        let mut spec = match r.side(s) {
             Boundary::Periodic => continue,
             Boundary::Wall { velocity } => {
                 let mut w = FaceSpec::wall(face, [velocity[0] * v, velocity[1] * v, 0.0]);
@@ -59,7 +59,7 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
                 let mut ends = Side::ALL
                     .into_iter()
                     .filter(|e| e.normal_axis() == s.along_axis());
-                if ends.any(|e| !matches!(r.side(e.index()), Boundary::Periodic)) {
+                if ends.any(|e| !matches!(r.side(e), Boundary::Periodic)) {
                     w.nbins = ((along / p.bin_width).round() as usize).max(1);
                 }
                 w
@@ -86,7 +86,7 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
                 continue;
             }
         };
-        if matches!(r.side(side), Boundary::Wall { velocity } if velocity[s.normal_axis()] != 0.0) {
+        if matches!(r.side(s), Boundary::Wall { velocity } if velocity[s.normal_axis()] != 0.0) {
             return Err(CoupledError::Setup {
                 region: r.name.clone(),
                 reason: format!(
@@ -153,7 +153,7 @@ impl<F: PairForce> CoupledParticles<F> {
             sample_cell: p.sample_cell,
             probes: HashMap::new(),
             window_steps: 0,
-            interface: [0, 1, 2, 3].map(|i| matches!(r.side(i), Boundary::Interface { .. })),
+            interface: Side::ALL.map(|s| matches!(r.side(s), Boundary::Interface { .. })),
             correct_flux: ctx.case.schedule.mass_flux_correction,
             flux_dirty: false,
             flux_corrections: 0,
@@ -173,8 +173,8 @@ impl<F: PairForce> CoupledParticles<F> {
             flux_corrections: self.flux_corrections,
             last_flux_correction: self.last_flux_correction,
             max_flux_correction: self.max_flux_correction,
-            placement: self.sys.placer.as_ref().and_then(|p| p.stats()),
-            ..OpenBoundaryReport::from_flux(&self.sys.flux)
+            placement: self.sys.placer_stats(),
+            ..OpenBoundaryReport::from_flux(self.sys.flux())
         }
     }
 
@@ -252,14 +252,13 @@ impl<F: PairForce> CoupledParticles<F> {
     }
 
     /// The side of an interface a local point lies on, if any.
-    fn on_interface(&self, q: [f64; 2]) -> Option<usize> {
+    fn on_interface(&self, q: [f64; 2]) -> Option<Side> {
         let l = self.sys.bx.len;
         let eps = 1e-9 * l[0].max(l[1]).max(1.0);
-        Side::ALL.into_iter().map(Side::index).find(|&side| {
-            let s = Side::ALL[side];
+        Side::ALL.into_iter().find(|&s| {
             let a = s.normal_axis();
             let at = if s.is_lo() { 0.0 } else { l[a] };
-            self.interface[side] && (q[a] - at).abs() < eps
+            self.interface[s.index()] && (q[a] - at).abs() < eps
         })
     }
 }
@@ -338,8 +337,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             let bins = self.to_bins(face, slot, stress)?;
             let (n, rc) = (self.sys.ins.density, self.sys.pf.cutoff());
             let a = face.axis();
-            let fb = &mut self.sys.faces[slot];
-            let Some(sh) = fb.shear.as_mut() else {
+            let Some(sh) = self.sys.shear_at_mut(slot) else {
                 return Err(CoupledError::Exchange {
                     region: self.name.clone(),
                     reason: "interface face has no adaptive force".into(),
@@ -396,9 +394,9 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
         let w = 0.5;
         for (k, q) in local.iter().enumerate() {
             if let Some(side) = self.on_interface(*q) {
-                let out = Side::ALL[side].outward_normal();
+                let out = side.outward_normal();
                 let at = |h: f64| [q[0] - out[0] * h, q[1] - out[1] * h];
-                let cell = if Side::ALL[side].normal_axis() == 0 {
+                let cell = if side.normal_axis() == 0 {
                     [w, self.sample_cell[1]]
                 } else {
                     [self.sample_cell[0], w]
@@ -452,17 +450,19 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             .sys
             .faces
             .iter()
-            .map(|f| {
+            .enumerate()
+            .map(|(slot, f)| {
+                let shear = self.sys.shear_at(slot);
                 serde_json::json!({
                     "face": f.face().name(),
                     "target_velocity": f.velocity,
-                    "adaptive_force_c": f.shear.as_ref().map(|s| s.c.clone()),
-                    "estimated_velocity": f.shear.as_ref().map(|s| s.last_vest.clone()),
-                    "velocity_error": f.shear.as_ref().map(|s| s.last_dv.clone()),
-                    "updates": f.shear.as_ref().map(|s| s.updates),
+                    "adaptive_force_c": shear.map(|s| s.c.clone()),
+                    "estimated_velocity": shear.map(|s| s.last_vest.clone()),
+                    "velocity_error": shear.map(|s| s.last_dv.clone()),
+                    "updates": shear.map(|s| s.updates),
                     // C averaged over the second half of its updates (the single last value
                     // carries the noise of one estimation window)
-                    "adaptive_force_c_late_mean": f.shear.as_ref().and_then(|s| {
+                    "adaptive_force_c_late_mean": shear.and_then(|s| {
                         let late = &s.history[s.history.len() / 2..];
                         (!late.is_empty()).then(|| {
                             let mut m = vec![[0.0f64; 3]; s.c.len()];
@@ -478,7 +478,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
                     }),
                     // the tangential stress that C stands for, n r_c C / (p + 1) (force per
                     // area on a fluid of uniform density n)
-                    "stress_per_c": f.shear.as_ref().map(|s| {
+                    "stress_per_c": shear.map(|s| {
                         s.params.stress_per_c(self.sys.ins.density, self.sys.pf.cutoff())
                     }),
                 })
@@ -491,8 +491,8 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             "steps": self.sys.step,
             // each insertion moves a particle, which invalidates the neighbour list
             "neighbour_builds": self.sys.nlist.builds(),
-            "inserted": self.sys.flux.inserted,
-            "deleted": self.sys.flux.deleted,
+            "inserted": self.sys.flux().inserted,
+            "deleted": self.sys.flux().deleted,
             "open_boundaries": self.open_boundary_report(),
             "faces": faces,
         }))
