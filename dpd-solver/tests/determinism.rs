@@ -85,12 +85,17 @@ fn pair_batch_equals_pair_bit_for_bit() {
     }
 }
 
-/// A walled, sheared DPD region runs to the same bits with the AVX-512 kernels and the scalar
-/// ones, for the k = 1, Table 1 (k = 0.221) and Table 2 (k = 1/4) weights.
+/// A walled, sheared DPD region runs to the same bits with every kernel this CPU runs (AVX2,
+/// AVX-512, NEON) as with the scalar one, for the k = 1, Table 1 (k = 0.221) and Table 2
+/// (k = 1/4) weights.
 #[test]
 fn vector_and_scalar_kernels_agree_bit_for_bit() {
     use particles::simd::Kernel;
-    if Kernel::best_available() == Kernel::Scalar {
+    let vector: Vec<Kernel> = Kernel::available()
+        .into_iter()
+        .filter(|&k| k != Kernel::Scalar)
+        .collect();
+    if vector.is_empty() {
         eprintln!("skipped: this CPU has only the scalar kernel");
         return;
     }
@@ -103,15 +108,19 @@ fn vector_and_scalar_kernels_agree_bit_for_bit() {
         ("table1", DpdFluid::table1()),
         ("table2", DpdFluid::table2()),
     ] {
-        let run = |vector: bool| {
+        let run = |kernel: Kernel| {
             let mut spec = DpdRegionSpec::new(fluid.clone(), [4.0, 5.0, 4.0])
                 .with_y_walls([0.0; 3], [1.0, 0.0, 0.0]);
             spec.threads = 2;
             let mut r = DpdRegion::new(spec).unwrap();
-            r.sys.nlist.set_vector_kernel(vector);
+            r.sys.nlist.set_kernel(kernel);
+            assert_eq!(r.sys.nlist.kernel(), kernel);
             r.step(100);
             state_bits(&r.sys)
         };
-        assert!(run(true) == run(false), "{name}: vector vs scalar kernel");
+        let scalar = run(Kernel::Scalar);
+        for &k in &vector {
+            assert!(run(k) == scalar, "{name}: {k:?} vs scalar kernel");
+        }
     }
 }

@@ -14,6 +14,7 @@
 use crate::region::{md_tabulation, pressure_table, pressure_table_path};
 use crate::region::{MdRegion, MdRegionSpec, RegionError};
 use particles::cli::{ParticleFluid, Preset, SharedParams, SystemSetup};
+use particles::force::{BatchOut, PairBatch, BATCH};
 use particles::{PairForce, PairNoise, PairOut, PressureTable, System};
 use proto::case::FluidParams;
 use serde::{Deserialize, Serialize};
@@ -305,8 +306,46 @@ impl PairForce for LjForce {
         }
     }
 
+    /// As `pair` slot by slot, with the thermostat's branch taken once per batch and the cap
+    /// as a select (both sides evaluated), so that the loop compiles to vector code.
+    #[inline(always)]
+    fn pair_batch(&self, b: &PairBatch, sqrt_dt: f64, out: &mut BatchOut) {
+        if self.thermostat {
+            self.batch_with::<true>(b, sqrt_dt, out)
+        } else {
+            self.batch_with::<false>(b, sqrt_dt, out)
+        }
+    }
+
     #[inline]
     fn conservative_f_over_r(&self, r2: f64) -> f64 {
         self.lj_f_over_r(r2)
+    }
+}
+
+impl LjForce {
+    /// [`PairForce::pair`] without branches on the pair: the same operations on every value it
+    /// uses (the capped F/r is F_cap / √r², the thermostat's r the same √r²).
+    #[inline(always)]
+    fn batch_with<const THERMOSTAT: bool>(&self, b: &PairBatch, sqrt_dt: f64, out: &mut BatchOut) {
+        for q in 0..b.lanes.min(BATCH) {
+            let (r2, dr, dv, noise) = b.pair_inputs(q);
+            let r = r2.sqrt();
+            let capped = self.fcap / r;
+            let uncapped = self.lj_f_over_r_uncapped(r2);
+            let fc_r = if r2 < self.rcap2 { capped } else { uncapped };
+            let virial = fc_r * r2;
+            out.virial[q] = virial;
+            if !THERMOSTAT {
+                out.f_over_r[q] = fc_r;
+                continue;
+            }
+            let inv_r = 1.0 / r;
+            let wr = 1.0 - r * self.inv_rc;
+            let vr = (dv[0] * dr[0] + dv[1] * dr[1] + dv[2] * dr[2]) * inv_r;
+            let fd = -self.gamma * wr * wr * vr;
+            let frnd = self.sigma * wr * noise.xi() / sqrt_dt;
+            out.f_over_r[q] = fc_r + (fd + frnd) * inv_r;
+        }
     }
 }

@@ -68,3 +68,97 @@ fn set_face_bins_checks_face_and_bin_count() {
     let mut r = MdRegion::new(spec).unwrap();
     assert_face_bin_checks(|face, v| r.set_face_bins(face, v));
 }
+
+/// A walled, sheared MD region (and a periodic one, where the list's minimum image matters)
+/// runs to the same bits with every kernel this CPU runs (AVX2, AVX-512, NEON) as with the
+/// scalar one, with the thermostat and without it.
+#[test]
+fn vector_and_scalar_kernels_agree_bit_for_bit() {
+    use particles::simd::Kernel;
+    let vector: Vec<Kernel> = Kernel::available()
+        .into_iter()
+        .filter(|&k| k != Kernel::Scalar)
+        .collect();
+    if vector.is_empty() {
+        eprintln!("skipped: this CPU has only the scalar kernel");
+        return;
+    }
+    for (walled, thermostat) in [(true, true), (false, true), (false, false)] {
+        let run = |kernel: Kernel| {
+            let mut fluid = MdFluid::table1();
+            fluid.thermostat = thermostat;
+            let mut spec = MdRegionSpec::new(fluid, [4.0, 5.0, 4.0]);
+            if walled {
+                spec = spec.with_y_walls([0.0; 3], [1.0, 0.0, 0.0]);
+            }
+            spec.threads = 2;
+            spec.seed = 5;
+            let mut r = MdRegion::new(spec).unwrap();
+            r.sys.nlist.set_kernel(kernel);
+            assert_eq!(r.sys.nlist.kernel(), kernel);
+            r.step(100);
+            state_bits(&r.sys)
+        };
+        let scalar = run(Kernel::Scalar);
+        for &k in &vector {
+            assert!(
+                run(k) == scalar,
+                "walled {walled}, thermostat {thermostat}: {k:?} vs scalar kernel"
+            );
+        }
+    }
+}
+
+/// The batched LJ + thermostat force (thermostat branch once per batch, the cap as a select)
+/// is `pair` bit for bit, with and without the thermostat, over r from inside the cap to the
+/// last double below r_c.
+#[test]
+fn pair_batch_equals_pair_bit_for_bit() {
+    use particles::force::{BatchOut, PairBatch};
+    use particles::rng::StreamRng;
+    use particles::{PairForce, PairNoise};
+    let mut rng = StreamRng::new(4, 5);
+    for thermostat in [true, false] {
+        let mut fluid = MdFluid::table1();
+        fluid.thermostat = thermostat;
+        let f = fluid.force();
+        let rc2 = f.rc * f.rc;
+        let mut b = PairBatch::default();
+        for _ in 0..200 {
+            b.len = 1 + rng.below(particles::force::BATCH);
+            b.lanes = b.len;
+            for q in 0..b.len {
+                let r2 = if q == 0 {
+                    f64::from_bits(rc2.to_bits() - 1)
+                } else {
+                    // one pair in seven inside the cap radius 0.48 (r² < 0.2304)
+                    rc2 * (0.1 + 0.9 * rng.uniform())
+                };
+                let u = [rng.gaussian(), rng.gaussian(), rng.gaussian()];
+                let norm = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+                b.r2[q] = r2;
+                b.dx[q] = u[0] / norm * r2.sqrt();
+                b.dy[q] = u[1] / norm * r2.sqrt();
+                b.dz[q] = u[2] / norm * r2.sqrt();
+                b.dvx[q] = rng.gaussian();
+                b.dvy[q] = rng.gaussian();
+                b.dvz[q] = rng.gaussian();
+                b.key[q] = rng.next_u64();
+                b.other[q] = rng.next_u64();
+            }
+            let mut out = BatchOut::default();
+            f.pair_batch(&b, 0.1, &mut out);
+            for q in 0..b.len {
+                let o = f.pair(
+                    b.r2[q],
+                    [b.dx[q], b.dy[q], b.dz[q]],
+                    [b.dvx[q], b.dvy[q], b.dvz[q]],
+                    PairNoise::from_key(b.key[q], b.other[q]),
+                    0.1,
+                );
+                assert_eq!(o.f_over_r.to_bits(), out.f_over_r[q].to_bits(), "q {q}");
+                assert_eq!(o.virial.to_bits(), out.virial[q].to_bits(), "q {q}");
+            }
+        }
+    }
+}

@@ -1,12 +1,12 @@
 //! The Verlet-list build of one x-slab (see [`crate::verlet`]): for each particle i of the
 //! slab's cells, the particles j of its half stencil with |r_i − r_j| < r_c + skin (j > i in
 //! its own cell), in stencil order. Cells adjacent in memory with the same periodic shift are
-//! scanned as one range ([`crate::simd::scan_range`], eight candidates at a time where the CPU
-//! has AVX-512), which gives the same list as cell by cell.
+//! scanned as one range ([`crate::simd::scan_range`], two to eight candidates at a time in the
+//! vector versions), which gives the same list as cell by cell.
 
 use crate::cell_list::CellList;
 use crate::simbox::SimBox;
-use crate::simd::{scan_range, Kernel, BATCH, CHUNK};
+use crate::simd::{with_filters, Filters, Kernel, BATCH, CHUNK};
 use crate::verlet::Slab;
 
 /// What the build of a slab reads: positions cut to the particle count n.
@@ -24,25 +24,14 @@ pub(crate) struct BuildInputs<'a> {
     pub cut2: f64,
 }
 
-/// Build the list of slab `s` into `sl` with filter version `kernel` (one this CPU runs).
+/// Build the list of slab `s` into `sl` with filter version `kernel` (the scalar one if this
+/// CPU does not run it).
 pub(crate) fn build_slab(kernel: Kernel, c: &BuildInputs, s: usize, sl: &mut Slab) {
-    match kernel {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the kernel is one the CPU runs
-        Kernel::Avx512 => unsafe { build_slab_avx512(c, s, sl) },
-        _ => build_slab_body(Kernel::Scalar, c, s, sl),
-    }
-}
-
-/// [`build_slab_body`] compiled for AVX-512.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma,bmi2,popcnt")]
-fn build_slab_avx512(c: &BuildInputs, s: usize, sl: &mut Slab) {
-    build_slab_body(Kernel::Avx512, c, s, sl)
+    with_filters!(kernel, |k| build_slab_body(k, c, s, sl))
 }
 
 #[inline(always)]
-fn build_slab_body(kernel: Kernel, c: &BuildInputs, s: usize, sl: &mut Slab) {
+fn build_slab_body<K: Filters>(kernel: K, c: &BuildInputs, s: usize, sl: &mut Slab) {
     let cells = c.cells;
     let nc = cells.nc;
     let per_slab = nc[1] * nc[2];
@@ -98,8 +87,8 @@ fn build_slab_body(kernel: Kernel, c: &BuildInputs, s: usize, sl: &mut Slab) {
                     while j0 < hi {
                         let j1 = hi.min(j0 + CHUNK - m);
                         // SAFETY: j1 ≤ hi ≤ n, the arrays' length (asserted above);
-                        // m + (j1 − j0) ≤ CHUNK; the kernel is one this CPU runs
-                        m = unsafe { scan_range(kernel, j0..j1, si, pos, c.cut2, &mut buf, m) };
+                        // m + (j1 − j0) ≤ CHUNK
+                        m = unsafe { kernel.scan_range(j0..j1, si, pos, c.cut2, &mut buf, m) };
                         if m + 8 > CHUNK {
                             sl.js.extend_from_slice(&buf[..m]);
                             m = 0;

@@ -1,17 +1,24 @@
 //! The pair pass of one x-slab (see [`crate::verlet`]): for each of the slab's particles i, its
-//! stored neighbours are filtered to those inside r_c ([`crate::simd::filter_list`]), the
-//! partners' velocities and noise keys gathered ([`crate::simd::gather_partners`]), the pair
-//! forces of the batch evaluated back to back ([`PairForce::pair_batch`]: independent
-//! iterations, which the compiler turns into vector code where the CPU has it), and then added
-//! in list order: F_ij to i, −F_ij into the slab's buffer slot of j (Newton's third law).
+//! stored neighbours are filtered to those inside r_c ([`crate::simd::filter_list`]) and the
+//! partners' velocities and noise keys gathered ([`crate::simd::gather_partners`]) into a batch
+//! that collects the pairs of consecutive particles; when it is full the forces of all its
+//! pairs are evaluated back to back ([`PairForce::pair_batch`]: independent iterations, which
+//! the compiler turns into vector code) and then added particle by particle in list order:
+//! F_ij to i, −F_ij into the slab's buffer slot of j (Newton's third law), then i's sum into
+//! its slot, the same additions in the same order as one particle at a time.
 //!
-//! The pass is compiled twice, portable and for AVX-512; both versions perform the same IEEE
-//! operations in the same order on every pair (Rust does not fuse multiply–adds), so forces and
-//! trajectories are bit-identical whichever runs.
+//! The pass is compiled once per filter version ([`crate::simd::Kernel`]: scalar, AVX2, NEON,
+//! AVX-512), with that instruction set enabled so that the batched forces become vector code of
+//! its width; every version performs the same IEEE operations in the same order on every pair
+//! (Rust does not fuse multiply–adds), so forces and trajectories are bit-identical whichever
+//! runs.
 
-use crate::force::{BatchOut, PairBatch, PairForce};
-use crate::simd::{filter_list, gather_partners, Frame, Kernel, Partners, CHUNK};
+use crate::force::{BatchOut, PairBatch, PairForce, BATCH};
+use crate::simd::{with_filters, Filters, Frame, Kernel, Partners, CHUNK};
 use crate::verlet::Slab;
+
+/// Particles whose pairs one batch collects at most.
+const SEGMENTS: usize = 64;
 
 /// Everything a slab's pair pass reads, cut to the particle count n.
 pub(crate) struct PassInputs<'a, F> {
@@ -24,31 +31,19 @@ pub(crate) struct PassInputs<'a, F> {
     pub sqrt_dt: f64,
 }
 
-/// The pair pass of slab `sl` with filter version `kernel` (one this CPU runs).
+/// The pair pass of slab `sl` with filter version `kernel` (the scalar one if this CPU does not
+/// run it).
 ///
 /// # Safety
 /// The list of `sl` must hold indices below n, the length of every array of `c`, and its
 /// buffers `own + next` slots (as [`crate::verlet::VerletList`] builds them for n particles).
 pub(crate) unsafe fn slab_pairs<F: PairForce>(kernel: Kernel, c: &PassInputs<F>, sl: &mut Slab) {
-    match kernel {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the caller's contract; the kernel is one the CPU runs
-        Kernel::Avx512 => unsafe { slab_pairs_avx512(c, sl) },
-        // SAFETY: the caller's contract
-        _ => unsafe { slab_pairs_body(Kernel::Scalar, c, sl) },
-    }
-}
-
-/// [`slab_pairs_body`] compiled for AVX-512.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma,bmi2,popcnt")]
-unsafe fn slab_pairs_avx512<F: PairForce>(c: &PassInputs<F>, sl: &mut Slab) {
     // SAFETY: the caller's contract
-    unsafe { slab_pairs_body(Kernel::Avx512, c, sl) }
+    with_filters!(kernel, |k| unsafe { slab_pairs_body(k, c, sl) })
 }
 
 #[inline(always)]
-unsafe fn slab_pairs_body<F: PairForce>(kernel: Kernel, c: &PassInputs<F>, sl: &mut Slab) {
+unsafe fn slab_pairs_body<F: PairForce, K: Filters>(kernel: K, c: &PassInputs<F>, sl: &mut Slab) {
     let (lo, hi) = (sl.lo, sl.hi);
     let own = hi - lo;
     // slot of partner j outside the own range: j - next_lo + own (for a slab followed by the
@@ -66,29 +61,20 @@ unsafe fn slab_pairs_body<F: PairForce>(kernel: Kernel, c: &PassInputs<F>, sl: &
     let mut vir = 0.0;
     let mut batch = PairBatch::default();
     let mut out = BatchOut::default();
-    for i in lo..hi {
-        let k = i - lo;
-        let ri = [f.x[i], f.y[i], f.z[i]];
-        let (vxi, vyi, vzi) = (vx[i], vy[i], vz[i]);
-        let (ti, ki) = (tag[i], keys[i]);
-        let mut acc = [0.0; 3];
-        let list = &sl.js[sl.off[k] as usize..sl.off[k + 1] as usize];
-        for chunk in list.chunks(CHUNK) {
-            // SAFETY: list indices < n (the caller's contract); the kernel runs on this CPU
-            let m = unsafe { filter_list(kernel, chunk, ri, f, c.rc2, &mut batch) };
-            batch.len = m;
-            batch.lanes = if kernel == Kernel::Scalar {
-                m
-            } else {
-                m.next_multiple_of(8)
-            };
-            // partners' velocities and noise keys
-            // SAFETY: every slot below BATCH holds a list index < n (those the filter wrote,
-            // or the zeros of the batch's start); the kernel runs on this CPU
-            unsafe { gather_partners(kernel, &mut batch, [vxi, vyi, vzi], ti, ki, partners) };
-            pf.pair_batch(&batch, c.sqrt_dt, &mut out);
-            // sums in list order (the order that makes the forces independent of threads)
-            for q in 0..m {
+    // the particles whose pairs are in the batch: (slot k, end of its pairs, whether they are
+    // its last); and the running sum of the particle being summed
+    let mut segs = [(0u32, 0u32, false); SEGMENTS];
+    let mut ns = 0;
+    let mut acc = [0.0; 3];
+    let mut m = 0;
+    // evaluate the batch's forces and add them, in pair order
+    let mut flush = |m: usize, segs: &[(u32, u32, bool)], batch: &mut PairBatch| {
+        batch.len = m;
+        batch.lanes = if K::VECTOR { m.next_multiple_of(8) } else { m };
+        pf.pair_batch(batch, c.sqrt_dt, &mut out);
+        let mut q = 0;
+        for &(k, end, last) in segs {
+            for q in q..end as usize {
                 let j = batch.j[q] as usize;
                 let t = if j >= lo && j < hi {
                     j - lo
@@ -111,10 +97,44 @@ unsafe fn slab_pairs_body<F: PairForce>(kernel: Kernel, c: &PassInputs<F>, sl: &
                 }
                 vir += out.virial[q];
             }
+            q = end as usize;
+            if last {
+                let k = k as usize;
+                ox[k] += acc[0];
+                oy[k] += acc[1];
+                oz[k] += acc[2];
+                acc = [0.0; 3];
+            }
         }
-        ox[k] += acc[0];
-        oy[k] += acc[1];
-        oz[k] += acc[2];
+    };
+    for i in lo..hi {
+        let k = i - lo;
+        let ri = [f.x[i], f.y[i], f.z[i]];
+        let vi = [vx[i], vy[i], vz[i]];
+        let (ti, ki) = (tag[i], keys[i]);
+        let list = &sl.js[sl.off[k] as usize..sl.off[k + 1] as usize];
+        for chunk in list.chunks(CHUNK) {
+            if m + CHUNK + 8 > BATCH {
+                // full in the middle of i's pairs
+                segs[ns] = (k as u32, m as u32, false);
+                flush(m, &segs[..=ns], &mut batch);
+                (ns, m) = (0, 0);
+            }
+            // SAFETY: list indices < n (the caller's contract); m + CHUNK + 8 ≤ BATCH
+            let m1 = unsafe { kernel.filter_list(chunk, ri, f, c.rc2, &mut batch, m) };
+            // partners' velocities and noise keys
+            // SAFETY: every slot of the batch holds a list index < n (those the filters
+            // wrote, or the zeros of its start); m1 + 8 ≤ BATCH
+            unsafe { kernel.gather_partners(&mut batch, m..m1, vi, ti, ki, partners) };
+            m = m1;
+        }
+        segs[ns] = (k as u32, m as u32, true);
+        ns += 1;
+        if ns == SEGMENTS || m + CHUNK + 8 > BATCH {
+            flush(m, &segs[..ns], &mut batch);
+            (ns, m) = (0, 0);
+        }
     }
+    flush(m, &segs[..ns], &mut batch);
     sl.virial = vir;
 }

@@ -1,6 +1,8 @@
-//! The per-candidate passes of the neighbour list, in a scalar version and an AVX-512 one
-//! (x86-64 with AVX-512 F, DQ and VL, detected at run time), which give bit-identical results:
-//! the same IEEE operations in the same order on each candidate, eight candidates at a time.
+//! The per-candidate passes of the neighbour list in four versions with bit-identical results
+//! (the same IEEE operations in the same order on each candidate): scalar; AVX2 (x86-64, four
+//! candidates at a time) and NEON (aarch64, two), both written once over the vectors of the
+//! `pulp` crate ([`lanes`]); and AVX-512 (F, DQ, VL; eight at a time, with compress stores).
+//! The CPU's features are detected at run time ([`Kernel::detect`]).
 //!
 //! * [`filter_list`]: the force loop's pass over one particle's stored neighbours (r_c + skin)
 //!   keeping those with 0 < r² < r_c², r = r_i − r_j by minimum image.
@@ -10,8 +12,8 @@
 //!
 //! The filters write the kept candidates contiguously into buffers of [`BATCH`] slots (the
 //! pair data of a [`PairBatch`] for the first); a call looks at no more than [`CHUNK`]
-//! candidates, so it keeps at most that many, and the vector version may write (zeros) up to
-//! 8 slots past the last one it keeps.
+//! candidates, so it keeps at most that many, and a vector version may write up to 8 slots
+//! past the last one it keeps (indices of the list there, or zeros).
 
 /// Candidates looked at per filter call.
 pub const CHUNK: usize = 64;
@@ -21,68 +23,359 @@ pub const BATCH: usize = CHUNK + 8;
 
 use crate::force::PairBatch;
 
+pub(crate) mod lanes;
+
 /// Which version of the filters a list uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kernel {
     /// Portable scalar code.
     Scalar,
+    /// AVX2 (x86-64-v3: AVX2, FMA, BMI1/2) vectors of four f64, through `pulp`.
+    Avx2,
     /// AVX-512 (F, DQ, VL) vectors of eight f64.
     Avx512,
+    /// NEON (aarch64) vectors of two f64, through `pulp`.
+    Neon,
 }
 
+/// Accepted values of `TRIPLE_DECKER_SIMD`.
+const ACCEPTED: &str = "off, 0, scalar, on, 1, avx2, avx512, neon";
+
 impl Kernel {
+    /// Every version, slowest first.
+    pub const ALL: [Kernel; 4] = [Kernel::Scalar, Kernel::Neon, Kernel::Avx2, Kernel::Avx512];
+
     /// The fastest version this CPU runs, unless the environment variable
-    /// `TRIPLE_DECKER_SIMD` asks for the scalar one (`off`, `0` or `scalar`; `on`, `1` or
-    /// `avx512` ask for the fastest). Any other value, or `avx512` on a CPU without it, is
-    /// reported once on stderr with the accepted values, and the fastest version runs.
+    /// `TRIPLE_DECKER_SIMD` asks for another: `off`, `0` or `scalar` for the scalar one; `avx2`,
+    /// `avx512` or `neon` for that one; `on`, `1` or empty for the fastest. Any other value,
+    /// or a version this CPU does not run, is reported once on stderr with the accepted values
+    /// and the versions this CPU runs, and the fastest version runs.
     pub fn detect() -> Self {
         let best = Self::best_available();
         let Ok(v) = std::env::var("TRIPLE_DECKER_SIMD") else {
             return best;
         };
-        match v.as_str() {
-            "off" | "0" | "scalar" => return Kernel::Scalar,
-            "on" | "1" | "" => return best,
-            "avx512" if best == Kernel::Avx512 => return best,
-            _ => {}
+        let asked = match v.as_str() {
+            "off" | "0" | "scalar" => Some(Kernel::Scalar),
+            "on" | "1" | "" => Some(best),
+            "avx2" => Some(Kernel::Avx2),
+            "avx512" => Some(Kernel::Avx512),
+            "neon" => Some(Kernel::Neon),
+            _ => None,
+        };
+        if let Some(k) = asked.filter(|k| k.is_available()) {
+            return k;
         }
         static WARNED: std::sync::Once = std::sync::Once::new();
         WARNED.call_once(|| {
+            let runs: Vec<&str> = Self::available().iter().map(|k| k.name()).collect();
             eprintln!(
                 "warning: TRIPLE_DECKER_SIMD={v:?} is not a kernel this CPU runs (accepted: \
-                 off, 0, scalar, on, 1{}); using the {} kernel",
-                if best == Kernel::Avx512 {
-                    ", avx512"
-                } else {
-                    ""
-                },
+                 {ACCEPTED}; this CPU runs {}); using the {} kernel",
+                runs.join(", "),
                 best.name()
             );
         });
         best
     }
 
+    /// Whether this CPU runs this version.
+    pub fn is_available(self) -> bool {
+        match self {
+            Kernel::Scalar => true,
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => pulp::x86::V3::is_available(),
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512 => {
+                std::is_x86_feature_detected!("avx512f")
+                    && std::is_x86_feature_detected!("avx512dq")
+                    && std::is_x86_feature_detected!("avx512vl")
+            }
+            #[cfg(target_arch = "aarch64")]
+            Kernel::Neon => pulp::aarch64::Neon::is_available(),
+            #[allow(unreachable_patterns)]
+            _ => false,
+        }
+    }
+
+    /// The versions this CPU runs, slowest (scalar) first.
+    pub fn available() -> Vec<Kernel> {
+        Self::ALL.into_iter().filter(|k| k.is_available()).collect()
+    }
+
     /// The fastest version this CPU runs.
     pub fn best_available() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx512f")
-                && std::is_x86_feature_detected!("avx512dq")
-                && std::is_x86_feature_detected!("avx512vl")
-            {
-                return Kernel::Avx512;
-            }
-        }
-        Kernel::Scalar
+        Self::available().pop().unwrap_or(Kernel::Scalar)
     }
 
     pub fn name(self) -> &'static str {
         match self {
             Kernel::Scalar => "scalar",
+            Kernel::Avx2 => "avx2",
             Kernel::Avx512 => "avx512",
+            Kernel::Neon => "neon",
         }
     }
 }
+
+/// One version of the three filters, for code generic over it (see [`with_filters!`]).
+pub(crate) trait Filters: Copy {
+    /// Whether the version rounds a batch up to whole vectors of 8 slots.
+    const VECTOR: bool;
+
+    /// [`filter_list`] in this version.
+    ///
+    /// # Safety
+    /// As [`filter_list`].
+    unsafe fn filter_list(
+        self,
+        list: &[u32],
+        ri: [f64; 3],
+        f: &Frame,
+        rc2: f64,
+        out: &mut PairBatch,
+        m: usize,
+    ) -> usize;
+
+    /// [`gather_partners`] in this version.
+    ///
+    /// # Safety
+    /// As [`gather_partners`].
+    unsafe fn gather_partners(
+        self,
+        b: &mut PairBatch,
+        slots: std::ops::Range<usize>,
+        vi: [f64; 3],
+        ti: u64,
+        ki: u64,
+        p: &Partners,
+    );
+
+    /// [`scan_range`] in this version.
+    ///
+    /// # Safety
+    /// As [`scan_range`].
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn scan_range(
+        self,
+        range: std::ops::Range<usize>,
+        s: [f64; 3],
+        pos: [&[f64]; 3],
+        cut2: f64,
+        out: &mut [u32; BATCH],
+        m: usize,
+    ) -> usize;
+}
+
+/// The scalar filters.
+#[derive(Clone, Copy)]
+pub(crate) struct ScalarFilters;
+
+/// The filters of [`lanes`] on the vectors of `S` (AVX2 or NEON).
+#[derive(Clone, Copy)]
+pub(crate) struct Vector<S>(pub S);
+
+/// The AVX-512 filters; only to be used inside [`avx512_context`].
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct Avx512Filters;
+
+impl Filters for ScalarFilters {
+    const VECTOR: bool = false;
+
+    #[inline(always)]
+    unsafe fn filter_list(
+        self,
+        list: &[u32],
+        ri: [f64; 3],
+        f: &Frame,
+        rc2: f64,
+        out: &mut PairBatch,
+        m: usize,
+    ) -> usize {
+        // SAFETY: the caller's contract
+        unsafe { filter_list_scalar(list, ri, f, rc2, out, m) }
+    }
+
+    #[inline(always)]
+    unsafe fn gather_partners(
+        self,
+        b: &mut PairBatch,
+        slots: std::ops::Range<usize>,
+        vi: [f64; 3],
+        ti: u64,
+        ki: u64,
+        p: &Partners,
+    ) {
+        // SAFETY: the caller's contract
+        unsafe { gather_partners_scalar(b, slots, vi, ti, ki, p) }
+    }
+
+    #[inline(always)]
+    unsafe fn scan_range(
+        self,
+        range: std::ops::Range<usize>,
+        s: [f64; 3],
+        pos: [&[f64]; 3],
+        cut2: f64,
+        out: &mut [u32; BATCH],
+        m: usize,
+    ) -> usize {
+        // SAFETY: the caller's contract
+        unsafe { scan_range_scalar(range, s, pos, cut2, out, m) }
+    }
+}
+
+impl<S: lanes::Lanes> Filters for Vector<S> {
+    const VECTOR: bool = true;
+
+    #[inline(always)]
+    unsafe fn filter_list(
+        self,
+        list: &[u32],
+        ri: [f64; 3],
+        f: &Frame,
+        rc2: f64,
+        out: &mut PairBatch,
+        m: usize,
+    ) -> usize {
+        // SAFETY: the caller's contract
+        unsafe { lanes::filter_list(self.0, list, ri, f, rc2, out, m) }
+    }
+
+    #[inline(always)]
+    unsafe fn gather_partners(
+        self,
+        b: &mut PairBatch,
+        slots: std::ops::Range<usize>,
+        vi: [f64; 3],
+        ti: u64,
+        ki: u64,
+        p: &Partners,
+    ) {
+        // SAFETY: the caller's contract
+        unsafe { lanes::gather_partners(self.0, b, slots, vi, ti, ki, p) }
+    }
+
+    #[inline(always)]
+    unsafe fn scan_range(
+        self,
+        range: std::ops::Range<usize>,
+        s: [f64; 3],
+        pos: [&[f64]; 3],
+        cut2: f64,
+        out: &mut [u32; BATCH],
+        m: usize,
+    ) -> usize {
+        // SAFETY: the caller's contract
+        unsafe { lanes::scan_range(self.0, range.start, range.end, s, pos, cut2, out, m) }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Filters for Avx512Filters {
+    const VECTOR: bool = true;
+
+    #[inline(always)]
+    unsafe fn filter_list(
+        self,
+        list: &[u32],
+        ri: [f64; 3],
+        f: &Frame,
+        rc2: f64,
+        out: &mut PairBatch,
+        m: usize,
+    ) -> usize {
+        // SAFETY: the caller's contract; inside avx512_context the CPU has AVX-512
+        unsafe { avx512::filter_list(list, ri, f, rc2, out, m) }
+    }
+
+    #[inline(always)]
+    unsafe fn gather_partners(
+        self,
+        b: &mut PairBatch,
+        slots: std::ops::Range<usize>,
+        vi: [f64; 3],
+        ti: u64,
+        ki: u64,
+        p: &Partners,
+    ) {
+        // SAFETY: as above
+        unsafe { avx512::gather_partners(b, slots, vi, ti, ki, p) }
+    }
+
+    #[inline(always)]
+    unsafe fn scan_range(
+        self,
+        range: std::ops::Range<usize>,
+        s: [f64; 3],
+        pos: [&[f64]; 3],
+        cut2: f64,
+        out: &mut [u32; BATCH],
+        m: usize,
+    ) -> usize {
+        // SAFETY: as above
+        unsafe { avx512::scan_range(range.start, range.end, s, pos, cut2, out, m) }
+    }
+}
+
+/// `f(Avx512Filters)` compiled for AVX-512 (and AVX2, FMA, BMI2), so that what `f` inlines is
+/// vector code.
+///
+/// # Safety
+/// The CPU must have AVX-512 F, DQ and VL ([`Kernel::is_available`]).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma,bmi1,bmi2,popcnt")]
+pub(crate) unsafe fn avx512_context<R>(f: impl FnOnce(Avx512Filters) -> R) -> R {
+    f(Avx512Filters)
+}
+
+/// Evaluate `$body` with `$k` bound to the [`Filters`] of `$kernel`, compiled for that
+/// version's instruction set (a version this CPU does not run falls back to the scalar one).
+macro_rules! with_filters {
+    ($kernel:expr, |$k:ident| $body:expr) => {
+        match $kernel {
+            #[cfg(target_arch = "x86_64")]
+            $crate::simd::Kernel::Avx512 if $crate::simd::Kernel::Avx512.is_available() => {
+                let f = move |$k: $crate::simd::Avx512Filters| $body;
+                // SAFETY: the CPU has AVX-512 (checked in the guard)
+                unsafe { $crate::simd::avx512_context(f) }
+            }
+            #[cfg(target_arch = "x86_64")]
+            $crate::simd::Kernel::Avx2 if pulp::x86::V3::is_available() => {
+                match pulp::x86::V3::try_new() {
+                    Some(s) => pulp::Simd::vectorize(s, move || {
+                        let $k = $crate::simd::Vector(s);
+                        $body
+                    }),
+                    None => {
+                        let $k = $crate::simd::ScalarFilters;
+                        $body
+                    }
+                }
+            }
+            #[cfg(target_arch = "aarch64")]
+            $crate::simd::Kernel::Neon if pulp::aarch64::Neon::is_available() => {
+                match pulp::aarch64::Neon::try_new() {
+                    Some(s) => pulp::Simd::vectorize(s, move || {
+                        let $k = $crate::simd::Vector(s);
+                        $body
+                    }),
+                    None => {
+                        let $k = $crate::simd::ScalarFilters;
+                        $body
+                    }
+                }
+            }
+            _ => {
+                let $k = $crate::simd::ScalarFilters;
+                $body
+            }
+        }
+    };
+}
+pub(crate) use with_filters;
 
 /// Positions and minimum-image lengths for [`filter_list`].
 #[derive(Clone, Copy)]
@@ -95,14 +388,13 @@ pub struct Frame<'a> {
     pub l: [f64; 3],
 }
 
-/// Keep the neighbours j in `list` (at most [`CHUNK`], each < the length of the frame's arrays)
-/// of the particle at `ri` with 0 < r² < `rc2`; r = r_i − r_j by minimum image. Returns how
-/// many were kept, in list order.
+/// Append to the pairs of `out` (from slot `m`) the neighbours j in `list` (at most [`CHUNK`],
+/// each < the length of the frame's arrays) of the particle at `ri` with 0 < r² < `rc2`;
+/// r = r_i − r_j by minimum image. Returns the new count; the kept pairs are in list order.
 ///
 /// # Safety
-/// Every index in `list` must be below the length of `f.x`, `f.y` and `f.z`, and `kernel`
-/// must be one this CPU runs ([`Kernel::best_available`] or scalar).
-#[inline(always)]
+/// Every index in `list` must be below the length of `f.x`, `f.y` and `f.z`, and
+/// `m + list.len() + 8 ≤` [`crate::force::BATCH`].
 pub unsafe fn filter_list(
     kernel: Kernel,
     list: &[u32],
@@ -110,14 +402,13 @@ pub unsafe fn filter_list(
     f: &Frame,
     rc2: f64,
     out: &mut PairBatch,
+    m: usize,
 ) -> usize {
-    debug_assert!(list.len() <= CHUNK);
-    match kernel {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the caller's contract
-        Kernel::Avx512 => unsafe { avx512::filter_list(list, ri, f, rc2, out) },
-        _ => unsafe { filter_list_scalar(list, ri, f, rc2, out) },
-    }
+    debug_assert!(list.len() <= CHUNK && m + list.len() + 8 <= crate::force::BATCH);
+    // SAFETY: the caller's contract
+    with_filters!(kernel, |k| unsafe {
+        k.filter_list(list, ri, f, rc2, out, m)
+    })
 }
 
 /// Scalar [`filter_list`].
@@ -125,15 +416,16 @@ pub unsafe fn filter_list(
 /// # Safety
 /// As [`filter_list`].
 #[inline(always)]
-pub unsafe fn filter_list_scalar(
+unsafe fn filter_list_scalar(
     list: &[u32],
     ri: [f64; 3],
     f: &Frame,
     rc2: f64,
     out: &mut PairBatch,
+    m: usize,
 ) -> usize {
     let (h, l) = (f.h, f.l);
-    let mut m = 0;
+    let mut m = m;
     for &j in list {
         let ju = j as usize;
         debug_assert!(ju < f.x.len() && ju < f.y.len() && ju < f.z.len());
@@ -170,42 +462,57 @@ pub struct Partners<'a> {
     pub keys: &'a [u64],
 }
 
-/// Fill slots `0..b.lanes` of `b` from its partners `b.j`: v_i − v_j, and the noise key of the
-/// pair, the lower tag's key and the higher tag (ξ_ij = ξ_ji).
+/// Fill `slots` of `b` (the pairs of particle i) from their partners `b.j`: v_i − v_j, and the
+/// noise key of the pair, the lower tag's key and the higher tag (ξ_ij = ξ_ji). A vector
+/// kernel fills whole vectors from `slots.start`, so up to 7 slots past the end too.
 ///
 /// # Safety
-/// `b.j[..b.lanes]` must be below the length of every array of `p`, `b.lanes ≤ BATCH` a
-/// multiple of 8 for the vector kernel, and `kernel` one this CPU runs.
-#[inline(always)]
+/// Every `b.j[q]` for q in `slots.start..slots.end + 8` (capped at [`crate::force::BATCH`])
+/// must be below the length of every array of `p`, and `slots.end + 8 ≤`
+/// [`crate::force::BATCH`].
 pub unsafe fn gather_partners(
     kernel: Kernel,
     b: &mut PairBatch,
+    slots: std::ops::Range<usize>,
     vi: [f64; 3],
     ti: u64,
     ki: u64,
     p: &Partners,
 ) {
-    match kernel {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the caller's contract
-        Kernel::Avx512 => unsafe { avx512::gather_partners(b, vi, ti, ki, p) },
-        _ => {
-            let [vx, vy, vz] = p.v;
-            for q in 0..b.lanes {
-                let j = b.j[q] as usize;
-                debug_assert!(j < p.tag.len());
-                // SAFETY: j below the arrays' length (the caller's contract)
-                let (tj, kj) = unsafe {
-                    b.dvx[q] = vi[0] - vx.get_unchecked(j);
-                    b.dvy[q] = vi[1] - vy.get_unchecked(j);
-                    b.dvz[q] = vi[2] - vz.get_unchecked(j);
-                    (*p.tag.get_unchecked(j), *p.keys.get_unchecked(j))
-                };
-                let lower = ti < tj;
-                b.key[q] = if lower { ki } else { kj };
-                b.other[q] = if lower { tj } else { ti };
-            }
-        }
+    debug_assert!(slots.start <= slots.end && slots.end + 8 <= crate::force::BATCH);
+    // SAFETY: the caller's contract
+    with_filters!(kernel, |k| unsafe {
+        k.gather_partners(b, slots, vi, ti, ki, p)
+    })
+}
+
+/// Scalar [`gather_partners`].
+///
+/// # Safety
+/// As [`gather_partners`].
+#[inline(always)]
+unsafe fn gather_partners_scalar(
+    b: &mut PairBatch,
+    slots: std::ops::Range<usize>,
+    vi: [f64; 3],
+    ti: u64,
+    ki: u64,
+    p: &Partners,
+) {
+    let [vx, vy, vz] = p.v;
+    for q in slots {
+        let j = b.j[q] as usize;
+        debug_assert!(j < p.tag.len());
+        // SAFETY: j below the arrays' length (the caller's contract)
+        let (tj, kj) = unsafe {
+            b.dvx[q] = vi[0] - vx.get_unchecked(j);
+            b.dvy[q] = vi[1] - vy.get_unchecked(j);
+            b.dvz[q] = vi[2] - vz.get_unchecked(j);
+            (*p.tag.get_unchecked(j), *p.keys.get_unchecked(j))
+        };
+        let lower = ti < tj;
+        b.key[q] = if lower { ki } else { kj };
+        b.other[q] = if lower { tj } else { ti };
     }
 }
 
@@ -214,11 +521,29 @@ pub unsafe fn gather_partners(
 /// Returns the new count.
 ///
 /// # Safety
-/// `hi` must not exceed the length of `x`, `y`, `z`, `hi − lo ≤ CHUNK`, `m + hi − lo ≤ CHUNK`
-/// slots must be free (`m ≤` [`CHUNK`] minus the range), and `kernel` must be one this CPU runs.
-#[inline(always)]
+/// `hi` must not exceed the length of `x`, `y`, `z`, `hi − lo ≤ CHUNK`, and `m + hi − lo ≤ CHUNK`
+/// slots must be free (`m ≤` [`CHUNK`] minus the range).
 pub unsafe fn scan_range(
     kernel: Kernel,
+    range: std::ops::Range<usize>,
+    s: [f64; 3],
+    pos: [&[f64]; 3],
+    cut2: f64,
+    out: &mut [u32; BATCH],
+    m: usize,
+) -> usize {
+    // SAFETY: the caller's contract
+    with_filters!(kernel, |k| unsafe {
+        k.scan_range(range, s, pos, cut2, out, m)
+    })
+}
+
+/// Scalar [`scan_range`].
+///
+/// # Safety
+/// As [`scan_range`].
+#[inline(always)]
+unsafe fn scan_range_scalar(
     range: std::ops::Range<usize>,
     s: [f64; 3],
     pos: [&[f64]; 3],
@@ -230,31 +555,24 @@ pub unsafe fn scan_range(
     let [x, y, z] = pos;
     debug_assert!(hi <= x.len() && hi <= y.len() && hi <= z.len());
     debug_assert!(lo <= hi && m + (hi - lo) <= CHUNK);
-    match kernel {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the caller's contract
-        Kernel::Avx512 => unsafe { avx512::scan_range(lo, hi, s, pos, cut2, out, m) },
-        _ => {
-            let mut m = m;
-            for j in lo..hi {
-                // SAFETY: j < hi ≤ the arrays' length, m < CHUNK (the caller's contract)
-                unsafe {
-                    let dx = s[0] - *x.get_unchecked(j);
-                    let dy = s[1] - *y.get_unchecked(j);
-                    let dz = s[2] - *z.get_unchecked(j);
-                    *out.get_unchecked_mut(m) = j as u32;
-                    m += usize::from(dx * dx + dy * dy + dz * dz < cut2);
-                }
-            }
-            m
+    let mut m = m;
+    for j in lo..hi {
+        // SAFETY: j < hi ≤ the arrays' length, m < CHUNK (the caller's contract)
+        unsafe {
+            let dx = s[0] - *x.get_unchecked(j);
+            let dy = s[1] - *y.get_unchecked(j);
+            let dz = s[2] - *z.get_unchecked(j);
+            *out.get_unchecked_mut(m) = j as u32;
+            m += usize::from(dx * dx + dy * dy + dz * dz < cut2);
         }
     }
+    m
 }
 
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
     use super::{Frame, Partners, BATCH};
-    use crate::force::PairBatch;
+    use crate::force::{PairBatch, BATCH as PAIRS};
     use std::arch::x86_64::*;
 
     /// Lanes `0..n` of eight (n ≤ 8).
@@ -299,6 +617,7 @@ mod avx512 {
         f: &Frame,
         rc2: f64,
         out: &mut PairBatch,
+        m: usize,
     ) -> usize {
         let [xi, yi, zi] = ri.map(|v| _mm512_set1_pd(v));
         let h = f.h.map(|v| _mm512_set1_pd(v));
@@ -306,13 +625,14 @@ mod avx512 {
         let l = f.l.map(|v| _mm512_set1_pd(v));
         let rc2v = _mm512_set1_pd(rc2);
         let zero = _mm512_setzero_pd();
-        let mut m = 0usize;
+        let mut m = m;
         let mut k = 0usize;
         while k < list.len() {
             let live = lanes(list.len() - k);
             // SAFETY: the live lanes read list[k..k + 8] within the list, and gather
-            // indices below the arrays' length (the caller's contract); m + 8 ≤ BATCH since
-            // at most CHUNK candidates are looked at and m ≤ k.
+            // indices below the arrays' length (the caller's contract); m + 8 ≤ PAIRS since
+            // m grows by at most the k ≤ list.len() candidates looked at (the caller's
+            // contract).
             unsafe {
                 let idx = _mm256_maskz_loadu_epi32(live, list.as_ptr().add(k) as *const i32);
                 let xj = _mm512_mask_i32gather_pd::<8>(zero, live, idx, f.x.as_ptr());
@@ -324,7 +644,7 @@ mod avx512 {
                 let r2 = norm2(dx, dy, dz);
                 let keep = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(live, r2, rc2v)
                     & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(r2, zero);
-                debug_assert!(m + 8 <= BATCH);
+                debug_assert!(m + 8 <= PAIRS);
                 _mm256_storeu_epi32(
                     out.j.as_mut_ptr().add(m) as *mut i32,
                     _mm256_maskz_compress_epi32(keep, idx),
@@ -347,15 +667,22 @@ mod avx512 {
     /// As [`super::gather_partners`], on a CPU with AVX-512 F, DQ and VL.
     #[inline]
     #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-    pub unsafe fn gather_partners(b: &mut PairBatch, vi: [f64; 3], ti: u64, ki: u64, p: &Partners) {
+    pub unsafe fn gather_partners(
+        b: &mut PairBatch,
+        slots: std::ops::Range<usize>,
+        vi: [f64; 3],
+        ti: u64,
+        ki: u64,
+        p: &Partners,
+    ) {
         let vi = vi.map(|v| _mm512_set1_pd(v));
         let tiv = _mm512_set1_epi64(ti as i64);
         let kiv = _mm512_set1_epi64(ki as i64);
-        let mut c = 0;
-        while c < b.lanes {
-            debug_assert!(c + 8 <= BATCH);
-            // SAFETY: slots c..c + 8 ≤ lanes ≤ BATCH; the indices are below the arrays'
-            // length (the caller's contract)
+        let mut c = slots.start;
+        while c < slots.end {
+            debug_assert!(c + 8 <= PAIRS);
+            // SAFETY: slots c..c + 8 < slots.end + 8 ≤ PAIRS; the indices there are below
+            // the arrays' length (the caller's contract)
             unsafe {
                 let idx = _mm256_loadu_si256(b.j.as_ptr().add(c) as *const __m256i);
                 for (a, out) in [&mut b.dvx, &mut b.dvy, &mut b.dvz].into_iter().enumerate() {
@@ -439,14 +766,20 @@ mod tests {
         c
     }
 
-    /// The vector filters keep exactly the scalar ones' candidates with bit-identical r and r²,
-    /// over lists of every length 0..=CHUNK, periodic and not, with coincident particles.
+    /// Every vector kernel this CPU runs keeps exactly the scalar filters' candidates with
+    /// bit-identical r and r², and gathers the same partner data, over lists of every length
+    /// 0..=CHUNK, periodic and not, with coincident particles.
     #[test]
     fn vector_filters_match_scalar_bit_for_bit() {
-        if Kernel::best_available() != Kernel::Avx512 {
-            eprintln!("skipped: this CPU has no AVX-512 (the scalar filter is the only one)");
+        let kernels: Vec<Kernel> = Kernel::available()
+            .into_iter()
+            .filter(|&k| k != Kernel::Scalar)
+            .collect();
+        if kernels.is_empty() {
+            eprintln!("skipped: this CPU runs only the scalar filters");
             return;
         }
+        eprintln!("vector kernels tested: {kernels:?}");
         let len = 3.0;
         let [x, y, mut z] = cloud(200, len, 3);
         z[5] = z[4]; // a coincident pair (r² = 0) must be dropped by both
@@ -455,44 +788,91 @@ mod tests {
         x[5] = xs[4];
         let mut y = y;
         y[5] = ys[4];
+        let [vx, vy, vz] = cloud(200, 2.0, 5);
         let mut r = StreamRng::new(9, 1);
-        for periodic in [true, false] {
-            let h = if periodic {
-                [0.5 * len; 3]
-            } else {
-                [f64::INFINITY; 3]
-            };
-            let f = Frame {
-                x: &x,
-                y: &y,
-                z: &z,
-                h,
-                l: [len; 3],
-            };
-            for n in 0..=CHUNK {
-                let list: Vec<u32> = (0..n).map(|_| r.below(200) as u32).collect();
-                let i = if n % 3 == 0 { 4 } else { r.below(200) };
-                let ri = [x[i], y[i], z[i]];
-                let (mut a, mut b) = (PairBatch::default(), PairBatch::default());
-                let ma = unsafe { filter_list_scalar(&list, ri, &f, 1.0, &mut a) };
-                let mb = unsafe { filter_list(Kernel::Avx512, &list, ri, &f, 1.0, &mut b) };
-                assert_eq!(ma, mb, "kept count, list of {n}");
-                for q in 0..ma {
-                    assert_eq!(a.j[q], b.j[q]);
-                    assert_eq!(a.dx[q].to_bits(), b.dx[q].to_bits());
-                    assert_eq!(a.dy[q].to_bits(), b.dy[q].to_bits());
-                    assert_eq!(a.dz[q].to_bits(), b.dz[q].to_bits());
-                    assert_eq!(a.r2[q].to_bits(), b.r2[q].to_bits());
+        let tag: Vec<u64> = (0..200).map(|_| r.below(1000) as u64).collect();
+        let keys: Vec<u64> = (0..200).map(|_| r.next_u64()).collect();
+        let partners = Partners {
+            v: [&vx, &vy, &vz],
+            tag: &tag,
+            keys: &keys,
+        };
+        for kernel in kernels {
+            for periodic in [true, false] {
+                let h = if periodic {
+                    [0.5 * len; 3]
+                } else {
+                    [f64::INFINITY; 3]
+                };
+                let f = Frame {
+                    x: &x,
+                    y: &y,
+                    z: &z,
+                    h,
+                    l: [len; 3],
+                };
+                for n in 0..=CHUNK {
+                    let list: Vec<u32> = (0..n).map(|_| r.below(200) as u32).collect();
+                    let i = if n % 3 == 0 { 4 } else { r.below(200) };
+                    let ri = [x[i], y[i], z[i]];
+                    // appended from slot 0 and after the pairs of another particle
+                    for m0 in [0, 37] {
+                        let (mut a, mut b) = (PairBatch::default(), PairBatch::default());
+                        let ea =
+                            unsafe { filter_list(Kernel::Scalar, &list, ri, &f, 1.0, &mut a, m0) };
+                        let eb = unsafe { filter_list(kernel, &list, ri, &f, 1.0, &mut b, m0) };
+                        assert_eq!(ea, eb, "{kernel:?}: kept count, list of {n} from {m0}");
+                        for q in m0..ea {
+                            assert_eq!(a.j[q], b.j[q]);
+                            assert_eq!(a.dx[q].to_bits(), b.dx[q].to_bits());
+                            assert_eq!(a.dy[q].to_bits(), b.dy[q].to_bits());
+                            assert_eq!(a.dz[q].to_bits(), b.dz[q].to_bits());
+                            assert_eq!(a.r2[q].to_bits(), b.r2[q].to_bits());
+                        }
+                        // the partners of the kept pairs
+                        let (vi, ti, ki) = ([vx[i], vy[i], vz[i]], tag[i], keys[i]);
+                        unsafe {
+                            gather_partners(Kernel::Scalar, &mut a, m0..ea, vi, ti, ki, &partners)
+                        };
+                        unsafe { gather_partners(kernel, &mut b, m0..eb, vi, ti, ki, &partners) };
+                        for q in m0..ea {
+                            assert_eq!(a.dvx[q].to_bits(), b.dvx[q].to_bits(), "{kernel:?}");
+                            assert_eq!(a.dvy[q].to_bits(), b.dvy[q].to_bits(), "{kernel:?}");
+                            assert_eq!(a.dvz[q].to_bits(), b.dvz[q].to_bits(), "{kernel:?}");
+                            assert_eq!(
+                                (a.key[q], a.other[q]),
+                                (b.key[q], b.other[q]),
+                                "{kernel:?}"
+                            );
+                        }
+                    }
+                    let lo = r.below(200 - n);
+                    let s = [ri[0] + 0.1, ri[1], ri[2] - 0.2];
+                    let pos = [&x[..], &y[..], &z[..]];
+                    for m0 in [0, CHUNK - n] {
+                        let mut oa = [0u32; BATCH];
+                        let mut ob = [0u32; BATCH];
+                        let ka = unsafe {
+                            scan_range(Kernel::Scalar, lo..lo + n, s, pos, 1.7, &mut oa, m0)
+                        };
+                        let kb =
+                            unsafe { scan_range(kernel, lo..lo + n, s, pos, 1.7, &mut ob, m0) };
+                        assert_eq!(oa[..ka], ob[..kb], "{kernel:?}: scan of {n} from {m0}");
+                    }
                 }
-                let lo = r.below(200 - n);
-                let s = [ri[0] + 0.1, ri[1], ri[2] - 0.2];
-                let pos = [&x[..], &y[..], &z[..]];
-                let mut oa = [0u32; BATCH];
-                let mut ob = [0u32; BATCH];
-                let ka = unsafe { scan_range(Kernel::Scalar, lo..lo + n, s, pos, 1.7, &mut oa, 0) };
-                let kb = unsafe { scan_range(Kernel::Avx512, lo..lo + n, s, pos, 1.7, &mut ob, 0) };
-                assert_eq!(oa[..ka], ob[..kb], "scan of {n}");
             }
+        }
+    }
+
+    /// The environment variable's names map to the kernels, and every kernel reports whether
+    /// this CPU runs it (scalar always).
+    #[test]
+    fn kernel_names_and_availability() {
+        assert!(Kernel::Scalar.is_available());
+        assert_eq!(Kernel::available()[0], Kernel::Scalar);
+        assert!(Kernel::best_available().is_available());
+        for k in Kernel::ALL {
+            assert!(ACCEPTED.contains(k.name()) || k == Kernel::Scalar);
         }
     }
 }

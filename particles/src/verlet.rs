@@ -23,8 +23,9 @@
 //! threads.
 //!
 //! **Kernels.** A slab's list build is in `list_build`, its pair pass in
-//! `pair_pass` (filter, gather, batched forces, sums); both are compiled portable and for
-//! AVX-512 ([`crate::simd::Kernel`], chosen at run time, bit-identical results).
+//! `pair_pass` (filter, gather, batched forces, sums); both are compiled once per filter
+//! version, scalar, AVX2, NEON and AVX-512 ([`crate::simd::Kernel`], chosen at run time,
+//! bit-identical results).
 
 use crate::cell_list::CellList;
 use crate::force::PairForce;
@@ -167,6 +168,12 @@ impl VerletList {
         } else {
             Kernel::Scalar
         };
+    }
+
+    /// Use this version of the filters (the scalar one if this CPU does not run it); forces and
+    /// trajectories are bit-identical whichever.
+    pub fn set_kernel(&mut self, k: Kernel) {
+        self.kernel = if k.is_available() { k } else { Kernel::Scalar };
     }
 
     /// The skin in use.

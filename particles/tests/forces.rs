@@ -196,17 +196,21 @@ fn groot_warren_lambda_is_configurable() {
     assert!(a != run(1, 0.5), "lambda must matter");
 }
 
-/// The AVX-512 candidate filters and the scalar ones give bit-identical trajectories (same
-/// IEEE operations in the same order), on a periodic box and a walled one.
+/// Every kernel this CPU runs (AVX2, AVX-512, NEON) and the scalar one give bit-identical
+/// trajectories (same IEEE operations in the same order), on a periodic box and a walled one.
 #[test]
 fn vector_and_scalar_kernels_agree_bit_for_bit() {
     use particles::simd::Kernel;
-    if Kernel::best_available() == Kernel::Scalar {
+    let vector: Vec<Kernel> = Kernel::available()
+        .into_iter()
+        .filter(|&k| k != Kernel::Scalar)
+        .collect();
+    if vector.is_empty() {
         eprintln!("skipped: this CPU has only the scalar kernel");
         return;
     }
     for walled in [false, true] {
-        let run = |vector: bool| {
+        let run = |kernel: Kernel| {
             let (bx, faces) = if walled {
                 (
                     SimBox::new([5.0, 4.0, 4.0], [true, false, true]),
@@ -224,16 +228,16 @@ fn vector_and_scalar_kernels_agree_bit_for_bit() {
                 ..SystemConfig::default()
             };
             let mut s = System::new(TestDpd::default(), bx, faces, cfg).unwrap();
-            s.nlist.set_vector_kernel(vector);
-            assert_eq!(s.nlist.kernel() == Kernel::Scalar, !vector);
+            s.nlist.set_kernel(kernel);
+            assert_eq!(s.nlist.kernel(), kernel);
             s.fill_density();
             s.run(150);
             state_bits(&s)
         };
-        assert!(
-            run(true) == run(false),
-            "walled {walled}: vector vs scalar kernel"
-        );
+        let scalar = run(Kernel::Scalar);
+        for &k in &vector {
+            assert!(run(k) == scalar, "walled {walled}: {k:?} vs scalar kernel");
+        }
     }
 }
 
