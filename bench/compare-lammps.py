@@ -171,11 +171,15 @@ class Lammps:
 
 
 def ours_bench(binary: Path, extra: list[str], box, steps: int, warmup: int, seed: int,
-               threads: int) -> dict:
+               threads: int, kernel: str | None = None) -> dict:
     cmd = [str(binary), "bench", *extra, "--box", ",".join(f"{x:g}" for x in box),
            "--steps", str(steps), "--warmup", str(warmup), "--threads", str(threads),
            "--seed", str(seed), "--json"]
-    out, _, tinfo = run(cmd)
+    env = None
+    if kernel:
+        env = dict(os.environ)
+        env["TRIPLE_DECKER_SIMD"] = kernel
+    out, _, tinfo = run(cmd, env=env)
     r = json.loads(out)
     return {
         "particles": r["particles"],
@@ -236,6 +240,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=4242)
     ap.add_argument("--omp", action="store_true",
                     help="also run LAMMPS with 1 MPI rank x N OpenMP threads (-sf omp) for N>1 cores")
+    ap.add_argument("--kernels", default="",
+                    help="comma list of TRIPLE_DECKER_SIMD values (e.g. off,avx2): run ours once "
+                         "per kernel, back to back, and report each (the last in the main table)")
     ap.add_argument("--json-out", type=Path, default=None, help="write all raw runs here")
     ap.add_argument("--from-json", type=Path, default=None,
                     help="do not run anything: print the tables of a saved --json-out file")
@@ -244,7 +251,8 @@ def main() -> None:
     if a.from_json:
         d = json.loads(a.from_json.read_text())
         configs = [(r["case"], r["size"], r["cores"], r["lammps_mode"]) for r in d["runs"]]
-        results = {cfg: {"ours": r["ours"], "lammps": r["lammps"]}
+        results = {cfg: {"ours": r["ours"], "lammps": r["lammps"],
+                         "ours_kernels": r.get("ours_kernels", {})}
                    for cfg, r in zip(configs, d["runs"])}
         loads = d["loadavg"]
         a.reps, a.warmup = d["args"]["reps"], d["args"]["warmup"]
@@ -283,7 +291,9 @@ def main() -> None:
                     if a.omp and k > 1:
                         configs.append((c, s, k, "omp"))
 
-        results = {cfg: {"ours": [], "lammps": []} for cfg in configs}
+        kernels = [k for k in a.kernels.split(",") if k] or [None]
+        results = {cfg: {"ours": [], "lammps": [], "ours_kernels": {k: [] for k in kernels if k}}
+                   for cfg in configs}
         print(f"# LAMMPS {lmp.version} from {a.venv}; ours: {a.dpd_bin}", file=sys.stderr)
         print(f"# load average at start: {loadavg()}", file=sys.stderr)
         t_start = time.time()
@@ -302,7 +312,22 @@ def main() -> None:
                     if who == "ours":
                         if mode == "omp":
                             continue  # our side is the same as the "mpi" row
-                        r = ours_bench(bins[binkey], extra, box, steps, a.warmup, seed, k)
+                        # each kernel in turn, alternating which goes first
+                        ks = kernels if rep % 2 == 0 else kernels[::-1]
+                        for kern in ks:
+                            la = loadavg()
+                            r = ours_bench(bins[binkey], extra, box, steps, a.warmup, seed, k,
+                                           kern)
+                            r["loadavg_before"] = la
+                            if kern:
+                                results[cfg]["ours_kernels"][kern].append(r)
+                            print(f"# rep {rep + 1} {case} {size} {k} cores ours: "
+                                  f"{r['mps']:.3f} Mps/s, {r['particles']} particles, "
+                                  f"{r.get('kernel')} kernel, load {la}",
+                                  file=sys.stderr, flush=True)
+                        r = results[cfg]["ours_kernels"][kernels[-1]][-1] if kernels[-1] else r
+                        results[cfg]["ours"].append(r)
+                        continue
                     else:
                         if mode == "mpi":
                             r = lmp.bench(inp, lvars, box, natoms, steps, a.warmup, seed, ranks=k)
@@ -323,7 +348,8 @@ def main() -> None:
         # the omp rows borrow our numbers from the matching mpi row
         for cfg in configs:
             if cfg[3] == "omp":
-                results[cfg]["ours"] = results[(cfg[0], cfg[1], cfg[2], "mpi")]["ours"]
+                for key in ("ours", "ours_kernels"):
+                    results[cfg][key] = results[(cfg[0], cfg[1], cfg[2], "mpi")][key]
         lmp_version = lmp.version
 
     print()
@@ -343,6 +369,33 @@ def main() -> None:
         label = case + (" (LAMMPS 1 rank × OpenMP, -sf omp)" if mode == "omp" else "")
         kl = f"{k}" + (" (1×%d thr)" % k if mode == "omp" else "")
         print(f"| {label} | {n} | {kl} | {steps} | {fmt(o)} | {fmt(lm)} | {ratio:.2f} |")
+
+    # each of our kernels (--kernels), run back to back with the same seed
+    if any(results[cfg].get("ours_kernels") for cfg in configs):
+        kn = list(next(results[cfg]["ours_kernels"] for cfg in configs
+                       if results[cfg].get("ours_kernels")))
+        print()
+        print("Our kernels (`TRIPLE_DECKER_SIMD`), Mps/s median (min–max), and the ratio of the "
+              "medians to LAMMPS':")
+        print()
+        print("| case | particles | cores | " + " | ".join(f"ours {k}" for k in kn)
+              + " | LAMMPS | " + " | ".join(f"{k} / LAMMPS" for k in kn)
+              + (f" | {kn[-1]} / {kn[0]}" if len(kn) > 1 else "") + " |")
+        print("|---|---:|---:|" + "---:|" * (2 * len(kn) + 1 + (len(kn) > 1)))
+        for cfg in configs:
+            case, size, k, mode = cfg
+            ok = results[cfg].get("ours_kernels") or {}
+            lm = [r["mps"] for r in results[cfg]["lammps"]]
+            if not ok or not lm or not all(ok.get(x) for x in kn):
+                continue
+            med = {x: statistics.median(r["mps"] for r in ok[x]) for x in kn}
+            n = ok[kn[0]][0]["particles"]
+            label = case + (" (LAMMPS 1 rank × OpenMP)" if mode == "omp" else "")
+            print(f"| {label} | {n} | {k} | "
+                  + " | ".join(fmt([r["mps"] for r in ok[x]]) for x in kn)
+                  + f" | {fmt(lm)} | "
+                  + " | ".join(f"{med[x] / statistics.median(lm):.2f}" for x in kn)
+                  + (f" | {med[kn[-1]] / med[kn[0]]:.2f}" if len(kn) > 1 else "") + " |")
 
     # load-robust view: particle-steps per CPU-second actually received. LAMMPS: loop time x its
     # "% CPU use" (per MPI task) x tasks; ours: timed wall x the whole process's CPU share from

@@ -58,20 +58,89 @@ unsafe fn slab_pairs_body<F: PairForce, K: Filters>(kernel: K, c: &PassInputs<F>
     let (pf, f, partners) = (c.pf, &c.frame, &c.partners);
     let (tag, keys) = (partners.tag, partners.keys);
     let [vx, vy, vz] = partners.v;
-    let mut vir = 0.0;
     let mut batch = PairBatch::default();
     let mut out = BatchOut::default();
     // the particles whose pairs are in the batch: (slot k, end of its pairs, whether they are
     // its last); and the running sum of the particle being summed
     let mut segs = [(0u32, 0u32, false); SEGMENTS];
     let mut ns = 0;
-    let mut acc = [0.0; 3];
     let mut m = 0;
-    // evaluate the batch's forces and add them, in pair order
-    let mut flush = |m: usize, segs: &[(u32, u32, bool)], batch: &mut PairBatch| {
+    let mut sums = Sums {
+        buf: [ox, oy, oz],
+        lo,
+        hi,
+        next_off,
+        acc: [0.0; 3],
+        virial: 0.0,
+    };
+    for i in lo..hi {
+        let k = i - lo;
+        let ri = [f.x[i], f.y[i], f.z[i]];
+        let vi = [vx[i], vy[i], vz[i]];
+        let (ti, ki) = (tag[i], keys[i]);
+        let list = &sl.js[sl.off[k] as usize..sl.off[k + 1] as usize];
+        for chunk in list.chunks(CHUNK) {
+            if m + CHUNK + 8 > BATCH {
+                // full in the middle of i's pairs
+                segs[ns] = (k as u32, m as u32, false);
+                sums.flush::<F, K>(pf, c.sqrt_dt, m, &segs[..=ns], &mut batch, &mut out);
+                (ns, m) = (0, 0);
+            }
+            // SAFETY: list indices < n (the caller's contract); m + CHUNK + 8 ≤ BATCH
+            let m1 = unsafe { kernel.filter_list(chunk, ri, f, c.rc2, &mut batch, m) };
+            // partners' velocities and noise keys
+            // SAFETY: every slot of the batch holds a list index < n (those the filters
+            // wrote, or the zeros of its start); m1 + 8 ≤ BATCH
+            unsafe { kernel.gather_partners(&mut batch, m..m1, vi, ti, ki, partners) };
+            m = m1;
+        }
+        segs[ns] = (k as u32, m as u32, true);
+        ns += 1;
+        if ns == SEGMENTS || m + CHUNK + 8 > BATCH {
+            sums.flush::<F, K>(pf, c.sqrt_dt, m, &segs[..ns], &mut batch, &mut out);
+            (ns, m) = (0, 0);
+        }
+    }
+    sums.flush::<F, K>(pf, c.sqrt_dt, m, &segs[..ns], &mut batch, &mut out);
+    sl.virial = sums.virial;
+}
+
+/// The force sums of a slab's pair pass.
+struct Sums<'a> {
+    /// The slab's force buffers.
+    buf: [&'a mut Vec<f64>; 3],
+    lo: usize,
+    hi: usize,
+    /// Slot of partner j outside the own range: j + next_off.
+    next_off: usize,
+    /// Sum of the forces on the particle being summed.
+    acc: [f64; 3],
+    virial: f64,
+}
+
+impl Sums<'_> {
+    /// Evaluate the forces of the first `m` pairs of `batch` and add them in pair order: the
+    /// pairs of `segs` (slot k, end of its pairs, whether they are its last) in turn, F_ij to
+    /// i's running sum and −F_ij to j's slot, i's sum to its slot after its last pairs.
+    #[inline(always)]
+    fn flush<F: PairForce, K: Filters>(
+        &mut self,
+        pf: &F,
+        sqrt_dt: f64,
+        m: usize,
+        segs: &[(u32, u32, bool)],
+        batch: &mut PairBatch,
+        out: &mut BatchOut,
+    ) {
         batch.len = m;
         batch.lanes = if K::VECTOR { m.next_multiple_of(8) } else { m };
-        pf.pair_batch(batch, c.sqrt_dt, &mut out);
+        pf.pair_batch(batch, sqrt_dt, out);
+        let (lo, hi, next_off) = (self.lo, self.hi, self.next_off);
+        let [ox, oy, oz] = &mut self.buf;
+        let slots = ox.len();
+        debug_assert!(oy.len() == slots && oz.len() == slots);
+        let mut acc = self.acc;
+        let mut vir = self.virial;
         let mut q = 0;
         for &(k, end, last) in segs {
             for q in q..end as usize {
@@ -89,7 +158,8 @@ unsafe fn slab_pairs_body<F: PairForce, K: Filters>(kernel: K, c: &PassInputs<F>
                 acc[0] += fx;
                 acc[1] += fy;
                 acc[2] += fz;
-                // SAFETY: t < slots, the length of ox, oy, oz (the caller's contract)
+                // SAFETY: t < slots, the length of ox, oy, oz (the slab's list holds indices
+                // of its own and the next slab's particles)
                 unsafe {
                     *ox.get_unchecked_mut(t) -= fx;
                     *oy.get_unchecked_mut(t) -= fy;
@@ -106,35 +176,7 @@ unsafe fn slab_pairs_body<F: PairForce, K: Filters>(kernel: K, c: &PassInputs<F>
                 acc = [0.0; 3];
             }
         }
-    };
-    for i in lo..hi {
-        let k = i - lo;
-        let ri = [f.x[i], f.y[i], f.z[i]];
-        let vi = [vx[i], vy[i], vz[i]];
-        let (ti, ki) = (tag[i], keys[i]);
-        let list = &sl.js[sl.off[k] as usize..sl.off[k + 1] as usize];
-        for chunk in list.chunks(CHUNK) {
-            if m + CHUNK + 8 > BATCH {
-                // full in the middle of i's pairs
-                segs[ns] = (k as u32, m as u32, false);
-                flush(m, &segs[..=ns], &mut batch);
-                (ns, m) = (0, 0);
-            }
-            // SAFETY: list indices < n (the caller's contract); m + CHUNK + 8 ≤ BATCH
-            let m1 = unsafe { kernel.filter_list(chunk, ri, f, c.rc2, &mut batch, m) };
-            // partners' velocities and noise keys
-            // SAFETY: every slot of the batch holds a list index < n (those the filters
-            // wrote, or the zeros of its start); m1 + 8 ≤ BATCH
-            unsafe { kernel.gather_partners(&mut batch, m..m1, vi, ti, ki, partners) };
-            m = m1;
-        }
-        segs[ns] = (k as u32, m as u32, true);
-        ns += 1;
-        if ns == SEGMENTS || m + CHUNK + 8 > BATCH {
-            flush(m, &segs[..ns], &mut batch);
-            (ns, m) = (0, 0);
-        }
+        self.acc = acc;
+        self.virial = vir;
     }
-    flush(m, &segs[..ns], &mut batch);
-    sl.virial = vir;
 }
