@@ -24,8 +24,8 @@ pub struct BenchResult {
     pub pairs_per_particle: f64,
     /// Verlet skin used.
     pub skin: f64,
-    /// Compiled version of the list build and pair pass that ran (`avx512` or `scalar`; set
-    /// `TRIPLE_DECKER_SIMD=off` for the portable one).
+    /// Compiled version of the list build and pair pass that ran (`scalar`, `avx2`, `avx512`
+    /// or `neon`; set `TRIPLE_DECKER_SIMD=off` for the portable one).
     pub kernel: &'static str,
 }
 
