@@ -8,7 +8,8 @@
 //!   exchange overhead and error against the reference (speed against accuracy).
 
 use crate::error::{CouplerError, Result};
-use crate::session::{run_case, RunOptions};
+use crate::run::run_case;
+use crate::run_options::RunOptions;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

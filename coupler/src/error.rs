@@ -40,6 +40,9 @@ pub enum CouplerError {
     /// File output failed.
     #[error("cannot write {path}: {reason}")]
     Output { path: PathBuf, reason: String },
+    /// The warm start (`schedule.warm_start`) cannot be made for this case.
+    #[error("warm start (schedule.warm_start): {reason}")]
+    WarmStart { reason: String },
     /// A reference solution could not be read or computed.
     #[error("reference for cut `{cut}`: {reason}")]
     Reference { cut: String, reason: String },

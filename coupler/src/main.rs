@@ -23,12 +23,16 @@ mod predict;
 mod reference;
 mod reference_run;
 mod resume;
+mod run;
 mod run_folder;
+mod run_options;
+mod run_single;
 mod sampling_error;
 mod session;
 mod slow_mode;
 mod statistics;
 mod steady;
+mod warm_start;
 
 use clap::{Parser, Subcommand};
 use error::CouplerError;
@@ -270,7 +274,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             let c = proto::Case::load_with(&path, &set)?;
             build_solvers_under_cargo()?;
             let flag = interrupt::install();
-            let opts = session::RunOptions {
+            let opts = run_options::RunOptions {
                 out,
                 overrides,
                 progress: !quiet,
@@ -284,7 +288,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
                 },
             };
             eprintln!("running {} ({})", c.name, path.display());
-            let outcome = session::run_case(&c, &opts)?;
+            let outcome = run::run_case(&c, &opts)?;
             Ok(print_outcome(&outcome))
         }
         Cmd::Resume {
@@ -302,7 +306,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
                 c.source_path.display(),
                 run_dir.display()
             );
-            let outcome = session::run_case(&c, &opts)?;
+            let outcome = run::run_case(&c, &opts)?;
             Ok(print_outcome(&outcome))
         }
         Cmd::Bench(args) => bench::run(args),
@@ -310,7 +314,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
 }
 
 /// Print a finished run's result; its exit code (0 converged, 4 not steady).
-fn print_outcome(outcome: &session::RunOutcome) -> ExitCode {
+fn print_outcome(outcome: &run_options::RunOutcome) -> ExitCode {
     {
         {
             let r = &outcome.report;

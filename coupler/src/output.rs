@@ -487,7 +487,32 @@ pub struct RunReport {
     pub statistical_error: serde_json::Map<String, serde_json::Value>,
     /// Per zero-overlap interface: stress and velocity jump.
     pub interfaces: serde_json::Map<String, serde_json::Value>,
+    /// The warm start the run began from (`schedule.warm_start`).
+    pub warm_start: Option<WarmStartReport>,
     region_names: Vec<String>,
+}
+
+/// What the warm start did (`summary.json` → `warm_start`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct WarmStartReport {
+    /// Its run folder.
+    pub folder: std::path::PathBuf,
+    /// Cells along x.
+    pub nx: usize,
+    /// Cells along y.
+    pub ny: usize,
+    /// Viscosity, case units.
+    pub nu: f64,
+    /// Time step, case units.
+    pub dt: f64,
+    /// Window between steady-state tests, case units.
+    pub tau: f64,
+    /// Windows run.
+    pub iterations: u64,
+    /// `converged` or `max_iterations`.
+    pub status: String,
+    /// Wall time, seconds.
+    pub wall_s: f64,
 }
 
 impl RunReport {
@@ -511,6 +536,7 @@ impl RunReport {
             residuals: Vec::new(),
             statistical_error: serde_json::Map::new(),
             interfaces: serde_json::Map::new(),
+            warm_start: None,
             region_names: case.regions.iter().map(|r| r.name.clone()).collect(),
         }
     }
@@ -551,6 +577,7 @@ impl RunReport {
             "maps": maps,
             "statistical_error": self.statistical_error,
             "interfaces": self.interfaces,
+            "warm_start": self.warm_start,
         })
     }
 }

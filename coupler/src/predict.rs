@@ -10,7 +10,8 @@
 
 use crate::error::{CouplerError, Result};
 use crate::plan::Plan;
-use crate::session::{run_case, RunOptions};
+use crate::run::run_case;
+use crate::run_options::RunOptions;
 use proto::case::{Case, Mode, Reference, Until};
 use std::path::{Path, PathBuf};
 

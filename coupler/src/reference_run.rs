@@ -4,7 +4,7 @@
 use crate::error::{CouplerError, Result};
 use crate::plan::Plan;
 use crate::reference::attach_case_reference;
-use crate::session::{run_case, RunOptions};
+use crate::run_options::{RunOptions, RunOutcome};
 use proto::case::{Case, Reference};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -62,7 +62,7 @@ pub fn check(case: &Case, overrides: &[(String, PathBuf)]) -> Result<()> {
 
 /// Run every referenced case once and fill the reference values of the cuts that use it.
 pub fn attach(case: &Case, plan: &mut Plan, out: &Path, opts: &RunOptions) -> Result<()> {
-    let mut done: HashMap<PathBuf, crate::session::RunOutcome> = HashMap::new();
+    let mut done: HashMap<PathBuf, RunOutcome> = HashMap::new();
     for cp in plan.cuts.iter_mut() {
         let cut = &case.cuts[cp.cut];
         let Some(Reference::Case { path }) = &cut.reference else {
@@ -91,8 +91,9 @@ pub fn attach(case: &Case, plan: &mut Plan, out: &Path, opts: &RunOptions) -> Re
                 .filter(|(n, _)| rc.region(n).is_some())
                 .cloned()
                 .collect();
+            let rout = out.join("reference").join(&rc.name);
             let ropts = RunOptions {
-                out: Some(out.join("reference").join(&rc.name)),
+                out: Some(rout.clone()),
                 overrides,
                 progress: opts.progress,
                 interrupted: opts.interrupted.clone(),
@@ -105,7 +106,7 @@ pub fn attach(case: &Case, plan: &mut Plan, out: &Path, opts: &RunOptions) -> Re
                 full.display(),
                 cut.name
             );
-            let outcome = run_case(&rc, &ropts)
+            let outcome = crate::run_single::run_in(&rc, &rout, &ropts)
                 .map_err(|e| bad(format!("reference run {} failed: {e}", full.display())))?;
             if outcome.report.status != "converged" {
                 return Err(bad(format!(

@@ -6,7 +6,7 @@
 use crate::checkpoint::{build_id, check_changes, file_hash, Manifest};
 use crate::error::{CouplerError, Result};
 use crate::plan::Plan;
-use crate::session::RunOptions;
+use crate::run_options::RunOptions;
 use proto::Case;
 use std::path::Path;
 

@@ -5,12 +5,14 @@ use crate::error::{CouplerError, Result};
 use crate::launch::Fleet;
 use crate::output::{self, CutResult, MapResult, RegionReport, RunReport};
 use crate::plan::Plan;
+use crate::run_options::RunOptions;
 use crate::steady::Steadiness;
 use indicatif::{ProgressBar, ProgressStyle};
 use proto::case::{BoundaryValues, Case, Mode, SolverKind, Until};
 use proto::channel::{create_node, CouplerWake, RegionLink, SampleMessage};
 use proto::payload::*;
-use std::path::{Path, PathBuf};
+use std::io::IsTerminal;
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -18,117 +20,11 @@ use std::time::{Duration, Instant};
 #[path = "session_checkpoint.rs"]
 mod session_checkpoint;
 
-/// How a run is started.
-#[derive(Debug, Clone, Default)]
-pub struct RunOptions {
-    /// Run folder (default `runs/<case>-<time>`).
-    pub out: Option<PathBuf>,
-    /// Binary overrides by region.
-    pub overrides: Vec<(String, PathBuf)>,
-    /// Show a progress bar (when stderr is a terminal).
-    pub progress: bool,
-    /// Set by SIGINT or SIGTERM.
-    pub interrupted: Option<Arc<AtomicBool>>,
-    /// Write checkpoints this often (`--checkpoint-every`).
-    pub checkpoint: Option<crate::checkpoint::Every>,
-    /// Continue from the checkpoint of the run folder `out` (`coupler resume`).
-    pub resume: Option<crate::checkpoint::Manifest>,
-    /// What to do when the run folder already holds files.
-    pub existing: crate::run_folder::Existing,
-}
-
-/// A finished run (converged or not).
-pub struct RunOutcome {
-    /// What was written to `summary.json`.
-    pub report: RunReport,
-    /// Run folder.
-    pub out_dir: PathBuf,
-}
-
-fn unix_now() -> f64 {
+pub(crate) fn unix_now() -> f64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
         .unwrap_or(0.0)
-}
-
-/// A fresh run id: time and pid, short enough for iceoryx2 file names.
-pub fn new_run_id() -> String {
-    let t = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_micros())
-        .unwrap_or(0);
-    format!(
-        "{:x}{:x}",
-        (t & 0x00ff_ffff_ffff) as u64,
-        std::process::id() & 0xffff
-    )
-}
-
-fn default_out(case: &Case) -> PathBuf {
-    let t = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_secs())
-        .unwrap_or(0);
-    PathBuf::from("runs").join(format!("{}-{}", case.name, t))
-}
-
-/// Run a case to completion. Always cleans up processes and shared memory; on failure the
-/// run folder still gets a `summary.json` with `status = "failed"` and the reason.
-pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunOutcome> {
-    let plan = Plan::new(case, &opts.overrides)?;
-    crate::reference_run::check(case, &opts.overrides)?;
-    let out = opts.out.clone().unwrap_or_else(|| default_out(case));
-    let _folder = crate::run_folder::RunFolder::claim(&out, opts.existing)?;
-    // what dead runs left in shared memory (never a live run's)
-    let stale = proto::cleanup::remove_dead_runs(std::time::Duration::from_secs(2));
-    if stale > 0 {
-        tracing::debug!("removed {stale} files of dead runs");
-    }
-    // references computed by other cases run first, so their failures show before the long run
-    let mut plan = plan;
-    crate::reference_run::attach(case, &mut plan, &out, opts)?;
-    let run_id = new_run_id();
-    let t0 = Instant::now();
-    let result = Session::run(case, &plan, &run_id, &out, opts);
-    let failure_time = unix_now();
-    // cleanup whatever happened: dead nodes first, then any file of the run
-    let cleaned = proto::cleanup::remove_dead_nodes(&run_id).unwrap_or(0);
-    let removed = proto::cleanup::remove_leftovers(&run_id);
-    if cleaned + removed > 0 {
-        tracing::debug!(
-            "cleaned {cleaned} dead nodes and {removed} leftover files of run {run_id}"
-        );
-    }
-    let wall = t0.elapsed().as_secs_f64();
-    match result {
-        Ok(mut report) => {
-            report.wall_s = wall;
-            report.run_id = run_id;
-            output::attach_open_boundaries(&out, &mut report);
-            output::write_all(case, &out, &report)?;
-            Ok(RunOutcome {
-                report,
-                out_dir: out,
-            })
-        }
-        Err(failure) => {
-            let (e, partial) = *failure;
-            let failed_at = failure_time;
-            let mut report = partial.unwrap_or_else(|| RunReport::empty(case));
-            report.status = if matches!(e, CouplerError::Interrupted) {
-                "interrupted".into()
-            } else {
-                "failed".into()
-            };
-            report.error = Some(e.to_string());
-            report.failed_at_unix = report.failed_at_unix.or(Some(failed_at));
-            report.wall_s = wall;
-            report.run_id = run_id;
-            let _ = output::write_summary(&out, &report);
-            Err(e)
-        }
-    }
 }
 
 /// [`Session::slow_mode_estimate`], case units.
@@ -142,7 +38,7 @@ struct SlowModeEstimate {
     se: f64,
 }
 
-struct Session<'a> {
+pub(crate) struct Session<'a> {
     case: &'a Case,
     plan: &'a Plan,
     links: Vec<RegionLink>,
@@ -164,10 +60,12 @@ struct Session<'a> {
     interfaces: crate::interface::Interfaces,
 }
 
-type Failure = Box<(CouplerError, Option<RunReport>)>;
+/// A failed run: the error and the report of what ran before it.
+pub(crate) type Failure = Box<(CouplerError, Option<RunReport>)>;
 
 impl<'a> Session<'a> {
-    fn run(
+    /// Launch the solvers, run every phase and sample the result.
+    pub(crate) fn run(
         case: &'a Case,
         plan: &'a Plan,
         run_id: &str,
@@ -310,6 +208,8 @@ impl<'a> Session<'a> {
                 continue; // finished before the checkpoint; its report is in `run.phases`
             }
             let bar = progress_bar(opts.progress, ph.max_iterations, &ph.name);
+            // without a terminal (a batch job, a log file) a plain line once a minute
+            let mut lines = (opts.progress && bar.is_none()).then(|| ProgressLines::new(&ph.name));
             let (mut steady, k0, ended) = match at.take() {
                 Some(a) => (
                     a.steady
@@ -364,6 +264,9 @@ impl<'a> Session<'a> {
                 if let Some(b) = &bar {
                     b.set_position(k);
                     b.set_message(format!("residual {residual:.2e} (noise {noise:.1e})"));
+                }
+                if let Some(l) = &mut lines {
+                    l.tick(k, ph.max_iterations, residual, noise);
                 }
                 let stop = (ph.until == Until::Steady && done)
                     || (ph.until == Until::Settled
@@ -996,8 +899,40 @@ struct Sampled {
     averaged: Option<crate::statistics::AveragedError>,
 }
 
+/// Progress of a phase as plain text lines on stderr, at most one per [`ProgressLines::EVERY`].
+struct ProgressLines {
+    name: String,
+    start: Instant,
+    last: Instant,
+}
+
+impl ProgressLines {
+    const EVERY: Duration = Duration::from_secs(60);
+    fn new(name: &str) -> Self {
+        let now = Instant::now();
+        ProgressLines {
+            name: name.to_string(),
+            start: now,
+            last: now,
+        }
+    }
+    fn tick(&mut self, k: u64, max: u64, residual: f64, noise: f64) {
+        if self.last.elapsed() < Self::EVERY {
+            return;
+        }
+        self.last = Instant::now();
+        let t = self.start.elapsed().as_secs_f64();
+        eprintln!(
+            "phase {}: {k}/{max} iterations, residual {residual:.2e} (noise {noise:.1e}), {:.0} s elapsed, {:.1} s per iteration",
+            self.name,
+            t,
+            t / k.max(1) as f64
+        );
+    }
+}
+
 fn progress_bar(show: bool, len: u64, name: &str) -> Option<ProgressBar> {
-    if !show {
+    if !show || !std::io::stderr().is_terminal() {
         return None;
     }
     let b = ProgressBar::new(len);

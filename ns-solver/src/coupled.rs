@@ -78,6 +78,23 @@ impl NsRegion {
                 }
             }
         }
+        if let Some(field) =
+            proto::initial_field::for_region(ctx.case, r).map_err(|e| NsError::InvalidConfig {
+                field: "initial",
+                value: r
+                    .initial
+                    .as_ref()
+                    .map(|f| f.file.clone())
+                    .unwrap_or_default(),
+                reason: e.to_string(),
+            })?
+        {
+            // grid coordinates are region units; the field is in case units
+            solver.set_velocity(|x, y| {
+                let [u, v] = field.at(x / m.length, y / m.length);
+                [u * m.velocity, v * m.velocity]
+            });
+        }
         Ok(NsRegion {
             ns: solver,
             name: r.name.clone(),

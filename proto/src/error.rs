@@ -13,6 +13,9 @@ pub enum ProtoError {
         #[source]
         source: std::io::Error,
     },
+    /// A field file (a region's `initial.file`) cannot be used.
+    #[error("{path}: {reason}")]
+    FieldFile { path: PathBuf, reason: String },
     /// The case file is not valid TOML or does not match the schema.
     #[error("{path}: {message}")]
     CaseParse { path: PathBuf, message: String },

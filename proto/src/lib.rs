@@ -10,6 +10,7 @@ pub mod channel;
 pub mod checkpoint;
 pub mod cleanup;
 pub mod error;
+pub mod initial_field;
 pub mod payload;
 pub mod serve;
 pub mod side;

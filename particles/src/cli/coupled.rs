@@ -40,5 +40,15 @@ pub fn build<F: ParticleFluid>(
             0.0,
         ]));
     }
+    if let Some(field) =
+        proto::initial_field::for_region(ctx.case, r).map_err(|e| setup(e.to_string()))?
+    {
+        // box frame (region units) → case position; case velocity → region velocity
+        let (l, v, o) = (ctx.units.length, ctx.units.velocity, [r.x[0], r.y[0]]);
+        crate::initial_flow::add_flow(&mut sys.p, |x, y| {
+            let [a, b] = field.at(o[0] + x / l, o[1] + y / l);
+            [a * v, b * v]
+        });
+    }
     CoupledParticles::new(ctx, sys, fluid.model(), F::SOLVER)
 }

@@ -116,6 +116,10 @@ pub struct Schedule {
     /// τ ← τ + β Δv_t (stress per velocity; case units).
     #[serde(default = "one")]
     pub interface_gain: f64,
+    /// Start every region from the steady Navier–Stokes solution over the union of the regions
+    /// (one NS region, the case's ν), computed by the coupler before the run.
+    #[serde(default)]
+    pub warm_start: bool,
 }
 
 fn default_timeout() -> f64 {
@@ -292,6 +296,18 @@ pub struct Region {
     /// Particle-region parameters (DPD and MD).
     #[serde(default)]
     pub particles: Option<ParticleParams>,
+    /// Velocity field the region starts from instead of rest ([`crate::initial_field`]).
+    #[serde(default)]
+    pub initial: Option<InitialFile>,
+}
+
+/// `initial = { file = "field.csv" }`: the CSV of [`crate::initial_field`], relative to the
+/// case file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialFile {
+    /// Path of the field file.
+    pub file: String,
 }
 
 /// Sides of a rectangular region, in the order used for boundary indices.

@@ -49,6 +49,10 @@ pub(super) fn validate(case: &Case) -> Result<()> {
             return Err(case.invalid(key("name"), "region names must be unique"));
         }
         positive(case, &key("dt"), r.dt)?;
+        if let Some(f) = &r.initial {
+            crate::initial_field::VelocityField::load(&case.resolve(&f.file))
+                .map_err(|e| case.invalid(key("initial.file"), e.to_string()))?;
+        }
         for (k, [a, b]) in [("x", r.x), ("y", r.y)] {
             if !(a.is_finite() && b.is_finite() && b > a) {
                 return Err(case.invalid(
