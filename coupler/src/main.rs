@@ -239,7 +239,9 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             let c = proto::Case::load_with(&case, &set)?;
             let plan = plan::Plan::new(&c, &overrides)?;
             reference_run::check(&c, &overrides)?;
+            let warm = warm_start::check(&c)?;
             print!("{}", plan.describe(&c));
+            print!("{}", warm.unwrap_or_default());
             print!(
                 "{}",
                 sampling_error::describe(&sampling_error::for_case(&c, &plan)?)

@@ -21,6 +21,9 @@ fn default_out(case: &Case) -> PathBuf {
 pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunOutcome> {
     Plan::new(case, &opts.overrides)?;
     crate::reference_run::check(case, &opts.overrides)?;
+    if opts.resume.is_none() {
+        crate::warm_start::check(case)?;
+    }
     let out = opts.out.clone().unwrap_or_else(|| default_out(case));
     let _folder = crate::run_folder::RunFolder::claim(&out, opts.existing)?;
     // what dead runs left in shared memory (never a live run's)

@@ -39,6 +39,27 @@ fn bad(reason: impl Into<String>) -> CouplerError {
     }
 }
 
+fn invalid(case: &Case, reason: impl Into<String>) -> CouplerError {
+    CouplerError::Proto(proto::ProtoError::CaseInvalid {
+        path: case.source_path.clone(),
+        key: "schedule.warm_start".into(),
+        reason: reason.into(),
+    })
+}
+
+/// Whether a warm start can be made for `case` (when it asks for one), before anything runs;
+/// the line `coupler check` prints about it.
+pub fn check(case: &Case) -> Result<Option<String>> {
+    if !case.schedule.warm_start {
+        return Ok(None);
+    }
+    let u = Union::of(case)?;
+    Ok(Some(format!(
+        "warm start: NS over [{}, {}]×[{}, {}] on {}×{} cells, ν = {}, dt = {:.4}, steady within {TOLERANCE:e} U per τ = {:.4} (at most {MAX_ITERATIONS} windows)\n",
+        u.x[0], u.x[1], u.y[0], u.y[1], u.nx, u.ny, u.nu, u.dt, u.tau
+    )))
+}
+
 /// Run the warm start of `case` into `out/warm-start` when the case asks for one.
 pub fn prepare(case: &Case, out: &Path, opts: &RunOptions) -> Result<Option<WarmStart>> {
     if !case.schedule.warm_start {
@@ -162,7 +183,7 @@ impl Union {
                     y[0] + (j as f64 + 0.5) / n as f64 * (y[1] - y[0]),
                 ];
                 if !rs.iter().any(|r| r.contains(p)) {
-                    return Err(bad(format!(
+                    return Err(invalid(case, format!(
                         "the regions do not cover their bounding box [{}, {}]×[{}, {}] (no region holds ({:.3}, {:.3})); a warm start needs a rectangular union: set schedule.warm_start = false",
                         x[0], x[1], y[0], y[1], p[0], p[1]
                     )));
@@ -182,7 +203,7 @@ impl Union {
             for r in rs.iter().filter(|r| on_box(r, s)) {
                 let b = r.side(s);
                 if !matches!(b, Boundary::Periodic | Boundary::Wall { .. }) {
-                    return Err(bad(format!(
+                    return Err(invalid(case, format!(
                         "region `{}`'s {} side lies on the union's boundary but is {}; a warm start takes only walls and periodic sides there",
                         r.name,
                         s.name(),
@@ -191,7 +212,7 @@ impl Union {
                 }
                 match found {
                     Some((other, fb)) if fb != b => {
-                        return Err(bad(format!(
+                        return Err(invalid(case, format!(
                             "the {} side of the union is {} in region `{other}` but {} in `{}`; a warm start needs one condition per side",
                             s.name(),
                             describe(fb),
@@ -203,21 +224,27 @@ impl Union {
                     None => found = Some((&r.name, b)),
                 }
             }
-            let (_, b) =
-                found.ok_or_else(|| bad(format!("no region lies on the {} side", s.name())))?;
+            let (_, b) = found
+                .ok_or_else(|| invalid(case, format!("no region lies on the {} side", s.name())))?;
             sides.push(b.clone());
         }
         let body_force = rs[0].body_force;
         if let Some(r) = rs.iter().find(|r| r.body_force != body_force) {
-            return Err(bad(format!(
-                "regions `{}` and `{}` have different body forces; a warm start needs one",
-                rs[0].name, r.name
-            )));
+            return Err(invalid(
+                case,
+                format!(
+                    "regions `{}` and `{}` have different body forces; a warm start needs one",
+                    rs[0].name, r.name
+                ),
+            ));
         }
         let ns: Vec<&proto::case::Region> =
             rs.iter().filter(|r| r.solver == SolverKind::Ns).collect();
         let first = ns.first().ok_or_else(|| {
-            bad("a warm start takes its viscosity from an ns region, and the case has none")
+            invalid(
+                case,
+                "a warm start takes its viscosity from an ns region, and the case has none",
+            )
         })?;
         let ru = first.units.unwrap_or(case.units);
         let nu = first.nu.unwrap_or(0.0) * case.units.nu / ru.nu;
@@ -246,7 +273,9 @@ impl Union {
         .fold(0.0f64, f64::max)
         .max(hmin);
         let steps = ((0.5 * l / v) / dt).ceil().max(1.0);
-        let sides: [Boundary; 4] = sides.try_into().map_err(|_| bad("four sides expected"))?;
+        let sides: [Boundary; 4] = sides
+            .try_into()
+            .map_err(|_| invalid(case, "four sides expected"))?;
         Ok(Union {
             x,
             y,

@@ -25,9 +25,9 @@ pub struct VelocityField {
 impl VelocityField {
     /// Read a field file (format above).
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| ProtoError::CaseRead {
+        let text = std::fs::read_to_string(path).map_err(|e| ProtoError::FieldFile {
             path: path.to_path_buf(),
-            source,
+            reason: format!("cannot read the field file: {e}"),
         })?;
         Self::parse(&text).map_err(|reason| ProtoError::FieldFile {
             path: path.to_path_buf(),
