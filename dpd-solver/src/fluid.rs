@@ -1,14 +1,11 @@
 //! DPD fluid parameters, its presets and overrides (the [`ParticleFluid`] impl the shared
 //! commands and the coupled region use), and the DPD pair force, Eqs. (8)–(11).
 
-use crate::region::{pressure_table, pressure_table_key, DpdRegion, DpdRegionSpec, RegionError};
-use particles::cli::{ParticleFluid, Preset, SharedParams, SystemSetup};
+use particles::cli::{ParticleFluid, Preset, SharedParams};
 use particles::force::{BatchOut, PairBatch, BATCH};
-use particles::pressure_tabulation::TabulationParams;
-use particles::{PairForce, PairNoise, PairOut, PressureTable, System};
+use particles::{PairForce, PairNoise, PairOut, RegionFluid};
 use proto::case::FluidParams;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
 
 /// Parameters of a DPD fluid (unit mass).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -94,9 +91,35 @@ impl DpdFluid {
     }
 }
 
-impl ParticleFluid for DpdFluid {
+impl RegionFluid for DpdFluid {
     type Force = DpdForce;
-    type Error = RegionError;
+
+    fn validate(&self) -> Result<(), String> {
+        DpdFluid::validate(self)
+    }
+
+    fn key(&self) -> String {
+        DpdFluid::key(self)
+    }
+
+    fn force(&self) -> DpdForce {
+        DpdForce::new(self)
+    }
+
+    fn kbt(&self) -> f64 {
+        self.kbt
+    }
+
+    fn density(&self) -> f64 {
+        self.density
+    }
+
+    fn cutoff(&self) -> f64 {
+        self.rc
+    }
+}
+
+impl ParticleFluid for DpdFluid {
     const KIND: &'static str = "a DPD";
     const SOLVER: proto::case::SolverKind = proto::case::SolverKind::Dpd;
     const PRESETS: &'static [Preset<Self>] = &[("table1", Self::table1), ("table2", Self::table2)];
@@ -121,37 +144,8 @@ impl ParticleFluid for DpdFluid {
         self.k = params.k.unwrap_or(self.k);
     }
 
-    fn validate(&self) -> Result<(), String> {
-        DpdFluid::validate(self)
-    }
-
     fn model(&self) -> String {
         format!("dpd-solver {} (k = {})", self.name, self.k)
-    }
-
-    fn build_system(&self, setup: &SystemSetup) -> Result<System<DpdForce>, RegionError> {
-        let mut spec = DpdRegionSpec::new(self.clone(), setup.box_len);
-        spec.faces = setup.faces.clone();
-        spec.seed = setup.seed;
-        spec.dt = setup.dt;
-        spec.threads = setup.threads;
-        Ok(DpdRegion::new(spec)?.region.sys)
-    }
-
-    fn pressure_table(
-        &self,
-        dt: f64,
-        seed: u64,
-        threads: usize,
-        dir: PathBuf,
-    ) -> Result<(PressureTable, bool), RegionError> {
-        let tp = TabulationParams::default();
-        pressure_table(self, dt, seed, threads, Some(dir), &tp)
-    }
-
-    fn pressure_table_path(&self, dir: &Path, dt: f64) -> PathBuf {
-        let key = pressure_table_key(self, dt, &TabulationParams::default());
-        PressureTable::cache_path(dir, &key)
     }
 }
 

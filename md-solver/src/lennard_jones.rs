@@ -8,17 +8,14 @@
 //! does not change the fluid; it only keeps random starts (e.g. the F_p(h) tabulation run)
 //! from blowing up.
 //!
-//! The presets and overrides are the [`ParticleFluid`] impl the shared commands and the
-//! coupled region use.
+//! The presets and overrides the shared commands and the coupled region use are the
+//! [`particles::cli::ParticleFluid`] impl in [`crate::particle_fluid`].
 
-use crate::region::{md_tabulation, pressure_table, pressure_table_path};
-use crate::region::{MdRegion, MdRegionSpec, RegionError};
-use particles::cli::{ParticleFluid, Preset, SharedParams, SystemSetup};
+use crate::lattice::fill_lattice;
 use particles::force::{BatchOut, PairBatch, BATCH};
-use particles::{PairForce, PairNoise, PairOut, PressureTable, System};
-use proto::case::FluidParams;
+use particles::pressure_tabulation::TabulationParams;
+use particles::{PairForce, PairNoise, PairOut, RegionFluid, System};
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
 
 /// Force cap radius in units of sigma_MD.
 pub const R_CAP: f64 = 0.8;
@@ -125,63 +122,57 @@ impl MdFluid {
     }
 }
 
-impl ParticleFluid for MdFluid {
+impl RegionFluid for MdFluid {
     type Force = LjForce;
-    type Error = RegionError;
-    const KIND: &'static str = "an MD";
-    const SOLVER: proto::case::SolverKind = proto::case::SolverKind::Md;
-    const PRESETS: &'static [Preset<Self>] = &[("table1", Self::table1), ("table2", Self::table2)];
-
-    fn name(&self) -> &str {
-        &self.name
-    }
-
-    fn shared_mut(&mut self) -> SharedParams<'_> {
-        SharedParams {
-            name: &mut self.name,
-            density: &mut self.density,
-            gamma: &mut self.gamma,
-            sigma: &mut self.sigma,
-            kbt: &mut self.kbt,
-        }
-    }
-
-    /// `epsilon` and `sigma_lj`.
-    fn apply_case_params(&mut self, params: &FluidParams) {
-        self.epsilon = params.epsilon.unwrap_or(self.epsilon);
-        self.sigma_lj = params.sigma_lj.unwrap_or(self.sigma_lj);
-    }
 
     fn validate(&self) -> Result<(), String> {
         MdFluid::validate(self)
     }
 
-    fn model(&self) -> String {
-        format!("md-solver {} (Lennard-Jones + DPD thermostat)", self.name)
+    fn key(&self) -> String {
+        MdFluid::key(self)
     }
 
-    /// Coupled faces get USHER insertion (see [`MdRegion::new`]).
-    fn build_system(&self, setup: &SystemSetup) -> Result<System<LjForce>, RegionError> {
-        let mut spec = MdRegionSpec::new(self.clone(), setup.box_len);
-        spec.faces = setup.faces.clone();
-        spec.seed = setup.seed;
-        spec.dt = setup.dt;
-        spec.threads = setup.threads;
-        Ok(MdRegion::new(spec)?.region.sys)
+    fn force(&self) -> LjForce {
+        LjForce::new(self)
     }
 
-    fn pressure_table(
-        &self,
-        dt: f64,
-        seed: u64,
-        threads: usize,
-        dir: PathBuf,
-    ) -> Result<(PressureTable, bool), RegionError> {
-        pressure_table(self, dt, seed, threads, Some(dir), &md_tabulation())
+    fn kbt(&self) -> f64 {
+        self.kbt
     }
 
-    fn pressure_table_path(&self, dir: &Path, dt: f64) -> PathBuf {
-        pressure_table_path(dir, self, dt)
+    fn density(&self) -> f64 {
+        self.density
+    }
+
+    fn cutoff(&self) -> f64 {
+        self.rc
+    }
+
+    /// As the engine default but with 2000 equilibration steps, because the tabulation starts
+    /// from uniformly random positions (capped LJ overlaps heat the fluid, and the thermostat
+    /// needs ~10 time units to remove that heat).
+    fn tabulation() -> TabulationParams {
+        TabulationParams {
+            equil_steps: 2000,
+            ..TabulationParams::default()
+        }
+    }
+
+    /// The tabulation box must hold 2 r_c per axis; grow the box for long cutoffs.
+    fn tabulation_for(&self, tp: &TabulationParams) -> TabulationParams {
+        let mut t = tp.clone();
+        for l in t.box_len.iter_mut() {
+            *l = l.max(3.0 * self.rc);
+        }
+        t
+    }
+
+    /// Jittered simple-cubic lattice ([`fill_lattice`]): LJ needs it instead of the engine's
+    /// uniformly random fill, which creates overlaps.
+    fn fill(&self, sys: &mut System<LjForce>, seed: u64) {
+        let n = (self.density * sys.bx.volume()).round() as usize;
+        fill_lattice(sys, n, self.kbt, seed);
     }
 }
 

@@ -3,6 +3,7 @@
 //! the fluid.
 
 use super::{CliError, ParticleFluid, SolverCli};
+use crate::fluid_region::RegionFluid;
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 

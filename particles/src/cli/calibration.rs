@@ -3,6 +3,7 @@
 
 use super::{ParticleFluid, SystemSetup};
 use crate::bench::{run_on, BenchResult};
+use crate::fluid_region::RegionError;
 use crate::viscosity::{measure_on, ViscosityParams, ViscosityResult};
 use std::time::Instant;
 
@@ -11,7 +12,7 @@ use std::time::Instant;
 pub fn measure_viscosity<F: ParticleFluid>(
     fluid: F,
     vp: &ViscosityParams,
-) -> Result<ViscosityResult, F::Error> {
+) -> Result<ViscosityResult, RegionError> {
     let t0 = Instant::now();
     let setup = SystemSetup::periodic(vp.box_len, vp.seed, vp.dt, vp.threads);
     let sys = fluid.build_system(&setup)?;
@@ -28,7 +29,7 @@ pub fn bench<F: ParticleFluid>(
     threads: usize,
     seed: u64,
     dt: f64,
-) -> Result<BenchResult, F::Error> {
+) -> Result<BenchResult, RegionError> {
     let sys = fluid.build_system(&SystemSetup::periodic(box_len, seed, dt, threads))?;
     Ok(run_on(sys, fluid.name().to_string(), steps, warmup))
 }

@@ -1,8 +1,9 @@
 //! [`ParticleFluid`]: what the shared commands and the coupled region need of a solver's fluid
-//! (its presets, parameter overrides, and how a system of it is built).
+//! beyond its [`RegionFluid`] (its presets, parameter overrides, and how a system of it is
+//! built).
 
 use crate::boundary::FaceSpec;
-use crate::force::PairForce;
+use crate::fluid_region::{self, FluidRegion, RegionError, RegionFluid, RegionSpec};
 use crate::pressure_force::PressureTable;
 use crate::system::System;
 use proto::case::{FluidParams, ParticleParams};
@@ -45,6 +46,17 @@ impl SystemSetup {
             threads,
         }
     }
+
+    /// The spec of a region of `fluid` with this box, faces and run settings (the other
+    /// entries as [`RegionSpec::new`]).
+    pub fn spec<F: RegionFluid>(&self, fluid: F) -> RegionSpec<F> {
+        let mut spec = RegionSpec::new(fluid, self.box_len);
+        spec.faces = self.faces.clone();
+        spec.seed = self.seed;
+        spec.dt = self.dt;
+        spec.threads = self.threads;
+        spec
+    }
 }
 
 /// A named preset: its name and the function that makes it.
@@ -52,12 +64,7 @@ pub type Preset<F> = (&'static str, fn() -> F);
 
 /// A solver's particle fluid: the presets of the paper, the parameter changes a case or the
 /// command line may make, and the solver's way of building a filled system of it.
-pub trait ParticleFluid: Clone + Sized + 'static {
-    /// The pair force of the fluid.
-    type Force: PairForce;
-    /// Error of building a system or a pressure table.
-    type Error: std::error::Error;
-
+pub trait ParticleFluid: RegionFluid + Sized {
     /// How messages name a preset of this kind: `a DPD`, `an MD`.
     const KIND: &'static str;
     /// The model a coupled region of this fluid announces in the handshake.
@@ -71,22 +78,32 @@ pub trait ParticleFluid: Clone + Sized + 'static {
     fn shared_mut(&mut self) -> SharedParams<'_>;
     /// Apply the fluid's own entries of a case's `particles.params` (gamma is done already).
     fn apply_case_params(&mut self, params: &FluidParams);
-    /// Check the parameters; the reason names the parameter.
-    fn validate(&self) -> Result<(), String>;
     /// The model line a coupled region describes itself with.
     fn model(&self) -> String;
-    /// A system of this fluid in `setup`'s box, filled at the fluid's density.
-    fn build_system(&self, setup: &SystemSetup) -> Result<System<Self::Force>, Self::Error>;
-    /// Load (or tabulate and cache in `dir`) F_p(h); returns the table and whether it was cached.
+
+    /// A system of this fluid in `setup`'s box, filled at the fluid's density (a
+    /// [`FluidRegion`]'s system).
+    fn build_system(&self, setup: &SystemSetup) -> Result<System<Self::Force>, RegionError> {
+        Ok(FluidRegion::new(setup.spec(self.clone()))?.region.sys)
+    }
+
+    /// Load (or tabulate with [`RegionFluid::tabulation`] and cache in `dir`) F_p(h); returns
+    /// the table and whether it was cached.
     fn pressure_table(
         &self,
         dt: f64,
         seed: u64,
         threads: usize,
         dir: PathBuf,
-    ) -> Result<(PressureTable, bool), Self::Error>;
+    ) -> Result<(PressureTable, bool), RegionError> {
+        let tp = Self::tabulation();
+        fluid_region::pressure_table(self, dt, seed, threads, Some(dir), &tp)
+    }
+
     /// Where [`ParticleFluid::pressure_table`] caches the table in `dir`.
-    fn pressure_table_path(&self, dir: &Path, dt: f64) -> PathBuf;
+    fn pressure_table_path(&self, dir: &Path, dt: f64) -> PathBuf {
+        fluid_region::pressure_table_path(dir, self, dt)
+    }
 
     /// The preset called `name`.
     fn preset(name: &str) -> Option<Self> {

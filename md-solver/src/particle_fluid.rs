@@ -1,0 +1,44 @@
+//! [`MdFluid`] as the shared commands and the coupled region see it: its presets, the case
+//! overrides, and systems built as [`MdRegion`]s (USHER insertion at coupled faces).
+
+use crate::lennard_jones::{LjForce, MdFluid};
+use crate::region::{MdRegion, MdRegionSpec};
+use particles::cli::{ParticleFluid, Preset, SharedParams, SystemSetup};
+use particles::{RegionError, System};
+use proto::case::FluidParams;
+
+impl ParticleFluid for MdFluid {
+    const KIND: &'static str = "an MD";
+    const SOLVER: proto::case::SolverKind = proto::case::SolverKind::Md;
+    const PRESETS: &'static [Preset<Self>] = &[("table1", Self::table1), ("table2", Self::table2)];
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn shared_mut(&mut self) -> SharedParams<'_> {
+        SharedParams {
+            name: &mut self.name,
+            density: &mut self.density,
+            gamma: &mut self.gamma,
+            sigma: &mut self.sigma,
+            kbt: &mut self.kbt,
+        }
+    }
+
+    /// `epsilon` and `sigma_lj`.
+    fn apply_case_params(&mut self, params: &FluidParams) {
+        self.epsilon = params.epsilon.unwrap_or(self.epsilon);
+        self.sigma_lj = params.sigma_lj.unwrap_or(self.sigma_lj);
+    }
+
+    fn model(&self) -> String {
+        format!("md-solver {} (Lennard-Jones + DPD thermostat)", self.name)
+    }
+
+    /// Coupled faces get USHER insertion (see [`MdRegion::new`]).
+    fn build_system(&self, setup: &SystemSetup) -> Result<System<LjForce>, RegionError> {
+        let spec = MdRegionSpec::from_region(setup.spec(self.clone()));
+        Ok(MdRegion::new(spec)?.into_system())
+    }
+}
