@@ -1,27 +1,5 @@
-//! The `dpd-solver` binary: usage without a subcommand, clear errors, JSON output (the checks
-//! shared with `md-solver` are in `particles::cli::testing`).
+//! The `dpd-solver` binary: usage without a subcommand, clear errors, JSON output (the tests
+//! every particle solver binary passes, `particles::solver_cli_tests`).
 
-use particles::cli::testing as cli;
-
-const BIN: &str = env!("CARGO_BIN_EXE_dpd-solver");
-
-#[test]
-fn no_subcommand_prints_usage_and_fails() {
-    cli::assert_usage_without_subcommand(BIN);
-}
-
-#[test]
-fn invalid_flags_give_clear_errors() {
-    cli::assert_clear_flag_errors(BIN);
-}
-
-#[test]
-fn bench_json_reports_throughput() {
-    let v = cli::bench_json(BIN, "table2");
-    assert_eq!(v["particles"], 300); // n = 3 x 100
-}
-
-#[test]
-fn pressure_force_table_is_cached() {
-    cli::assert_pressure_table_cached(BIN, "table1");
-}
+// bench: n = 3 x 100 in the 5 x 5 x 4 box
+particles::solver_cli_tests!(env!("CARGO_BIN_EXE_dpd-solver"), "table2", 300);

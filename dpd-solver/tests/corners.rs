@@ -2,41 +2,22 @@
 //! a wall at rest and a moving wall meeting coupled sides (Couette flow through open ends), and
 //! the moving lid meeting the side walls of a closed cavity (the singular corner).
 //!
-//! Statistical error of a probe as in `open_boundaries.rs`: the larger of the prediction of
+//! Statistical error of a probe as in `particles::cli::open_box`: the larger of the prediction of
 //! Eqs. (1)–(2) (N_c T / (2 τ_v) independent samples, τ_v = 0.45) and the spread of 20 window
 //! means of 5 time units; each error is bounded by 4 of them.
 
 use dpd_solver::{DpdFluid, DpdForce};
-use particles::cli::open_box::{self, measure, pending_bound, OpenBox, Side};
+use open_box::{measure, pending_bound, table1_se as se_predicted, OpenBox, Side, DEPTH};
+use open_box::{TABLE1_DENSITY as DENSITY, TABLE1_DT as DT};
+use particles::cli::open_box;
 use particles::coupled::CoupledParticles;
 use proto::Solver;
 
-const TAU_V: f64 = 0.45;
-const DT: f64 = 0.005;
-const DENSITY: f64 = 3.0;
-const DEPTH: f64 = 4.0;
 /// The paper's bound on the density in the lid corner of a cavity (Table 2 fluid): 2.5 bulk.
 const CORNER_DENSITY_MAX: f64 = 2.5;
 
 fn open_box(x: [f64; 2], y: [f64; 2], sides: [Side; 4], cell: [f64; 2], seed: u64) -> OpenBox {
-    OpenBox {
-        solver: "dpd",
-        fluid: "table1",
-        dt: DT,
-        x,
-        y,
-        sides,
-        cell,
-        depth: DEPTH,
-        seed,
-        bin_width: 1.0,
-        correct: true,
-        threads: 1,
-    }
-}
-
-fn se_predicted(cell: [f64; 2], time: f64) -> f64 {
-    open_box::se_predicted(1.0, DENSITY, cell[0] * cell[1] * DEPTH, time, TAU_V)
+    OpenBox::table1("dpd", x, y, sides, cell, seed)
 }
 
 /// Couette flow u = U y / H between a wall at rest (bottom) and a wall moving with U (top),

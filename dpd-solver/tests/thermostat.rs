@@ -2,31 +2,18 @@
 //! (Groot–Warren, lambda = 0.5), for both weight exponents. Also force-law checks.
 
 use dpd_solver::{DpdFluid, DpdRegion, DpdRegionSpec};
+use particles::cli::testing::block_temperature;
 use particles::{PairForce, PairNoise};
 
-/// Mean kinetic temperature over `steps` steps (after 400 equilibration steps) and its
-/// standard error from 20 blocks.
+/// Mean kinetic temperature over `steps` steps (after 400 equilibration steps, 2 threads) and
+/// its standard error from 20 blocks.
 fn temperature(fluid: DpdFluid, dt: f64, steps: usize, seed: u64) -> (f64, f64) {
     let mut spec = DpdRegionSpec::new(fluid, [8.0, 8.0, 8.0]);
     spec.dt = dt;
     spec.seed = seed;
     spec.threads = 2;
     let mut r = DpdRegion::new(spec).unwrap();
-    r.sys.sampling = false;
-    r.step(400);
-    let blocks = 20;
-    let mut bm = Vec::new();
-    for _ in 0..blocks {
-        let mut s = 0.0;
-        for _ in 0..steps / blocks {
-            r.step(1);
-            s += r.sys.p.temperature();
-        }
-        bm.push(s / (steps / blocks) as f64);
-    }
-    let m = bm.iter().sum::<f64>() / blocks as f64;
-    let var = bm.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (blocks as f64 - 1.0);
-    (m, (var / blocks as f64).sqrt())
+    block_temperature(&mut r, 400, steps)
 }
 
 /// 1536 particles: per-step sd of T is sqrt(2/(3N)) = 0.021 and the kinetic-energy

@@ -7,6 +7,7 @@
 //! same nu as at g = 0.1 within their errors, so the response is still linear.
 
 use dpd_solver::{measure_viscosity, DpdFluid, ViscosityParams};
+use particles::cli::testing::assert_viscosity;
 
 #[test]
 fn viscosity_of_table1_and_table2_fluids() {
@@ -24,23 +25,7 @@ fn viscosity_of_table1_and_table2_fluids() {
             ..ViscosityParams::default()
         };
         let r = measure_viscosity(fluid, &vp).unwrap();
-        eprintln!(
-            "{}: nu = {:.4} +- {:.4} (halves {:.4} {:.4}), kBT {:.4}, P {:.3}, paper {paper}",
-            r.fluid, r.nu, r.nu_err, r.nu_halves[0], r.nu_halves[1], r.temperature, r.pressure
-        );
-        assert!(
-            r.nu_err < 0.03 * r.nu,
-            "{}: nu_err {} too large",
-            r.fluid,
-            r.nu_err
-        );
-        assert!(
-            (r.nu - paper).abs() < 4.0 * r.nu_err,
-            "{}: nu {} +- {} vs paper {paper}",
-            r.fluid,
-            r.nu,
-            r.nu_err
-        );
+        assert_viscosity(&r, paper, 0.03);
         // the flow heats the fluid a little: viscous heating nu <gdot^2> per particle against
         // the DPD thermostat's relaxation rate 2 zeta (zeta = gamma n 4pi/3 int r^2 w_D ~ 5.6
         // here) gives dT ~ nu <gdot^2> / (3 zeta) ~ 0.58 * 0.36 / 17 ~ 1.2% at g = 0.2, plus the

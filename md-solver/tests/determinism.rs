@@ -2,7 +2,11 @@
 //! the latter with USHER insertions), and momentum conservation to round-off in a periodic box.
 
 use md_solver::{MdFluid, MdRegion, MdRegionSpec};
-use particles::cli::testing::{assert_face_bin_checks, assert_reproducible, state_bits, StateBits};
+use particles::cli::testing::{assert_face_bin_checks, assert_kernels_agree, assert_reproducible};
+use particles::cli::testing::{
+    assert_pair_batch_equals_pair, run_with_kernel, state_bits, StateBits,
+};
+use particles::rng::StreamRng;
 use particles::{Face, FaceSpec};
 
 /// Final state and USHER iterations of 200 steps of a walled (or coupled) box.
@@ -74,17 +78,9 @@ fn set_face_bins_checks_face_and_bin_count() {
 /// scalar one, with the thermostat and without it.
 #[test]
 fn vector_and_scalar_kernels_agree_bit_for_bit() {
-    use particles::simd::Kernel;
-    let vector: Vec<Kernel> = Kernel::available()
-        .into_iter()
-        .filter(|&k| k != Kernel::Scalar)
-        .collect();
-    if vector.is_empty() {
-        eprintln!("skipped: this CPU has only the scalar kernel");
-        return;
-    }
     for (walled, thermostat) in [(true, true), (false, true), (false, false)] {
-        let run = |kernel: Kernel| {
+        let what = format!("walled {walled}, thermostat {thermostat}");
+        assert_kernels_agree(&what, |kernel| {
             let mut fluid = MdFluid::table1();
             fluid.thermostat = thermostat;
             let mut spec = MdRegionSpec::new(fluid, [4.0, 5.0, 4.0]);
@@ -94,71 +90,21 @@ fn vector_and_scalar_kernels_agree_bit_for_bit() {
             spec.threads = 2;
             spec.seed = 5;
             let mut r = MdRegion::new(spec).unwrap();
-            r.sys.nlist.set_kernel(kernel);
-            assert_eq!(r.sys.nlist.kernel(), kernel);
-            r.step(100);
-            state_bits(&r.sys)
-        };
-        let scalar = run(Kernel::Scalar);
-        for &k in &vector {
-            assert!(
-                run(k) == scalar,
-                "walled {walled}, thermostat {thermostat}: {k:?} vs scalar kernel"
-            );
-        }
+            run_with_kernel(&mut r.sys, kernel, 100)
+        });
     }
 }
 
 /// The batched LJ + thermostat force (thermostat branch once per batch, the cap as a select)
 /// is `pair` bit for bit, with and without the thermostat, over r from inside the cap to the
-/// last double below r_c.
+/// last double below r_c (one pair in seven inside the cap radius 0.48, r² < 0.2304).
 #[test]
 fn pair_batch_equals_pair_bit_for_bit() {
-    use particles::force::{BatchOut, PairBatch};
-    use particles::rng::StreamRng;
-    use particles::{PairForce, PairNoise};
     let mut rng = StreamRng::new(4, 5);
     for thermostat in [true, false] {
         let mut fluid = MdFluid::table1();
         fluid.thermostat = thermostat;
-        let f = fluid.force();
-        let rc2 = f.rc * f.rc;
-        let mut b = PairBatch::default();
-        for _ in 0..200 {
-            b.len = 1 + rng.below(particles::force::BATCH);
-            b.lanes = b.len;
-            for q in 0..b.len {
-                let r2 = if q == 0 {
-                    f64::from_bits(rc2.to_bits() - 1)
-                } else {
-                    // one pair in seven inside the cap radius 0.48 (r² < 0.2304)
-                    rc2 * (0.1 + 0.9 * rng.uniform())
-                };
-                let u = [rng.gaussian(), rng.gaussian(), rng.gaussian()];
-                let norm = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
-                b.r2[q] = r2;
-                b.dx[q] = u[0] / norm * r2.sqrt();
-                b.dy[q] = u[1] / norm * r2.sqrt();
-                b.dz[q] = u[2] / norm * r2.sqrt();
-                b.dvx[q] = rng.gaussian();
-                b.dvy[q] = rng.gaussian();
-                b.dvz[q] = rng.gaussian();
-                b.key[q] = rng.next_u64();
-                b.other[q] = rng.next_u64();
-            }
-            let mut out = BatchOut::default();
-            f.pair_batch(&b, 0.1, &mut out);
-            for q in 0..b.len {
-                let o = f.pair(
-                    b.r2[q],
-                    [b.dx[q], b.dy[q], b.dz[q]],
-                    [b.dvx[q], b.dvy[q], b.dvz[q]],
-                    PairNoise::from_key(b.key[q], b.other[q]),
-                    0.1,
-                );
-                assert_eq!(o.f_over_r.to_bits(), out.f_over_r[q].to_bits(), "q {q}");
-                assert_eq!(o.virial.to_bits(), out.virial[q].to_bits(), "q {q}");
-            }
-        }
+        let what = format!("thermostat {thermostat}");
+        assert_pair_batch_equals_pair(&fluid.force(), &mut rng, |u| 0.1 + 0.9 * u, &what);
     }
 }

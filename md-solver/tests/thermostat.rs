@@ -2,30 +2,17 @@
 //! presets at dt = 0.005. Also force-law checks of the LJ pair force.
 
 use md_solver::{MdFluid, MdRegion, MdRegionSpec};
+use particles::cli::testing::block_temperature;
 use particles::{PairForce, PairNoise};
 
-/// Mean kinetic temperature over `steps` steps after `equil` steps, and its standard error from
-/// 20 blocks.
+/// Mean kinetic temperature over `steps` steps after `equil` steps (seed 7, 2 threads), and
+/// its standard error from 20 blocks.
 fn temperature(fluid: MdFluid, box_len: [f64; 3], equil: usize, steps: usize) -> (f64, f64) {
     let mut spec = MdRegionSpec::new(fluid, box_len);
     spec.seed = 7;
     spec.threads = 2;
     let mut r = MdRegion::new(spec).unwrap();
-    r.sys.sampling = false;
-    r.step(equil);
-    let blocks = 20;
-    let mut bm = Vec::new();
-    for _ in 0..blocks {
-        let mut s = 0.0;
-        for _ in 0..steps / blocks {
-            r.step(1);
-            s += r.sys.p.temperature();
-        }
-        bm.push(s / (steps / blocks) as f64);
-    }
-    let m = bm.iter().sum::<f64>() / blocks as f64;
-    let var = bm.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (blocks as f64 - 1.0);
-    (m, (var / blocks as f64).sqrt())
+    block_temperature(&mut r, equil, steps)
 }
 
 /// Table 1: 1536 particles, per-step relative sd of T sqrt(2/(3N)) = 0.021. The kinetic

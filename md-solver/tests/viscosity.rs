@@ -7,6 +7,7 @@
 //! report (`md-solver viscosity`).
 
 use md_solver::{measure_viscosity, MdFluid, ViscosityParams};
+use particles::cli::testing::assert_viscosity;
 
 #[test]
 fn viscosity_of_table1_and_table2_fluids() {
@@ -46,23 +47,7 @@ fn viscosity_of_table1_and_table2_fluids() {
     ] {
         let kbt = fluid.kbt;
         let r = measure_viscosity(fluid, &vp).unwrap();
-        eprintln!(
-            "{}: nu = {:.4} +- {:.4} (halves {:.4} {:.4}), kBT {:.4}, P {:.3}, u_max {:.3}, paper {paper}, {:.1} s",
-            r.fluid, r.nu, r.nu_err, r.nu_halves[0], r.nu_halves[1], r.temperature, r.pressure, r.u_max, r.wall_s
-        );
-        assert!(
-            r.nu_err < 0.04 * r.nu,
-            "{}: nu_err {} too large",
-            r.fluid,
-            r.nu_err
-        );
-        assert!(
-            (r.nu - paper).abs() < 4.0 * r.nu_err,
-            "{}: nu {} +- {} vs paper {paper}",
-            r.fluid,
-            r.nu,
-            r.nu_err
-        );
+        assert_viscosity(&r, paper, 0.04);
         // viscous heating: the k = 1 thermostat of the MD fluid is much weaker than the DPD
         // one (omega_D = (1 - r)^2), so the flow heats the fluid by a few percent (measured for
         // Table 1: 1.7% at g = 0.1, 7% at g = 0.2; heating grows as g^2 / nu). g is chosen so

@@ -1,11 +1,22 @@
 //! Helpers for the open-boundary tests of the solver crates (feature `testing`): a case with one
 //! particle region `p` inside an NS region that is the source of its coupled sides, the region
 //! built by its coupled-run path ([`super::coupled::build`]), a velocity field imposed on its
-//! coupled sides, and window statistics at probes, all through its [`proto::Solver`] impl.
+//! coupled sides, and window statistics at probes, all through its [`proto::Solver`] impl;
+//! and the open-box flow tests every particle solver passes with its Table 1 fluid.
+//!
+//! Statistical error of a probe in the flow tests: the larger of the prediction of Eqs. (1)–(2)
+//! of the paper ([`se_predicted`], τ_v = [`TABLE1_TAU_V`]) and the spread of 20 window means of
+//! 5 time units (≈ 11 τ_v, nearly independent); each error is bounded by 4 of them (a false
+//! alarm per point ~1e-4; the seeds are fixed). Velocities are probed outside the insertion
+//! layers (0.5 r_c next to each face): inside them the inserted particles are a distributed
+//! source, so the mean normal velocity ramps from 0 at an inflow face to the target at the
+//! layer's inner edge (docs/boundaries.md).
 
 use super::coupled::build;
 use super::fluid::ParticleFluid;
+use super::testing::{assert_reproducible, state_bits};
 use crate::coupled::CoupledParticles;
+use crate::open_boundary::OpenBoundaryReport;
 use proto::case::{Boundary, Case};
 use proto::payload::{PointValue, SampleRecord};
 use proto::units::UnitMap;
@@ -42,7 +53,55 @@ pub struct OpenBox {
     pub threads: usize,
 }
 
+/// Time step of the Table 1 fluids (MD and DPD).
+pub const TABLE1_DT: f64 = 0.005;
+/// Number density of the Table 1 fluids.
+pub const TABLE1_DENSITY: f64 = 3.0;
+/// Velocity autocorrelation time τ_v of the Table 1 fluids (paper §3.1; the cases use it for
+/// both).
+pub const TABLE1_TAU_V: f64 = 0.45;
+/// Depth (z) of the boxes of [`OpenBox::table1`].
+pub const DEPTH: f64 = 4.0;
+
+/// Predicted standard error of a probe cell's mean velocity component (Eqs. 1–2, k_BT = 1)
+/// of a Table 1 fluid in a box of depth [`DEPTH`], averaged over `time`.
+pub fn table1_se(cell: [f64; 2], time: f64) -> f64 {
+    se_predicted(
+        1.0,
+        TABLE1_DENSITY,
+        cell[0] * cell[1] * DEPTH,
+        time,
+        TABLE1_TAU_V,
+    )
+}
+
 impl OpenBox {
+    /// A box of the Table 1 fluid of `solver` at dt 0.005, depth [`DEPTH`], unit bins, mass-flux
+    /// correction on, one thread.
+    pub fn table1(
+        solver: &'static str,
+        x: [f64; 2],
+        y: [f64; 2],
+        sides: [Side; 4],
+        cell: [f64; 2],
+        seed: u64,
+    ) -> Self {
+        OpenBox {
+            solver,
+            fluid: "table1",
+            dt: TABLE1_DT,
+            x,
+            y,
+            sides,
+            cell,
+            depth: DEPTH,
+            seed,
+            bin_width: 1.0,
+            correct: true,
+            threads: 1,
+        }
+    }
+
     /// The case text of the box.
     pub fn case(&self) -> Case {
         let side = |s: Side| match s {
@@ -219,4 +278,159 @@ pub fn se_predicted(kbt: f64, density: f64, cell_volume: f64, time: f64, tau_v: 
 /// by the stochastic roundings of all `bins` (variance ≤ 1/4 each), a random walk.
 pub fn pending_bound(bins: usize, steps: u64) -> f64 {
     4.0 * (bins as f64 * steps as f64 / 4.0).sqrt()
+}
+
+/// Plug flow u = (U, 0), U = 0.5, through a Table 1 box [0, 10] x [0, 5] of `solver` (fluid
+/// `F`), in at the left, out at the right, y periodic: velocity U and density n (±3%, the
+/// uniformity goal of the open boundaries) at the probes clear of the insertion layers (with
+/// `density_in_layers` the density also inside them), N constant, insertions = deletions, the
+/// pending balance within [`pending_bound`], the inflow count n U A T (A = 5 x 4) within that
+/// bound plus 4 Poisson deviations plus the failed insertions (a failed insertion leaves its
+/// particle in place: the count falls short by at most that). Returns the report for the
+/// solver's own checks.
+pub fn assert_plug_flow<F: ParticleFluid>(
+    solver: &'static str,
+    density_in_layers: bool,
+) -> OpenBoundaryReport {
+    let u0 = 0.5;
+    let cell = [1.0, 5.0];
+    let sides = [Side::Coupled, Side::Coupled, Side::Periodic, Side::Periodic];
+    let c = OpenBox::table1(solver, [0.0, 10.0], [0.0, 5.0], sides, cell, 3).case();
+    let mut r = OpenBox::region::<F>(&c);
+    impose(&mut r, &c, |_, _| [u0, 0.0]);
+    let n0 = r.particles();
+    let (settle, windows, steps) = (2000, 20, 1000);
+    r.advance(settle).unwrap_or_else(|e| panic!("advance: {e}"));
+    let pts: Vec<[f64; 2]> = (0..20).map(|i| [0.25 + 0.5 * i as f64, 2.5]).collect();
+    let m = measure(&mut r, &pts, windows, steps);
+    let se0 = table1_se(cell, (windows as u64 * steps) as f64 * TABLE1_DT);
+    let density = TABLE1_DENSITY;
+    for (k, &[x, _]) in pts.iter().enumerate() {
+        eprintln!(
+            "x {x:.2}: u {:.4} ± {:.4}  v {:.4} ± {:.4}  n {:.4}",
+            m.u[k], m.se_u[k], m.v[k], m.se_v[k], m.n[k]
+        );
+        let clear = (1.0..=9.0).contains(&x);
+        if clear || density_in_layers {
+            assert!(
+                (m.n[k] / density - 1.0).abs() < 0.03,
+                "density {} at x = {x}",
+                m.n[k]
+            );
+        }
+        if !clear {
+            continue; // sampling cell reaches into an insertion layer
+        }
+        let tol = |se: f64| 4.0 * se.max(se0);
+        assert!(
+            (m.u[k] - u0).abs() < tol(m.se_u[k]),
+            "u {} at x = {x}",
+            m.u[k]
+        );
+        assert!(m.v[k].abs() < tol(m.se_v[k]), "v {} at x = {x}", m.v[k]);
+    }
+    let rep = r.open_boundary_report();
+    eprintln!("{rep:?}");
+    assert_eq!(r.particles(), n0);
+    assert_eq!(rep.inserted, rep.deleted);
+    let total = settle + windows as u64 * steps;
+    assert!(
+        (rep.pending.abs() as f64) < pending_bound(10, total),
+        "{rep:?}"
+    );
+    let mu = density * u0 * 5.0 * DEPTH * total as f64 * TABLE1_DT;
+    let tol = pending_bound(10, total) + 4.0 * mu.sqrt() + rep.failed_insertions as f64;
+    assert!(
+        (rep.net_in[0] as f64 - mu).abs() < tol,
+        "{rep:?}, expected {mu}"
+    );
+    rep
+}
+
+/// Plane stagnation flow u = (a x, -a y), a = 0.1, on all four coupled sides of a Table 1 box
+/// [-4, 4]² of `solver` (fluid `F`): inflow at the bottom and top, outflow left and right, both
+/// components at every side and four coupled–coupled corners. The velocity at 5 x 5 probes up to
+/// 3.25 from the centre (clear of the insertion layers [3.5, 4]) against the exact field
+/// (linear, so a cell's mean is its centre value), density within ±3%, N constant, the pending
+/// balance within [`pending_bound`], each face's count n a 4 x 8 x depth T (out at left and
+/// right, in at bottom and top) within that bound plus 4 Poisson deviations plus the failed
+/// insertions. Returns the report for the solver's own checks.
+pub fn assert_stagnation_flow<F: ParticleFluid>(solver: &'static str) -> OpenBoundaryReport {
+    let a = 0.1;
+    let cell = [1.5, 1.5];
+    let sides = [Side::Coupled; 4];
+    let c = OpenBox::table1(solver, [-4.0, 4.0], [-4.0, 4.0], sides, cell, 5).case();
+    let mut r = OpenBox::region::<F>(&c);
+    impose(&mut r, &c, |x, y| [a * x, -a * y]);
+    let (settle, windows, steps) = (2000, 20, 1000);
+    r.advance(settle).unwrap_or_else(|e| panic!("advance: {e}"));
+    let s = [-2.5, -1.25, 0.0, 1.25, 2.5];
+    let pts: Vec<[f64; 2]> = s
+        .iter()
+        .flat_map(|&x| s.iter().map(move |&y| [x, y]))
+        .collect();
+    let m = measure(&mut r, &pts, windows, steps);
+    let se0 = table1_se(cell, (windows as u64 * steps) as f64 * TABLE1_DT);
+    let density = TABLE1_DENSITY;
+    for (k, &[x, y]) in pts.iter().enumerate() {
+        let (ue, ve) = (a * x, -a * y);
+        eprintln!(
+            "({x:5.2},{y:5.2}): u {:.4} ({ue:.3}) ± {:.4}  v {:.4} ({ve:.3}) ± {:.4}  n {:.4}",
+            m.u[k], m.se_u[k], m.v[k], m.se_v[k], m.n[k]
+        );
+        let tol = |se: f64| 4.0 * se.max(se0);
+        assert!(
+            (m.u[k] - ue).abs() < tol(m.se_u[k]),
+            "u {} at ({x}, {y})",
+            m.u[k]
+        );
+        assert!(
+            (m.v[k] - ve).abs() < tol(m.se_v[k]),
+            "v {} at ({x}, {y})",
+            m.v[k]
+        );
+        assert!(
+            (m.n[k] / density - 1.0).abs() < 0.03,
+            "density {} at ({x}, {y})",
+            m.n[k]
+        );
+    }
+    let rep = r.open_boundary_report();
+    eprintln!("{rep:?}");
+    assert_eq!(rep.particles, rep.initial_particles);
+    let total = settle + windows as u64 * steps;
+    let bins = 32;
+    assert!(
+        (rep.pending.abs() as f64) < pending_bound(bins, total),
+        "{rep:?}"
+    );
+    let mu = density * a * 4.0 * 8.0 * DEPTH * total as f64 * TABLE1_DT;
+    let tol = pending_bound(bins, total) + 4.0 * mu.sqrt() + rep.failed_insertions as f64;
+    for (slot, sign) in [(0, -1.0), (1, -1.0), (2, 1.0), (3, 1.0)] {
+        let q = rep.net_in[slot] as f64;
+        assert!(
+            (q - sign * mu).abs() < tol,
+            "face {slot}: {q}, expected {}",
+            sign * mu
+        );
+    }
+    rep
+}
+
+/// A Table 1 open box [-h, h]² of `solver` (fluid `F`) in stagnation flow on four coupled sides
+/// (insertions, deletions and corner exits every step) gives the same bits and report after
+/// `steps` steps on 1 and 2 threads for a seed, and other bits for another; it inserted.
+pub fn assert_open_box_reproducible<F: ParticleFluid>(solver: &'static str, h: f64, steps: u64) {
+    assert_reproducible(|threads, seed| {
+        let sides = [Side::Coupled; 4];
+        let mut spec = OpenBox::table1(solver, [-h, h], [-h, h], sides, [1.5, 1.5], seed);
+        spec.threads = threads;
+        let c = spec.case();
+        let mut r = OpenBox::region::<F>(&c);
+        impose(&mut r, &c, |x, y| [0.1 * x, -0.1 * y]);
+        r.advance(steps).unwrap_or_else(|e| panic!("advance: {e}"));
+        let rep = r.open_boundary_report();
+        assert!(rep.inserted > 0);
+        (state_bits(r.system()), rep)
+    });
 }

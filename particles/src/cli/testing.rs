@@ -1,9 +1,15 @@
 //! Helpers for the solver crates' tests (feature `testing`): the command-line contract every
-//! particle solver binary keeps, and bit-exact reproducibility checks of a system.
+//! particle solver binary keeps ([`crate::solver_cli_tests`]), bit-exact reproducibility checks
+//! of a system and of a pair force's batched path, the thermostat's block temperature and the
+//! viscosity check against the paper.
 
 use crate::boundary::Face;
-use crate::force::PairForce;
+use crate::force::{BatchOut, PairBatch, PairForce, PairNoise, BATCH};
+use crate::region::ParticleRegion;
+use crate::rng::StreamRng;
+use crate::simd::Kernel;
 use crate::system::System;
+use crate::viscosity::ViscosityResult;
 use serde_json::Value;
 use std::process::{Command, Output};
 
@@ -41,6 +47,167 @@ pub fn assert_face_bin_checks<E>(mut set: impl FnMut(Face, &[[f64; 3]]) -> Resul
     assert!(set(Face::YHi, &[[2.0, 0.0, 0.0]]).is_ok());
     assert!(set(Face::YHi, &[[2.0, 0.0, 0.0]; 2]).is_err());
     assert!(set(Face::XLo, &[[0.0; 3]]).is_err());
+}
+
+/// Every vector kernel this CPU runs (AVX2, AVX-512, NEON) gives the scalar kernel's result of
+/// `run`, bit for bit (same IEEE operations in the same order); `what` names the case. Skipped
+/// on a CPU with only the scalar kernel.
+pub fn assert_kernels_agree<T: PartialEq>(what: &str, run: impl Fn(Kernel) -> T) {
+    let vector: Vec<Kernel> = Kernel::available()
+        .into_iter()
+        .filter(|&k| k != Kernel::Scalar)
+        .collect();
+    if vector.is_empty() {
+        eprintln!("skipped: this CPU has only the scalar kernel");
+        return;
+    }
+    let scalar = run(Kernel::Scalar);
+    for &k in &vector {
+        assert!(run(k) == scalar, "{what}: {k:?} vs scalar kernel");
+    }
+}
+
+/// Run `steps` steps of `sys` with the force kernel `kernel`; the final state.
+pub fn run_with_kernel<F: PairForce>(
+    sys: &mut System<F>,
+    kernel: Kernel,
+    steps: usize,
+) -> StateBits {
+    sys.nlist.set_kernel(kernel);
+    assert_eq!(sys.nlist.kernel(), kernel);
+    sys.run(steps);
+    state_bits(sys)
+}
+
+/// `pair_batch` of `f` equals `pair` slot by slot, bit for bit, over 200 random batches: slot 0
+/// at the last double below r_c², the others at r² = r_c² `r2_fraction(u)` (u uniform in
+/// [0, 1) from `rng`), random directions, velocity differences and noise keys, sqrt(dt) = 0.1.
+/// `what` names the force in the messages.
+pub fn assert_pair_batch_equals_pair<F: PairForce>(
+    f: &F,
+    rng: &mut StreamRng,
+    r2_fraction: impl Fn(f64) -> f64,
+    what: &str,
+) {
+    let rc = f.cutoff();
+    let rc2 = rc * rc;
+    let mut b = PairBatch::default();
+    for _ in 0..200 {
+        b.len = 1 + rng.below(BATCH);
+        b.lanes = b.len;
+        for q in 0..b.len {
+            let r2 = if q == 0 {
+                f64::from_bits(rc2.to_bits() - 1) // s rounds to 0 or 2^-53
+            } else {
+                rc2 * r2_fraction(rng.uniform())
+            };
+            let u = [rng.gaussian(), rng.gaussian(), rng.gaussian()];
+            let norm = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+            b.r2[q] = r2;
+            b.dx[q] = u[0] / norm * r2.sqrt();
+            b.dy[q] = u[1] / norm * r2.sqrt();
+            b.dz[q] = u[2] / norm * r2.sqrt();
+            b.dvx[q] = rng.gaussian();
+            b.dvy[q] = rng.gaussian();
+            b.dvz[q] = rng.gaussian();
+            b.key[q] = rng.next_u64();
+            b.other[q] = rng.next_u64();
+        }
+        let mut out = BatchOut::default();
+        f.pair_batch(&b, 0.1, &mut out);
+        for q in 0..b.len {
+            let o = f.pair(
+                b.r2[q],
+                [b.dx[q], b.dy[q], b.dz[q]],
+                [b.dvx[q], b.dvy[q], b.dvz[q]],
+                PairNoise::from_key(b.key[q], b.other[q]),
+                0.1,
+            );
+            let bits = (o.f_over_r.to_bits(), out.f_over_r[q].to_bits());
+            assert_eq!(bits.0, bits.1, "{what}, slot {q}: F/r");
+            assert_eq!(
+                o.virial.to_bits(),
+                out.virial[q].to_bits(),
+                "{what}, slot {q}: virial"
+            );
+        }
+    }
+}
+
+/// Mean kinetic temperature of `r` over `steps` steps after `equil` steps (sampling off), and
+/// its standard error from the spread of 20 block means.
+pub fn block_temperature<F: PairForce>(
+    r: &mut ParticleRegion<F>,
+    equil: usize,
+    steps: usize,
+) -> (f64, f64) {
+    r.sys.sampling = false;
+    r.step(equil);
+    let blocks = 20;
+    let mut bm = Vec::new();
+    for _ in 0..blocks {
+        let mut s = 0.0;
+        for _ in 0..steps / blocks {
+            r.step(1);
+            s += r.sys.p.temperature();
+        }
+        bm.push(s / (steps / blocks) as f64);
+    }
+    let m = bm.iter().sum::<f64>() / blocks as f64;
+    let var = bm.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (blocks as f64 - 1.0);
+    (m, (var / blocks as f64).sqrt())
+}
+
+/// The viscosity run `r` is precise enough to mean something (standard error below
+/// `max_rel_err` of nu) and agrees with the paper's `paper` within 4 standard errors.
+pub fn assert_viscosity(r: &ViscosityResult, paper: f64, max_rel_err: f64) {
+    eprintln!(
+        "{}: nu = {:.4} +- {:.4} (halves {:.4} {:.4}), kBT {:.4}, P {:.3}, u_max {:.3}, paper {paper}, {:.1} s",
+        r.fluid, r.nu, r.nu_err, r.nu_halves[0], r.nu_halves[1], r.temperature, r.pressure, r.u_max, r.wall_s
+    );
+    assert!(
+        r.nu_err < max_rel_err * r.nu,
+        "{}: nu_err {} too large",
+        r.fluid,
+        r.nu_err
+    );
+    assert!(
+        (r.nu - paper).abs() < 4.0 * r.nu_err,
+        "{}: nu {} +- {} vs paper {paper}",
+        r.fluid,
+        r.nu,
+        r.nu_err
+    );
+}
+
+/// The command-line tests every particle solver binary passes, as `#[test]` functions: usage
+/// without a subcommand, clear flag errors, `bench --json` of the preset `$bench_fluid` in a
+/// 5 x 5 x 4 box holding `$particles` particles, and the cached `pressure-force` table of
+/// `table1`. `$bin` is the binary, e.g. `env!("CARGO_BIN_EXE_dpd-solver")`.
+#[macro_export]
+macro_rules! solver_cli_tests {
+    ($bin:expr, $bench_fluid:expr, $particles:expr) => {
+        #[test]
+        fn no_subcommand_prints_usage_and_fails() {
+            $crate::cli::testing::assert_usage_without_subcommand($bin);
+        }
+
+        #[test]
+        fn invalid_flags_give_clear_errors() {
+            $crate::cli::testing::assert_clear_flag_errors($bin);
+        }
+
+        #[test]
+        fn bench_json_reports_throughput() {
+            let v = $crate::cli::testing::bench_json($bin, $bench_fluid);
+            assert_eq!(v["particles"], $particles);
+        }
+
+        #[test]
+        fn pressure_force_table_is_cached() {
+            $crate::cli::testing::assert_pressure_table_cached($bin, "table1");
+        }
+    };
 }
 
 fn output(bin: &str, args: &[&str]) -> Output {
