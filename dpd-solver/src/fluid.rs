@@ -2,6 +2,7 @@
 //! commands and the coupled region use), and the DPD pair force, Eqs. (8)–(11).
 
 use particles::cli::{ParticleFluid, Preset, SharedParams};
+use particles::fluid_region::{check_fluctuation_dissipation, check_ranges};
 use particles::force::{BatchOut, PairBatch, BATCH};
 use particles::{PairForce, PairNoise, PairOut, RegionFluid};
 use proto::case::FluidParams;
@@ -49,10 +50,14 @@ impl DpdFluid {
             ..Self::table1()
         }
     }
+}
+
+impl RegionFluid for DpdFluid {
+    type Force = DpdForce;
 
     /// Check the parameters; the fluctuation–dissipation relation sigma^2 = 2 gamma k_BT must
     /// hold to 1e-9 relative.
-    pub fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), String> {
         let pos = [
             ("a", self.a >= 0.0),
             ("density", self.density > 0.0),
@@ -62,44 +67,16 @@ impl DpdFluid {
             ("kbt", self.kbt > 0.0),
             ("k", self.k > 0.0),
         ];
-        for (n, ok) in pos {
-            if !ok {
-                return Err(format!("fluid parameter {n} out of range"));
-            }
-        }
-        let fdt = 2.0 * self.gamma * self.kbt;
-        if (self.sigma * self.sigma - fdt).abs() > 1e-9 * fdt.max(1.0) {
-            return Err(format!(
-                "sigma^2 = {} but 2 gamma k_BT = {} (fluctuation-dissipation)",
-                self.sigma * self.sigma,
-                fdt
-            ));
-        }
-        Ok(())
+        check_ranges(&pos)?;
+        check_fluctuation_dissipation(self.gamma, self.sigma, self.kbt)
     }
 
     /// Canonical parameter text (for cache keys).
-    pub fn key(&self) -> String {
+    fn key(&self) -> String {
         format!(
             "dpd a={:?} n={:?} rc={:?} gamma={:?} sigma={:?} kbt={:?} k={:?}",
             self.a, self.density, self.rc, self.gamma, self.sigma, self.kbt, self.k
         )
-    }
-
-    pub fn force(&self) -> DpdForce {
-        DpdForce::new(self)
-    }
-}
-
-impl RegionFluid for DpdFluid {
-    type Force = DpdForce;
-
-    fn validate(&self) -> Result<(), String> {
-        DpdFluid::validate(self)
-    }
-
-    fn key(&self) -> String {
-        DpdFluid::key(self)
     }
 
     fn force(&self) -> DpdForce {

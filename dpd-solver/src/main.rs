@@ -36,10 +36,6 @@ impl SolverCli for DpdSolver {
         fluid.k = flags.k.unwrap_or(fluid.k);
         flags.a.is_some() || flags.k.is_some()
     }
-
-    fn nu_guess(_: &DpdFluid, _: &NoFlags) -> Option<f64> {
-        None
-    }
 }
 
 fn main() -> ExitCode {

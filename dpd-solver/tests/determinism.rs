@@ -1,12 +1,15 @@
 //! A walled DPD region is bit-for-bit reproducible for a fixed seed, on 1 and 2 threads.
 
 use dpd_solver::{DpdFluid, DpdRegion, DpdRegionSpec};
-use particles::cli::testing::{assert_face_bin_checks, assert_kernels_agree, assert_reproducible};
+use particles::cli::testing::{
+    assert_kernels_agree, assert_reproducible, assert_walled_face_bin_checks,
+};
 use particles::cli::testing::{
     assert_pair_batch_equals_pair, run_with_kernel, state_bits, StateBits,
 };
 use particles::rng::StreamRng;
 use particles::Face;
+use particles::RegionFluid;
 
 /// Final state and top-wall shear force of 200 steps of a sheared walled box.
 fn run(threads: usize, seed: u64) -> (StateBits, Vec<u64>) {
@@ -29,12 +32,10 @@ fn walled_region_is_deterministic_across_runs_and_thread_counts() {
     assert_reproducible(run);
 }
 
+/// A walled region refuses bins of a face it lacks and a wrong bin count.
 #[test]
 fn set_face_bins_checks_face_and_bin_count() {
-    let spec =
-        DpdRegionSpec::new(DpdFluid::table1(), [4.0, 4.0, 4.0]).with_y_walls([0.0; 3], [0.0; 3]);
-    let mut r = DpdRegion::new(spec).unwrap();
-    assert_face_bin_checks(|face, v| r.set_face_bins(face, v));
+    assert_walled_face_bin_checks(DpdFluid::table1());
 }
 
 /// The batched pair force (one weight branch per batch, vector code where the CPU has it) is

@@ -3,6 +3,7 @@
 
 use dpd_solver::{DpdFluid, DpdRegion, DpdRegionSpec};
 use particles::cli::testing::block_temperature;
+use particles::RegionFluid;
 use particles::{PairForce, PairNoise};
 
 /// Mean kinetic temperature over `steps` steps (after 400 equilibration steps, 2 threads) and

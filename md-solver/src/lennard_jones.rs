@@ -12,6 +12,7 @@
 //! [`particles::cli::ParticleFluid`] impl in [`crate::particle_fluid`].
 
 use crate::lattice::fill_lattice;
+use particles::fluid_region::{check_fluctuation_dissipation, check_ranges};
 use particles::force::{BatchOut, PairBatch, BATCH};
 use particles::pressure_tabulation::TabulationParams;
 use particles::{PairForce, PairNoise, PairOut, RegionFluid, System};
@@ -71,9 +72,13 @@ impl MdFluid {
             thermostat: true,
         }
     }
+}
+
+impl RegionFluid for MdFluid {
+    type Force = LjForce;
 
     /// Check ranges and, with the thermostat on, sigma^2 = 2 gamma k_BT to 1e-9 relative.
-    pub fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), String> {
         let pos = [
             ("epsilon", self.epsilon >= 0.0),
             ("sigma-lj", self.sigma_lj > 0.0),
@@ -83,26 +88,15 @@ impl MdFluid {
             ("sigma", self.sigma >= 0.0),
             ("kbt", self.kbt > 0.0),
         ];
-        for (n, ok) in pos {
-            if !ok {
-                return Err(format!("fluid parameter {n} out of range"));
-            }
-        }
+        check_ranges(&pos)?;
         if self.thermostat {
-            let fdt = 2.0 * self.gamma * self.kbt;
-            if (self.sigma * self.sigma - fdt).abs() > 1e-9 * fdt.max(1.0) {
-                return Err(format!(
-                    "sigma^2 = {} but 2 gamma k_BT = {} (fluctuation-dissipation)",
-                    self.sigma * self.sigma,
-                    fdt
-                ));
-            }
+            check_fluctuation_dissipation(self.gamma, self.sigma, self.kbt)?;
         }
         Ok(())
     }
 
     /// Canonical parameter text (for cache keys).
-    pub fn key(&self) -> String {
+    fn key(&self) -> String {
         format!(
             "md-lj eps={:?} sigma_lj={:?} n={:?} rc={:?} gamma={:?} sigma={:?} kbt={:?} thermostat={} cap={:?}",
             self.epsilon,
@@ -115,22 +109,6 @@ impl MdFluid {
             self.thermostat,
             R_CAP
         )
-    }
-
-    pub fn force(&self) -> LjForce {
-        LjForce::new(self)
-    }
-}
-
-impl RegionFluid for MdFluid {
-    type Force = LjForce;
-
-    fn validate(&self) -> Result<(), String> {
-        MdFluid::validate(self)
-    }
-
-    fn key(&self) -> String {
-        MdFluid::key(self)
     }
 
     fn force(&self) -> LjForce {

@@ -3,7 +3,7 @@
 
 use crate::lennard_jones::{LjForce, MdFluid};
 use crate::usher::{Usher, UsherParams, UsherStats};
-use particles::fluid_region::{FluidRegion, RegionError, RegionSpec};
+use particles::fluid_region::{FluidRegion, RegionError, RegionFluid, RegionSpec};
 use particles::{FaceKind, System};
 use std::ops::{Deref, DerefMut};
 use std::sync::{Arc, Mutex};

@@ -2,11 +2,14 @@
 //! the latter with USHER insertions), and momentum conservation to round-off in a periodic box.
 
 use md_solver::{MdFluid, MdRegion, MdRegionSpec};
-use particles::cli::testing::{assert_face_bin_checks, assert_kernels_agree, assert_reproducible};
+use particles::cli::testing::{
+    assert_kernels_agree, assert_reproducible, assert_walled_face_bin_checks,
+};
 use particles::cli::testing::{
     assert_pair_batch_equals_pair, run_with_kernel, state_bits, StateBits,
 };
 use particles::rng::StreamRng;
+use particles::RegionFluid;
 use particles::{Face, FaceSpec};
 
 /// Final state and USHER iterations of 200 steps of a walled (or coupled) box.
@@ -65,12 +68,10 @@ fn total_momentum_is_conserved_to_round_off() {
     }
 }
 
+/// A walled region refuses bins of a face it lacks and a wrong bin count.
 #[test]
 fn set_face_bins_checks_face_and_bin_count() {
-    let spec =
-        MdRegionSpec::new(MdFluid::table1(), [4.0, 4.0, 4.0]).with_y_walls([0.0; 3], [0.0; 3]);
-    let mut r = MdRegion::new(spec).unwrap();
-    assert_face_bin_checks(|face, v| r.set_face_bins(face, v));
+    assert_walled_face_bin_checks(MdFluid::table1());
 }
 
 /// A walled, sheared MD region (and a periodic one, where the list's minimum image matters)

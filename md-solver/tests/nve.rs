@@ -15,6 +15,7 @@
 //! and fluctuation scale), and the rms fluctuation about the fit below 1e-3 per particle.
 
 use md_solver::{MdFluid, MdRegion, MdRegionSpec};
+use particles::RegionFluid;
 
 #[test]
 fn pure_lj_energy_has_no_secular_drift() {

@@ -3,6 +3,7 @@
 
 use md_solver::{MdFluid, MdRegion, MdRegionSpec};
 use particles::cli::testing::block_temperature;
+use particles::RegionFluid;
 use particles::{PairForce, PairNoise};
 
 /// Mean kinetic temperature over `steps` steps after `equil` steps (seed 7, 2 threads), and

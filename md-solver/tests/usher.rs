@@ -20,6 +20,7 @@
 
 use md_solver::{MdFluid, MdRegion, MdRegionSpec, Usher, UsherParams};
 use particles::rng::StreamRng;
+use particles::RegionFluid;
 use particles::{Face, FaceSpec, InsertionPlacer, InsertionSite};
 
 fn flow_region(seed: u64, threads: usize) -> MdRegion {

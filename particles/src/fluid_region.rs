@@ -24,6 +24,29 @@ pub enum RegionError {
     System(#[from] SystemError),
 }
 
+/// The range checks of a fluid's parameters: `(name, ok)` pairs; the first not ok is the error
+/// `fluid parameter NAME out of range`.
+pub fn check_ranges(checks: &[(&str, bool)]) -> Result<(), String> {
+    match checks.iter().find(|(_, ok)| !ok) {
+        Some((n, _)) => Err(format!("fluid parameter {n} out of range")),
+        None => Ok(()),
+    }
+}
+
+/// The fluctuation–dissipation relation of the DPD thermostat, sigma^2 = 2 gamma k_BT (Eq. 10b),
+/// to 1e-9 relative (absolute below 2 gamma k_BT = 1).
+pub fn check_fluctuation_dissipation(gamma: f64, sigma: f64, kbt: f64) -> Result<(), String> {
+    let fdt = 2.0 * gamma * kbt;
+    if (sigma * sigma - fdt).abs() > 1e-9 * fdt.max(1.0) {
+        return Err(format!(
+            "sigma^2 = {} but 2 gamma k_BT = {} (fluctuation-dissipation)",
+            sigma * sigma,
+            fdt
+        ));
+    }
+    Ok(())
+}
+
 /// A particle fluid as a region needs it (unit mass).
 pub trait RegionFluid: Clone + std::fmt::Debug + 'static {
     /// The pair force of the fluid.

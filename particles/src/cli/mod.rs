@@ -48,8 +48,12 @@ pub trait SolverCli {
 
     /// Apply the solver's own overrides; true if any was given.
     fn apply_flags(fluid: &mut Self::Fluid, flags: &Self::FluidFlags) -> bool;
-    /// Viscosity guess for the initial profile of `viscosity` (None: the engine default).
-    fn nu_guess(fluid: &Self::Fluid, flags: &Self::ViscosityFlags) -> Option<f64>;
+    /// Viscosity guess for the initial profile of `viscosity` (None, the default: the engine
+    /// default).
+    fn nu_guess(fluid: &Self::Fluid, flags: &Self::ViscosityFlags) -> Option<f64> {
+        let _ = (fluid, flags);
+        None
+    }
 }
 
 /// Coupled mode: started by the coupler with `--case`.

@@ -4,6 +4,7 @@
 //! viscosity check against the paper.
 
 use crate::boundary::Face;
+use crate::fluid_region::{FluidRegion, RegionFluid, RegionSpec};
 use crate::force::{BatchOut, PairBatch, PairForce, PairNoise, BATCH};
 use crate::region::ParticleRegion;
 use crate::rng::StreamRng;
@@ -208,6 +209,14 @@ macro_rules! solver_cli_tests {
             $crate::cli::testing::assert_pressure_table_cached($bin, "table1");
         }
     };
+}
+
+/// [`assert_face_bin_checks`] on a 4 x 4 x 4 region of `fluid` with walls at rest at y = 0 and
+/// y = 4 (one bin each).
+pub fn assert_walled_face_bin_checks<F: RegionFluid>(fluid: F) {
+    let spec = RegionSpec::new(fluid, [4.0, 4.0, 4.0]).with_y_walls([0.0; 3], [0.0; 3]);
+    let mut r = FluidRegion::new(spec).unwrap_or_else(|e| panic!("region: {e}"));
+    assert_face_bin_checks(|face, v| r.set_face_bins(face, v));
 }
 
 fn output(bin: &str, args: &[&str]) -> Output {
