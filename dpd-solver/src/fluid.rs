@@ -1,14 +1,12 @@
 //! DPD fluid parameters, its presets and overrides (the [`ParticleFluid`] impl the shared
 //! commands and the coupled region use), and the DPD pair force, Eqs. (8)–(11).
 
-use crate::region::{pressure_table, pressure_table_key, DpdRegion, DpdRegionSpec, RegionError};
-use particles::cli::{ParticleFluid, Preset, SharedParams, SystemSetup};
+use particles::cli::{ParticleFluid, Preset, SharedParams};
+use particles::fluid_region::{check_fluctuation_dissipation, check_ranges};
 use particles::force::{BatchOut, PairBatch, BATCH};
-use particles::pressure_tabulation::TabulationParams;
-use particles::{PairForce, PairNoise, PairOut, PressureTable, System};
+use particles::{PairForce, PairNoise, PairOut, RegionFluid};
 use proto::case::FluidParams;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
 
 /// Parameters of a DPD fluid (unit mass).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -52,10 +50,14 @@ impl DpdFluid {
             ..Self::table1()
         }
     }
+}
+
+impl RegionFluid for DpdFluid {
+    type Force = DpdForce;
 
     /// Check the parameters; the fluctuation–dissipation relation sigma^2 = 2 gamma k_BT must
     /// hold to 1e-9 relative.
-    pub fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), String> {
         let pos = [
             ("a", self.a >= 0.0),
             ("density", self.density > 0.0),
@@ -65,38 +67,36 @@ impl DpdFluid {
             ("kbt", self.kbt > 0.0),
             ("k", self.k > 0.0),
         ];
-        for (n, ok) in pos {
-            if !ok {
-                return Err(format!("fluid parameter {n} out of range"));
-            }
-        }
-        let fdt = 2.0 * self.gamma * self.kbt;
-        if (self.sigma * self.sigma - fdt).abs() > 1e-9 * fdt.max(1.0) {
-            return Err(format!(
-                "sigma^2 = {} but 2 gamma k_BT = {} (fluctuation-dissipation)",
-                self.sigma * self.sigma,
-                fdt
-            ));
-        }
-        Ok(())
+        check_ranges(&pos)?;
+        check_fluctuation_dissipation(self.gamma, self.sigma, self.kbt)
     }
 
     /// Canonical parameter text (for cache keys).
-    pub fn key(&self) -> String {
+    fn key(&self) -> String {
         format!(
             "dpd a={:?} n={:?} rc={:?} gamma={:?} sigma={:?} kbt={:?} k={:?}",
             self.a, self.density, self.rc, self.gamma, self.sigma, self.kbt, self.k
         )
     }
 
-    pub fn force(&self) -> DpdForce {
+    fn force(&self) -> DpdForce {
         DpdForce::new(self)
+    }
+
+    fn kbt(&self) -> f64 {
+        self.kbt
+    }
+
+    fn density(&self) -> f64 {
+        self.density
+    }
+
+    fn cutoff(&self) -> f64 {
+        self.rc
     }
 }
 
 impl ParticleFluid for DpdFluid {
-    type Force = DpdForce;
-    type Error = RegionError;
     const KIND: &'static str = "a DPD";
     const SOLVER: proto::case::SolverKind = proto::case::SolverKind::Dpd;
     const PRESETS: &'static [Preset<Self>] = &[("table1", Self::table1), ("table2", Self::table2)];
@@ -121,37 +121,8 @@ impl ParticleFluid for DpdFluid {
         self.k = params.k.unwrap_or(self.k);
     }
 
-    fn validate(&self) -> Result<(), String> {
-        DpdFluid::validate(self)
-    }
-
     fn model(&self) -> String {
         format!("dpd-solver {} (k = {})", self.name, self.k)
-    }
-
-    fn build_system(&self, setup: &SystemSetup) -> Result<System<DpdForce>, RegionError> {
-        let mut spec = DpdRegionSpec::new(self.clone(), setup.box_len);
-        spec.faces = setup.faces.clone();
-        spec.seed = setup.seed;
-        spec.dt = setup.dt;
-        spec.threads = setup.threads;
-        Ok(DpdRegion::new(spec)?.region.sys)
-    }
-
-    fn pressure_table(
-        &self,
-        dt: f64,
-        seed: u64,
-        threads: usize,
-        dir: PathBuf,
-    ) -> Result<(PressureTable, bool), RegionError> {
-        let tp = TabulationParams::default();
-        pressure_table(self, dt, seed, threads, Some(dir), &tp)
-    }
-
-    fn pressure_table_path(&self, dir: &Path, dt: f64) -> PathBuf {
-        let key = pressure_table_key(self, dt, &TabulationParams::default());
-        PressureTable::cache_path(dir, &key)
     }
 }
 
