@@ -5,7 +5,7 @@
 //! The union must be a rectangle (the regions cover their bounding box). Its sides take the
 //! conditions of the regions' sides that lie on it (walls with their velocities, or periodic);
 //! the viscosity is the first NS region's, in case units; the body force is the regions' (they
-//! must agree); the grid spacing is the finest NS region's.
+//! must agree); the grid spacing along each axis is the finest NS region's.
 
 use crate::error::{CouplerError, Result};
 use crate::output::WarmStartReport;
@@ -18,7 +18,8 @@ use std::path::Path;
 
 /// Advective Courant number V dt / h of the warm-start run.
 const COURANT: f64 = 0.4;
-/// Steady when no sampled value changes by more than this per τ, relative to the velocity scale.
+/// Steady when no sampled value changes by more than this per τ, relative to the velocity scale
+/// (τ a tenth of the slowest viscous time, so the field is within ~10× this of steady).
 const TOLERANCE: f64 = 1e-4;
 /// Exchange windows of the warm-start run at most.
 const MAX_ITERATIONS: u64 = 300;
@@ -248,20 +249,20 @@ impl Union {
         })?;
         let ru = first.units.unwrap_or(case.units);
         let nu = first.nu.unwrap_or(0.0) * case.units.nu / ru.nu;
-        // the finest NS spacing, in case units
-        let h = ns
-            .iter()
-            .filter_map(|r| {
-                let p = r.ns.as_ref()?;
-                Some(((r.x[1] - r.x[0]) / p.nx as f64).min((r.y[1] - r.y[0]) / p.ny as f64))
-            })
-            .fold(f64::MAX, f64::min);
-        let cells = |w: f64| ((w / h).round() as usize).clamp(4, MAX_CELLS);
-        let (nx, ny) = (cells(x[1] - x[0]), cells(y[1] - y[0]));
+        // the finest NS spacing along each axis, in case units
+        let fine = |f: &dyn Fn(&proto::case::Region, &proto::case::NsParams) -> f64| {
+            ns.iter()
+                .filter_map(|r| Some(f(r, r.ns.as_ref()?)))
+                .fold(f64::MAX, f64::min)
+        };
+        let hx = fine(&|r, p| (r.x[1] - r.x[0]) / p.nx as f64);
+        let hy = fine(&|r, p| (r.y[1] - r.y[0]) / p.ny as f64);
+        let cells = |w: f64, h: f64| ((w / h).round() as usize).clamp(4, MAX_CELLS);
+        let (nx, ny) = (cells(x[1] - x[0], hx), cells(y[1] - y[0], hy));
         let hmin = ((x[1] - x[0]) / nx as f64).min((y[1] - y[0]) / ny as f64);
         let v = case.velocity_scale.abs().max(f64::MIN_POSITIVE);
         let dt = COURANT * hmin / v;
-        // τ: half the time the scale velocity takes across the largest walled extent
+        // τ: a tenth of the slowest viscous time L²/(π²ν) of the largest walled extent L
         let walled =
             |a: Side, w: f64| (!matches!(sides[a.index()], Boundary::Periodic)).then_some(w);
         let l = [
@@ -272,7 +273,8 @@ impl Union {
         .flatten()
         .fold(0.0f64, f64::max)
         .max(hmin);
-        let steps = ((0.5 * l / v) / dt).ceil().max(1.0);
+        let relax = l * l / (std::f64::consts::PI.powi(2) * nu.max(f64::MIN_POSITIVE));
+        let steps = ((0.1 * relax) / dt).ceil().max(1.0);
         let sides: [Boundary; 4] = sides
             .try_into()
             .map_err(|_| invalid(case, "four sides expected"))?;
