@@ -37,6 +37,24 @@ pub enum CouplerError {
     /// A solver failed during the run.
     #[error("region `{region}` failed: {reason}")]
     SolverFailed { region: String, reason: String },
+    /// A particle region's health is outside the case's `[health]` bounds (docs/health.md).
+    #[error("region `{region}` is unhealthy at iteration {iteration}: {quantity} = {value:.4}, bound {bound}; the cause is usually too large a dt or a boundary the region cannot follow (lower region.{region}.dt or check its coupled sides), or widen [health] in the case")]
+    Unhealthy {
+        region: String,
+        quantity: String,
+        value: f64,
+        bound: String,
+        iteration: u64,
+    },
+    /// A phase's health verdict of a particle region is `fail` and the case says
+    /// `health.stop = true`.
+    #[error("region `{region}` is unhealthy over phase `{phase}` (ended at iteration {iteration}): {reason}; lower region.{region}.dt, check its coupled sides, or widen [health] in the case")]
+    UnhealthyPhase {
+        region: String,
+        phase: String,
+        reason: String,
+        iteration: u64,
+    },
     /// File output failed.
     #[error("cannot write {path}: {reason}")]
     Output { path: PathBuf, reason: String },

@@ -13,6 +13,7 @@ mod checkpoint;
 mod density;
 mod error;
 mod flux;
+mod health;
 mod interface;
 mod interrupt;
 mod launch;

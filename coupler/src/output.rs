@@ -453,7 +453,7 @@ impl CutResult {
 pub struct RunReport {
     /// Case name.
     pub case: String,
-    /// `converged`, `max_iterations` or `failed`.
+    /// `converged`, `max_iterations`, `unhealthy` (a health verdict `fail`) or `failed`.
     pub status: String,
     /// Failure reason.
     pub error: Option<String>,
@@ -487,6 +487,8 @@ pub struct RunReport {
     pub statistical_error: serde_json::Map<String, serde_json::Value>,
     /// Per zero-overlap interface: stress and velocity jump.
     pub interfaces: serde_json::Map<String, serde_json::Value>,
+    /// Per particle region: its health in each phase (docs/health.md).
+    pub health: BTreeMap<String, Vec<crate::health::PhaseHealth>>,
     region_names: Vec<String>,
 }
 
@@ -511,6 +513,7 @@ impl RunReport {
             residuals: Vec::new(),
             statistical_error: serde_json::Map::new(),
             interfaces: serde_json::Map::new(),
+            health: BTreeMap::new(),
             region_names: case.regions.iter().map(|r| r.name.clone()).collect(),
         }
     }
@@ -551,6 +554,7 @@ impl RunReport {
             "maps": maps,
             "statistical_error": self.statistical_error,
             "interfaces": self.interfaces,
+            "health": self.health,
         })
     }
 }

@@ -162,6 +162,7 @@ struct Session<'a> {
     /// per-window samples of the current phase (errors of the final averages)
     series: crate::statistics::WindowSeries,
     interfaces: crate::interface::Interfaces,
+    health: crate::health::Monitor,
 }
 
 type Failure = Box<(CouplerError, Option<RunReport>)>;
@@ -232,6 +233,7 @@ impl<'a> Session<'a> {
             stats: crate::statistics::Tracker::new(plan),
             series: crate::statistics::WindowSeries::new(plan),
             interfaces: crate::interface::Interfaces::new(case, plan),
+            health: crate::health::Monitor::new(case),
         };
         let mut report = RunReport::empty(case);
         let r = s.drive(&mut report, opts, out);
@@ -249,6 +251,7 @@ impl<'a> Session<'a> {
                 }
                 s.fleet.wait_all(Duration::from_millis(500));
                 report.regions = s.regions.clone();
+                report.health = s.health.report();
                 Err(Box::new((e, Some(report))))
             }
         }
@@ -318,6 +321,7 @@ impl<'a> Session<'a> {
                     a.position.ended,
                 ),
                 None => {
+                    self.health.start_phase(pi);
                     if ph.until == Until::Settled {
                         self.stats.start_phase();
                     }
@@ -423,6 +427,7 @@ impl<'a> Session<'a> {
                     ""
                 }
             );
+            self.health.end_phase(&ph.name, run.iteration)?;
         }
         if let Some(line) = ckpt.summary() {
             eprintln!("{line}");
@@ -430,6 +435,10 @@ impl<'a> Session<'a> {
         let iteration = run.iteration;
         report.iterations = iteration;
         report.status = run.status;
+        report.health = self.health.report();
+        if self.health.failed() {
+            report.status = "unhealthy".into(); // outside the [health] bounds: never converged
+        }
         report.exchange_s = run.exchange_s;
         report.coupled_s = coupled_before + t_run.elapsed().as_secs_f64();
         report.residuals = run.residual_log;
@@ -745,6 +754,11 @@ impl<'a> Session<'a> {
                     rep.particles = st.particles;
                     rep.compute_s = st.compute_s.max(rep.compute_s);
                     rep.flux_correction = st.flux_correction;
+                    if k == StatusKind::Done {
+                        // before the region's samples reach another region
+                        let iteration = self.links[r].last_command().1;
+                        self.health.record(r, &st.health, iteration)?;
+                    }
                     if k == kind {
                         pending.retain(|&(pr, ps)| !(pr == r && (ps == 0 || ps == st.seq)));
                     }
@@ -880,17 +894,35 @@ impl<'a> Session<'a> {
                 format!("{} (the points of probe set {})", points.len(), h.set),
             ));
         }
-        if let Some(k) = m
-            .records
-            .iter()
-            .position(|s| !(s.u.is_finite() && s.v.is_finite()))
-        {
-            let s = &m.records[k];
-            return Err(bad(
-                "u, v",
-                format!("({}, {}) at point {k} of probe set {}", s.u, s.v, h.set),
-                "finite velocities".into(),
-            ));
+        for (k, s) in m.records.iter().enumerate() {
+            let fields = [
+                ("u", s.u),
+                ("v", s.v),
+                ("var_u", s.var_u),
+                ("var_v", s.var_v),
+                ("density", s.density),
+                ("count", s.count),
+            ];
+            // velocities finite; variances, density and count finite and not negative
+            if let Some((name, x)) = fields
+                .iter()
+                .enumerate()
+                .find(|(i, (_, x))| !x.is_finite() || (*i >= 2 && *x < 0.0))
+                .map(|(_, f)| *f)
+            {
+                return Err(bad(
+                    name,
+                    format!(
+                        "{x} at point {k} ({}, {}) of probe set {} in iteration {iteration}",
+                        s.x, s.y, h.set
+                    ),
+                    if name == "u" || name == "v" {
+                        "a finite velocity".into()
+                    } else {
+                        "a finite value >= 0".into()
+                    },
+                ));
+            }
         }
         Ok(())
     }

@@ -12,10 +12,11 @@
 use crate::adaptive_shear::AdaptiveShearParams;
 use crate::boundary::{Face, FaceSpec};
 use crate::force::PairForce;
+use crate::health::HealthMonitor;
 use crate::open_boundary::{correct_mass_flux, OpenBoundaryReport};
 use crate::system::System;
 use proto::case::{Boundary, ParticleParams, Region, SolverKind};
-use proto::payload::{PointValue, SampleRecord};
+use proto::payload::{Health, PointValue, SampleRecord};
 use proto::{Side, Solver, SolverContext};
 use std::collections::HashMap;
 
@@ -131,6 +132,8 @@ pub struct CoupledParticles<F: PairForce> {
     pub(crate) last_flux_correction: f64,
     pub(crate) max_flux_correction: f64,
     pub(crate) initial_particles: u64,
+    /// Temperature, density extremes and insertion balance, measured once per exchange.
+    health: HealthMonitor,
 }
 
 impl<F: PairForce> CoupledParticles<F> {
@@ -160,6 +163,7 @@ impl<F: PairForce> CoupledParticles<F> {
             last_flux_correction: 0.0,
             max_flux_correction: 0.0,
             initial_particles: sys.p.len() as u64,
+            health: HealthMonitor::new(&sys.grid, sys.ins.kbt, sys.integ.dt),
             sys,
         })
     }
@@ -358,6 +362,7 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
     }
     fn begin_window(&mut self) {
         self.sys.reset_window();
+        self.health.new_window();
         self.window_steps = 0;
     }
     fn step(&mut self) -> Result<(), CoupledError> {
@@ -434,6 +439,16 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
     }
     fn window_steps(&self) -> u64 {
         self.window_steps
+    }
+    /// [`HealthMonitor::measure`] of the particles now (O(N), once per exchange).
+    fn health(&mut self) -> Option<Health> {
+        Some(self.health.measure(
+            &self.sys.p,
+            &self.sys.grid,
+            self.sys.flux(),
+            self.initial_particles,
+            self.sys.bx.volume(),
+        ))
     }
     /// The inward velocity removed from every coupled bin by the last mass-flux correction.
     fn flux_correction(&self) -> f64 {

@@ -24,6 +24,7 @@ pub mod fix_pressure;
 pub mod fix_reflection;
 pub mod fix_registry;
 pub mod force;
+pub mod health;
 pub mod insertion;
 pub mod integrator;
 mod list_build;

@@ -60,6 +60,23 @@ impl SampleGrid {
         crate::simbox::bin_index((c - self.lo[k]) / self.d[k], self.n[k])
     }
 
+    /// Grid bins (n_x · n_y).
+    pub fn bins(&self) -> usize {
+        self.sums.len()
+    }
+
+    /// Index of the bin holding (x, y) (clamped to the grid).
+    #[inline]
+    pub fn bin_of(&self, x: f64, y: f64) -> usize {
+        self.bin(0, x) * self.n[1] + self.bin(1, y)
+    }
+
+    /// Particle samples accumulated in bin (ix, iy) over the window.
+    #[inline]
+    pub fn bin_count(&self, ix: usize, iy: usize) -> f64 {
+        self.sums[ix * self.n[1] + iy][4]
+    }
+
     /// Add the current state as one sample.
     pub fn accumulate(&mut self, p: &Particles) {
         for i in 0..p.len() {

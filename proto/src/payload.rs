@@ -193,9 +193,57 @@ impl StatusKind {
     }
 }
 
+/// Flag on [`Health::flags`]: the record holds values (a solver that leaves it 0 sends no
+/// health; the coupler's verdict for it is "unknown").
+pub const HEALTH_PRESENT: u32 = 1;
+/// Flag on [`Health::flags`]: `energy_drift` holds a value (an energy-conserving region).
+pub const HEALTH_ENERGY: u32 = 2;
+
+/// Time (region units) a particle region averages its block densities over before it reports
+/// them in [`Health::density_max`] and [`Health::density_min`].
+pub const HEALTH_DENSITY_TIME: f64 = 5.0;
+
+/// Health of a particle region at the end of an `Advance` or `Sample` (docs/health.md), in
+/// the region's own units. All zero (`flags` = 0) for a solver that does not report health.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("td_Health_v1")]
+#[repr(C)]
+pub struct Health {
+    /// Bit set of `HEALTH_*`.
+    pub flags: u32,
+    /// Density blocks `density_min`/`density_max` range over.
+    pub blocks: u32,
+    /// Kinetic temperature k_BT = Σ m |v − v̄_b|² / dof of the particles now, v̄_b the mean
+    /// velocity of the particle's sampling bin b (energy units).
+    pub temperature: f64,
+    /// Degrees of freedom of `temperature`: 3 (N − occupied bins).
+    pub dof: f64,
+    /// The fluid's k_BT (the thermostat's target), energy units.
+    pub temperature_target: f64,
+    /// Change of the total energy per particle over the window, in units of `temperature_target`
+    /// (valid with [`HEALTH_ENERGY`] only).
+    pub energy_drift: f64,
+    /// Mean number density N/V of the region.
+    pub density_mean: f64,
+    /// Largest block number density, averaged over `density_steps` steps.
+    pub density_max: f64,
+    /// Smallest block number density, same average.
+    pub density_min: f64,
+    /// Steps the block densities are averaged over.
+    pub density_steps: u64,
+    /// Particles inserted since the region was built.
+    pub inserted: u64,
+    /// Particles deleted since the region was built.
+    pub deleted: u64,
+    /// Particles when the region was built.
+    pub initial_particles: u64,
+    /// Particles with a non-finite position or velocity now.
+    pub nonfinite: u64,
+}
+
 /// Solver → coupler status (fixed size).
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("td_Status_v2")]
+#[type_name("td_Status_v3")]
 #[repr(C)]
 pub struct Status {
     /// [`StatusKind`] as u32.
@@ -216,6 +264,8 @@ pub struct Status {
     pub flux_correction: f64,
     /// Free text (error message, solver name on Ready).
     pub text: [u8; STATUS_TEXT],
+    /// On `Done`: the region's health (all zero when the solver reports none).
+    pub health: Health,
 }
 
 impl Status {
@@ -237,6 +287,7 @@ impl Status {
             compute_s: 0.0,
             flux_correction: 0.0,
             text: buf,
+            health: Health::default(),
         }
     }
     /// The text as a string.

@@ -223,6 +223,9 @@ fn run_loop<S: Solver>(
                     s.particles = solver.particles();
                     s.compute_s = compute.as_secs_f64();
                     s.flux_correction = solver.flux_correction();
+                    if let Some(h) = solver.health() {
+                        s.health = h;
+                    }
                     end.publish_status(s).map_err(ipc)?;
                 }
                 CommandKind::Finish => {

@@ -2,7 +2,7 @@
 //! it over the protocol. A solver knows only its own region, in its own units.
 
 use crate::case::{Case, Region, SolverKind, Units};
-use crate::payload::{PointValue, SampleRecord};
+use crate::payload::{Health, PointValue, SampleRecord};
 use crate::units::UnitMap;
 use std::path::{Path, PathBuf};
 
@@ -80,6 +80,11 @@ pub trait Solver {
     /// Steps accumulated in the current averaging window (0 for instantaneous values).
     fn window_steps(&self) -> u64 {
         0
+    }
+    /// The region's health now (docs/health.md), sent with every `Done` of an `Advance` or
+    /// `Sample`. `None`: the solver reports none (the coupler's verdict is "unknown").
+    fn health(&mut self) -> Option<Health> {
+        None
     }
     /// Size of the last compatibility (net-flux) correction applied to Dirichlet data.
     fn flux_correction(&self) -> f64 {

@@ -87,7 +87,7 @@ fn sample_record_layout() {
 #[test]
 fn status_layout() {
     assert_eq!(STATUS_TEXT, 240);
-    assert_eq!(size_of::<Status>(), 296);
+    assert_eq!(size_of::<Status>(), 400);
     assert_eq!(align_of::<Status>(), 8);
     assert_eq!(offset_of!(Status, kind), 0);
     assert_eq!(offset_of!(Status, text_len), 4);
@@ -99,7 +99,30 @@ fn status_layout() {
     assert_eq!(offset_of!(Status, compute_s), 40);
     assert_eq!(offset_of!(Status, flux_correction), 48);
     assert_eq!(offset_of!(Status, text), 56);
-    assert_eq!(type_name::<Status>(), "td_Status_v2");
+    assert_eq!(offset_of!(Status, health), 296);
+    assert_eq!(type_name::<Status>(), "td_Status_v3");
+}
+
+#[test]
+fn health_layout() {
+    assert_eq!(size_of::<Health>(), 104);
+    assert_eq!(align_of::<Health>(), 8);
+    assert_eq!(offset_of!(Health, flags), 0);
+    assert_eq!(offset_of!(Health, blocks), 4);
+    assert_eq!(offset_of!(Health, temperature), 8);
+    assert_eq!(offset_of!(Health, dof), 16);
+    assert_eq!(offset_of!(Health, temperature_target), 24);
+    assert_eq!(offset_of!(Health, energy_drift), 32);
+    assert_eq!(offset_of!(Health, density_mean), 40);
+    assert_eq!(offset_of!(Health, density_max), 48);
+    assert_eq!(offset_of!(Health, density_min), 56);
+    assert_eq!(offset_of!(Health, density_steps), 64);
+    assert_eq!(offset_of!(Health, inserted), 72);
+    assert_eq!(offset_of!(Health, deleted), 80);
+    assert_eq!(offset_of!(Health, initial_particles), 88);
+    assert_eq!(offset_of!(Health, nonfinite), 96);
+    assert_eq!(type_name::<Health>(), "td_Health_v1");
+    assert_eq!((HEALTH_PRESENT, HEALTH_ENERGY), (1, 2));
 }
 
 #[test]

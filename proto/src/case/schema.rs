@@ -46,6 +46,9 @@ pub struct Case {
     /// paper's figures do; absent: plots in case units.
     #[serde(default)]
     pub length_scale: Option<f64>,
+    /// Bounds on the particle regions' health (docs/health.md).
+    #[serde(default)]
+    pub health: HealthBounds,
     /// Where the case was read from (not part of the file).
     #[serde(skip)]
     pub source_path: PathBuf,
@@ -53,6 +56,47 @@ pub struct Case {
     /// the same overrides so that every process sees the same case.
     #[serde(skip)]
     pub overrides: Vec<String>,
+}
+
+/// Bounds on the health of every particle region (docs/health.md). A phase whose health is
+/// outside them is never reported as converged.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HealthBounds {
+    /// Largest |⟨k_BT⟩/k_BT₀ − 1| of a phase's mean kinetic temperature (k_BT₀ the fluid's).
+    #[serde(default = "default_temperature_tolerance")]
+    pub temperature_tolerance: f64,
+    /// Largest block number density over the region's mean density.
+    #[serde(default = "default_density_max")]
+    pub density_max: f64,
+    /// Largest |N/N₀ − 1| of the particle number over a phase (insertion balance).
+    #[serde(default = "default_particle_drift")]
+    pub particle_drift: f64,
+    /// A breach stops the run (an error naming region, quantity, value, bound, iteration)
+    /// instead of only marking the result.
+    #[serde(default)]
+    pub stop: bool,
+}
+
+impl Default for HealthBounds {
+    fn default() -> Self {
+        HealthBounds {
+            temperature_tolerance: default_temperature_tolerance(),
+            density_max: default_density_max(),
+            particle_drift: default_particle_drift(),
+            stop: false,
+        }
+    }
+}
+
+fn default_temperature_tolerance() -> f64 {
+    0.1
+}
+fn default_density_max() -> f64 {
+    2.0
+}
+fn default_particle_drift() -> f64 {
+    0.1
 }
 
 /// Characteristic length L and kinematic viscosity ν of a unit system (Eq. 13).

@@ -30,6 +30,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
     if case.phases.is_empty() {
         return Err(case.invalid("phase", "at least one [[phase]] is required"));
     }
+    validate_health(case)?;
     // τ first: the integer-multiple test below divides by it
     for (pi, ph) in case.phases.iter().enumerate() {
         positive(case, &format!("phase[{pi}] ({}).tau", ph.name), ph.tau)?;
@@ -470,6 +471,33 @@ fn points_in_range(case: &Case, key: &str, n: usize) -> Result<()> {
         return Err(case.invalid(
             key,
             format!("need 2 to {} points, got {n}", super::sizes::MAX_POINTS),
+        ));
+    }
+    Ok(())
+}
+
+/// The `[health]` bounds: each a finite number in its range.
+fn validate_health(case: &Case) -> Result<()> {
+    let h = &case.health;
+    let t = h.temperature_tolerance;
+    if !(t.is_finite() && t > 0.0 && t < 0.5) {
+        return Err(case.invalid(
+            "health.temperature_tolerance",
+            format!("must be a relative tolerance with 0 < tolerance < 0.5 (a temperature off by 50% always stops the run), got {t}"),
+        ));
+    }
+    let d = h.density_max;
+    if !(d.is_finite() && d > 1.0) {
+        return Err(case.invalid(
+            "health.density_max",
+            format!("must be a finite ratio > 1 to the region's mean density, got {d}"),
+        ));
+    }
+    let n = h.particle_drift;
+    if !(n.is_finite() && n > 0.0 && n <= 1.0) {
+        return Err(case.invalid(
+            "health.particle_drift",
+            format!("must be a relative change with 0 < drift <= 1, got {n}"),
         ));
     }
     Ok(())

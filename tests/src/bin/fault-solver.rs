@@ -7,7 +7,8 @@
 //! `bad-run:N` (samples stamped with another run's hash), `bad-iteration:N` (samples of
 //! another iteration), `bad-seq:N` (samples answering another command), `bad-count:N` (one
 //! sample short), `bad-set:N` (an unknown probe set), `bad-kind:N` (a status of unknown kind),
-//! `bad-done:N` (a `Done` answering another command). `TD_FAULT_REGION` limits it to one
+//! `bad-done:N` (a `Done` answering another command). `nan-var:N` (through `proto::serve`:
+//! samples whose `var_u` is NaN from advance N on). `TD_FAULT_REGION` limits it to one
 //! region.
 
 use clap::Parser;
@@ -39,6 +40,8 @@ enum Fault {
     Kind(SolverKind),
     /// Send this malformed message at this advance.
     Malformed(Malformed, u64),
+    /// Samples with a NaN variance from this advance on.
+    NanVar(u64),
 }
 
 /// Which field of which message the fault-solver gets wrong.
@@ -152,6 +155,10 @@ impl Solver for Mock {
             y: p[1],
             u: self.mean[0],
             v: self.mean[1],
+            var_u: match self.fault {
+                Fault::NanVar(n) if self.advances >= n => f64::NAN,
+                _ => 0.0,
+            },
             ..Default::default()
         }));
         Ok(())
@@ -188,6 +195,7 @@ fn parse_fault(region: &str) -> Fault {
         "panic" => Fault::Panic(n),
         "hang" => Fault::Hang(n),
         "slow" => Fault::Slow(n),
+        "nan-var" => Fault::NanVar(n),
         _ => Fault::None,
     }
 }

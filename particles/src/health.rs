@@ -1,0 +1,183 @@
+//! Run-time health of a particle region (docs/health.md), measured once per exchange from the
+//! SoA arrays and the sampling grid: the kinetic temperature, the block density extremes and
+//! the insertion balance. Nothing here runs inside the time step.
+
+use crate::insertion::FluxBalance;
+use crate::sampling::SampleGrid;
+use crate::storage::Particles;
+use proto::payload::{Health, HEALTH_PRESENT};
+
+/// Time (region units) the block densities are averaged over before they are reported.
+pub use proto::payload::HEALTH_DENSITY_TIME as DENSITY_AVERAGE_TIME;
+/// Edge of a density block in x and y (region length units; about one cutoff r_c).
+pub const DENSITY_BLOCK: f64 = 1.0;
+
+/// Health measurement of one region; all buffers are sized when it is built.
+#[derive(Clone, Debug)]
+pub struct HealthMonitor {
+    /// Per sampling-grid bin: Σ v_x, Σ v_y, Σ v_z, particles (scratch of one snapshot).
+    bins: Vec<[f64; 4]>,
+    /// Grid bins per density block along x and y.
+    block: [usize; 2],
+    /// Density blocks along x and y.
+    nblock: [usize; 2],
+    /// Grid bins along x and y.
+    ngrid: [usize; 2],
+    /// Volume of one grid bin.
+    bin_volume: f64,
+    /// Particle samples per block since `acc_steps` began.
+    acc: Vec<f64>,
+    acc_steps: u64,
+    /// Samples of the current window already added to `acc`.
+    seen: Vec<f64>,
+    seen_steps: u64,
+    /// Steps after which a block average is complete (`DENSITY_AVERAGE_TIME` / dt).
+    horizon: u64,
+    /// (min, max, steps) of the last complete block average.
+    last: Option<(f64, f64, u64)>,
+    kbt: f64,
+}
+
+impl HealthMonitor {
+    /// A monitor for the sampling grid `grid` of a fluid at `kbt`, stepped with `dt`.
+    pub fn new(grid: &SampleGrid, kbt: f64, dt: f64) -> Self {
+        let block = [0, 1].map(|k| ((DENSITY_BLOCK / grid.d[k]).round() as usize).max(1));
+        let nblock = [0, 1].map(|k| grid.n[k].div_ceil(block[k]));
+        let nb = nblock[0] * nblock[1];
+        HealthMonitor {
+            bins: vec![[0.0; 4]; grid.bins()],
+            block,
+            nblock,
+            ngrid: grid.n,
+            bin_volume: grid.d[0] * grid.d[1] * grid.depth,
+            acc: vec![0.0; nb],
+            acc_steps: 0,
+            seen: vec![0.0; nb],
+            seen_steps: 0,
+            horizon: ((DENSITY_AVERAGE_TIME / dt).ceil() as u64).max(1),
+            last: None,
+            kbt,
+        }
+    }
+
+    /// The sampling grid was reset: its counts start from zero.
+    pub fn new_window(&mut self) {
+        self.seen.iter_mut().for_each(|s| *s = 0.0);
+        self.seen_steps = 0;
+    }
+
+    /// Health now. Temperature: k_BT = Σ_i |v_i − v̄_b(i)|² / (3 (N − B)), v̄_b the mean
+    /// velocity (all three components) of the particles in sampling bin b at this instant, B
+    /// the occupied bins (unit mass; an unbiased estimate for a flow uniform within a bin).
+    /// Block densities: particle samples of the grid bins of each block of about
+    /// [`DENSITY_BLOCK`]² × depth, over the last complete [`DENSITY_AVERAGE_TIME`] (the
+    /// running one before the first completes).
+    pub fn measure(
+        &mut self,
+        p: &Particles,
+        grid: &SampleGrid,
+        flux: &FluxBalance,
+        initial_particles: u64,
+        volume: f64,
+    ) -> Health {
+        self.bins.iter_mut().for_each(|b| *b = [0.0; 4]);
+        let mut sum2 = 0.0;
+        let mut nonfinite = 0u64;
+        let mut n = 0.0;
+        for i in 0..p.len() {
+            let (x, y, z) = (p.x[i], p.y[i], p.z[i]);
+            let (vx, vy, vz) = (p.vx[i], p.vy[i], p.vz[i]);
+            let finite = [x, y, z, vx, vy, vz].iter().all(|c| c.is_finite());
+            if !finite {
+                nonfinite += 1;
+                continue;
+            }
+            let b = &mut self.bins[grid.bin_of(x, y)];
+            b[0] += vx;
+            b[1] += vy;
+            b[2] += vz;
+            b[3] += 1.0;
+            sum2 += vx * vx + vy * vy + vz * vz;
+            n += 1.0;
+        }
+        let mut mean2 = 0.0;
+        let mut occupied = 0.0;
+        for b in &self.bins {
+            if b[3] > 0.0 {
+                mean2 += (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]) / b[3];
+                occupied += 1.0;
+            }
+        }
+        let dof = 3.0 * (n - occupied);
+        let temperature = if dof > 0.0 { (sum2 - mean2) / dof } else { 0.0 };
+        let (dmin, dmax, dsteps) = self.block_densities(grid);
+        Health {
+            flags: HEALTH_PRESENT,
+            blocks: self.acc.len() as u32,
+            temperature,
+            dof,
+            temperature_target: self.kbt,
+            energy_drift: 0.0,
+            density_mean: if volume > 0.0 {
+                p.len() as f64 / volume
+            } else {
+                0.0
+            },
+            density_max: dmax,
+            density_min: dmin,
+            density_steps: dsteps,
+            inserted: flux.inserted,
+            deleted: flux.deleted,
+            initial_particles,
+            nonfinite,
+        }
+    }
+
+    /// Add the grid's new samples to the block averages; (min, max, steps) of the last
+    /// complete average, or of the running one before the first completes.
+    fn block_densities(&mut self, grid: &SampleGrid) -> (f64, f64, u64) {
+        let [bx, by] = self.block;
+        for ib in 0..self.nblock[0] {
+            for jb in 0..self.nblock[1] {
+                let mut c = 0.0;
+                for ix in ib * bx..((ib + 1) * bx).min(self.ngrid[0]) {
+                    for iy in jb * by..((jb + 1) * by).min(self.ngrid[1]) {
+                        c += grid.bin_count(ix, iy);
+                    }
+                }
+                let k = ib * self.nblock[1] + jb;
+                self.acc[k] += c - self.seen[k];
+                self.seen[k] = c;
+            }
+        }
+        self.acc_steps += grid.steps.saturating_sub(self.seen_steps);
+        self.seen_steps = grid.steps;
+        let current = self.extremes();
+        if self.acc_steps >= self.horizon {
+            self.last = Some(current);
+            self.acc.iter_mut().for_each(|a| *a = 0.0);
+            self.acc_steps = 0;
+        }
+        self.last.unwrap_or(current)
+    }
+
+    /// (min, max, steps) of the running block averages.
+    fn extremes(&self) -> (f64, f64, u64) {
+        if self.acc_steps == 0 {
+            return (0.0, 0.0, 0);
+        }
+        let [bx, by] = self.block;
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for ib in 0..self.nblock[0] {
+            for jb in 0..self.nblock[1] {
+                let wx = ((ib + 1) * bx).min(self.ngrid[0]) - ib * bx;
+                let wy = ((jb + 1) * by).min(self.ngrid[1]) - jb * by;
+                let vol = (wx * wy) as f64 * self.bin_volume;
+                let d = self.acc[ib * self.nblock[1] + jb] / (vol * self.acc_steps as f64);
+                lo = lo.min(d);
+                hi = hi.max(d);
+            }
+        }
+        (lo, hi, self.acc_steps)
+    }
+}
