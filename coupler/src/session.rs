@@ -313,6 +313,7 @@ impl<'a> Session<'a> {
                 continue; // finished before the checkpoint; its report is in `run.phases`
             }
             let bar = progress_bar(opts.progress, ph.max_iterations, &ph.name);
+            self.health.start_phase(pi);
             let (mut steady, k0, ended) = match at.take() {
                 Some(a) => (
                     a.steady
@@ -321,7 +322,6 @@ impl<'a> Session<'a> {
                     a.position.ended,
                 ),
                 None => {
-                    self.health.start_phase(pi);
                     if ph.until == Until::Settled {
                         self.stats.start_phase();
                     }
