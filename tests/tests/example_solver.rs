@@ -7,21 +7,21 @@ use std::path::PathBuf;
 use std::process::Command;
 use tests::*;
 
-/// The example binary, built (release or debug as the tests are) if it is missing.
+/// The example binary, built (release or debug as the tests are) every time: an example left
+/// from before a change of the wire types would be refused by the coupler's channels
+/// (`IncompatibleTypes`), and cargo does nothing when it is up to date.
 fn example() -> PathBuf {
     let p = bin_dir().join("examples").join("couette_region");
-    if !p.is_file() {
-        let mut c = Command::new(env!("CARGO"));
-        c.args(["build", "-p", "proto", "--example", "couette_region"])
-            .current_dir(root());
-        if bin_dir().ends_with("release") {
-            c.arg("--release");
-        }
-        assert!(
-            c.status().expect("cargo build").success(),
-            "building the example failed"
-        );
+    let mut c = Command::new(env!("CARGO"));
+    c.args(["build", "-p", "proto", "--example", "couette_region"])
+        .current_dir(root());
+    if bin_dir().ends_with("release") {
+        c.arg("--release");
     }
+    assert!(
+        c.status().expect("cargo build").success(),
+        "building the example failed"
+    );
     assert!(p.is_file(), "{} not found after building", p.display());
     p
 }
