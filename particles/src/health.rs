@@ -181,3 +181,90 @@ impl HealthMonitor {
         (lo, hi, self.acc_steps)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::StreamRng;
+    use crate::simbox::SimBox;
+
+    /// N particles uniform in a 10 × 10 × 5 box with Maxwellian velocities at k_BT = `kbt` on
+    /// top of a shear flow u = `shear` · y.
+    fn fluid(n: usize, kbt: f64, shear: f64) -> (Particles, SampleGrid, SimBox) {
+        let bx = SimBox::periodic([10.0, 10.0, 5.0]);
+        let mut rng = StreamRng::new(7, 1);
+        let mut p = Particles::with_capacity(n);
+        let s = kbt.sqrt();
+        for _ in 0..n {
+            let pos = [
+                10.0 * rng.uniform(),
+                10.0 * rng.uniform(),
+                5.0 * rng.uniform(),
+            ];
+            let vel = [
+                s * rng.gaussian() + shear * pos[1],
+                s * rng.gaussian(),
+                s * rng.gaussian(),
+            ];
+            p.push(pos, vel);
+        }
+        let mut grid = SampleGrid::new(&bx, 0.5);
+        grid.accumulate(&p);
+        (p, grid, bx)
+    }
+
+    /// The snapshot temperature of a Maxwellian is k_BT within its statistics: dof = 3(N − B),
+    /// σ_T/T = sqrt(2/dof) (a χ² of dof degrees); a strong shear (u = 2y, 20 across the box)
+    /// adds only its within-bin part, (γ̇h)²/12 to one component, (γ̇h)²/36 = 0.028 on average
+    /// for h = 0.5.
+    #[test]
+    fn temperature_is_relative_to_the_bin_mean_flow() {
+        let n = 6000;
+        for (shear, excess) in [(0.0, 0.0), (2.0, 1.0 / 36.0)] {
+            let (p, grid, bx) = fluid(n, 1.5, shear);
+            let mut m = HealthMonitor::new(&grid, 1.5, 0.005);
+            let h = m.measure(&p, &grid, &FluxBalance::empty(), n as u64, bx.volume());
+            assert_eq!(h.flags, HEALTH_PRESENT);
+            assert_eq!(h.nonfinite, 0);
+            let occupied = 400.0; // 20 × 20 bins, 15 particles each on average
+            assert!((h.dof - 3.0 * (n as f64 - occupied)).abs() < 1e-9, "{h:?}");
+            let se = (2.0 / h.dof).sqrt();
+            let want = 1.5 + excess;
+            assert!(
+                (h.temperature / want - 1.0).abs() < 4.0 * se,
+                "shear {shear}: k_BT {} want {want} ± {}",
+                h.temperature,
+                4.0 * se * want
+            );
+        }
+    }
+
+    /// A block holding twice its share of particles is the maximum, the mean density is
+    /// N/V, and a non-finite particle is counted, not binned.
+    #[test]
+    fn density_extremes_and_nonfinite() {
+        let (mut p, _, bx) = fluid(6000, 1.0, 0.0);
+        // 60 more particles, the mean content of a 1 × 1 × 5 block, into [0, 1)²
+        for k in 0..60 {
+            let f = k as f64 / 60.0;
+            p.push([f, (7.0 * f) % 1.0, 5.0 * f], [0.0; 3]);
+        }
+        p.push([1.0, 1.0, 1.0], [f64::NAN, 0.0, 0.0]);
+        let mut grid = SampleGrid::new(&bx, 0.5);
+        grid.accumulate(&p);
+        let mut m = HealthMonitor::new(&grid, 1.0, 0.005);
+        let h = m.measure(&p, &grid, &FluxBalance::empty(), 6000, bx.volume());
+        assert_eq!(h.nonfinite, 1);
+        assert_eq!(h.blocks, 100);
+        assert_eq!(h.density_steps, 1);
+        assert!((h.density_mean - 6061.0 / 500.0).abs() < 1e-12);
+        // the crowded block: 60 + its own 60 ± sqrt(60) (Poisson) over the mean 60: 2 ± 0.13,
+        // bounds at 3σ; the other blocks reach 1 + 3 · 0.13 at most
+        let crowded = h.density_max / h.density_mean;
+        assert!(crowded > 1.6 && crowded < 2.4, "{h:?}");
+        assert!(
+            h.density_min > 0.0 && h.density_min < h.density_mean,
+            "{h:?}"
+        );
+    }
+}
