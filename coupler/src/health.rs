@@ -96,6 +96,7 @@ pub struct Monitor {
     /// dt of each region (whether a block average is complete).
     dt: Vec<f64>,
     particle: Vec<bool>,
+    phase_names: Vec<String>,
     phase: Option<usize>,
     acc: Vec<Acc>,
     /// Last health before the phase (start of the insertion balance).
@@ -121,6 +122,7 @@ impl Monitor {
             names: case.regions.iter().map(|r| r.name.clone()).collect(),
             dt: case.regions.iter().map(|r| r.dt).collect(),
             particle: case.regions.iter().map(|r| r.particles.is_some()).collect(),
+            phase_names: case.phases.iter().map(|p| p.name.clone()).collect(),
             phase: None,
             acc: vec![Acc::default(); n],
             before: vec![None; n],
@@ -163,6 +165,12 @@ impl Monitor {
         if h.flags & HEALTH_PRESENT == 0 {
             return Ok(());
         }
+        self.accumulate(r, h);
+        self.check(r, h, iteration)
+    }
+
+    /// The checks of [`Monitor::record`] on one report.
+    fn check(&self, r: usize, h: &Health, iteration: u64) -> Result<()> {
         let b = self.bounds;
         if h.nonfinite > 0 {
             return Err(self.breach(
@@ -229,9 +237,16 @@ impl Monitor {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// Add one report to the current phase's sums (before a phase: the start of its balance).
+    fn accumulate(&mut self, r: usize, h: &Health) {
+        let complete = h.density_steps as f64 * self.dt[r] >= 0.999 * HEALTH_DENSITY_TIME;
+        let dmax = rel(h.density_max, h.density_mean);
         if self.phase.is_none() {
             self.before[r] = Some(*h);
-            return Ok(());
+            return;
         }
         let a = &mut self.acc[r];
         a.temps.push(h.temperature);
@@ -255,12 +270,12 @@ impl Monitor {
         a.first.get_or_insert(*h);
         a.last = Some(*h);
         a.nonfinite = a.nonfinite.max(h.nonfinite);
-        Ok(())
     }
 
     /// End phase `pi` (named `name`): verdict per particle region, one line each on stderr.
     /// With `health.stop`, a failed verdict is an error.
     pub fn end_phase(&mut self, name: &str, iteration: u64) -> Result<()> {
+        self.phase = None;
         let mut first_fail = None;
         for r in 0..self.names.len() {
             if !self.particle[r] {
@@ -371,6 +386,9 @@ impl Monitor {
                 100.0 * b.particle_drift
             ));
         }
+        if !err.is_finite() {
+            fail.push(format!("k_BT {t} is not finite"));
+        }
         if a.nonfinite > 0 {
             fail.push(format!("{} particles non-finite", a.nonfinite));
         }
@@ -389,6 +407,20 @@ impl Monitor {
             )
         };
         ph
+    }
+
+    /// The run stopped inside a phase: its health so far, as the phase's entry (not printed).
+    pub fn stopped(&mut self) {
+        let Some(pi) = self.phase.take() else {
+            return;
+        };
+        let name = format!("{} (stopped)", self.phase_names[pi]);
+        for r in 0..self.names.len() {
+            if self.particle[r] {
+                let ph = self.phase_health(r, &name);
+                self.done[r].push(ph);
+            }
+        }
     }
 
     /// Whether any finished phase of any region failed.

@@ -251,6 +251,7 @@ impl<'a> Session<'a> {
                 }
                 s.fleet.wait_all(Duration::from_millis(500));
                 report.regions = s.regions.clone();
+                s.health.stopped();
                 report.health = s.health.report();
                 Err(Box::new((e, Some(report))))
             }

@@ -59,6 +59,9 @@ fn dt_0_02_is_not_reported_converged() {
         s["error"].as_str().is_some_and(|e| e.contains("md")),
         "{text}"
     );
+    // the phase it stopped in, as far as it got, with the report that stopped it
+    let h = phase_health(&s, "md", "transient (stopped)");
+    assert!(f(&h["temperature_error"]) > 0.5, "{h}");
 }
 
 /// dt = 0.05: the particle region whose values went wrong is named, not the NS region they
