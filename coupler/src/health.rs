@@ -96,6 +96,8 @@ pub struct Monitor {
     /// dt of each region (whether a block average is complete).
     dt: Vec<f64>,
     particle: Vec<bool>,
+    /// Regions that have sent health at least once.
+    reported: Vec<bool>,
     phase_names: Vec<String>,
     phase: Option<usize>,
     acc: Vec<Acc>,
@@ -122,6 +124,7 @@ impl Monitor {
             names: case.regions.iter().map(|r| r.name.clone()).collect(),
             dt: case.regions.iter().map(|r| r.dt).collect(),
             particle: case.regions.iter().map(|r| r.particles.is_some()).collect(),
+            reported: vec![false; n],
             phase_names: case.phases.iter().map(|p| p.name.clone()).collect(),
             phase: None,
             acc: vec![Acc::default(); n],
@@ -165,6 +168,7 @@ impl Monitor {
         if h.flags & HEALTH_PRESENT == 0 {
             return Ok(());
         }
+        self.reported[r] = true;
         self.accumulate(r, h);
         self.check(r, h, iteration)
     }
@@ -324,6 +328,9 @@ impl Monitor {
             nonfinite: a.nonfinite,
         };
         let (Some(first), Some(last)) = (a.first, a.last) else {
+            if self.reported[r] {
+                ph.reason = "no exchange of the phase finished".into();
+            }
             return ph;
         };
         let start = self.before[r].unwrap_or(first);
