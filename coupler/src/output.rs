@@ -453,7 +453,7 @@ impl CutResult {
 pub struct RunReport {
     /// Case name.
     pub case: String,
-    /// `converged`, `max_iterations` or `failed`.
+    /// `converged`, `max_iterations`, `unhealthy` (a health verdict `fail`) or `failed`.
     pub status: String,
     /// Failure reason.
     pub error: Option<String>,
@@ -489,6 +489,8 @@ pub struct RunReport {
     pub interfaces: serde_json::Map<String, serde_json::Value>,
     /// The warm start the run began from (`schedule.warm_start`).
     pub warm_start: Option<WarmStartReport>,
+    /// Per particle region: its health in each phase (docs/health.md).
+    pub health: BTreeMap<String, Vec<crate::health::PhaseHealth>>,
     region_names: Vec<String>,
 }
 
@@ -537,6 +539,7 @@ impl RunReport {
             statistical_error: serde_json::Map::new(),
             interfaces: serde_json::Map::new(),
             warm_start: None,
+            health: BTreeMap::new(),
             region_names: case.regions.iter().map(|r| r.name.clone()).collect(),
         }
     }
@@ -578,6 +581,7 @@ impl RunReport {
             "statistical_error": self.statistical_error,
             "interfaces": self.interfaces,
             "warm_start": self.warm_start,
+            "health": self.health,
         })
     }
 }

@@ -25,6 +25,7 @@ pub mod fix_reflection;
 pub mod fix_registry;
 pub mod fluid_region;
 pub mod force;
+pub mod health;
 pub mod initial_flow;
 pub mod insertion;
 pub mod integrator;
