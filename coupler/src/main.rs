@@ -8,6 +8,7 @@
 //! coupler bench exchange [--iterations N]
 //! ```
 
+mod acceleration;
 mod bench;
 mod checkpoint;
 mod density;

@@ -8,7 +8,7 @@ use crate::plan::Plan;
 use crate::run_options::RunOptions;
 use crate::steady::Steadiness;
 use indicatif::{ProgressBar, ProgressStyle};
-use proto::case::{BoundaryValues, Case, Mode, SolverKind, Until};
+use proto::case::{Acceleration, BoundaryValues, Case, Mode, SolverKind, Until};
 use proto::channel::{create_node, CouplerWake, RegionLink, SampleMessage};
 use proto::payload::*;
 use std::io::IsTerminal;
@@ -59,6 +59,12 @@ pub(crate) struct Session<'a> {
     series: crate::statistics::WindowSeries,
     interfaces: crate::interface::Interfaces,
     health: crate::health::Monitor,
+    /// Aitken state of the lagged exchanges (`schedule.acceleration`).
+    accel: crate::acceleration::Aitken,
+    /// ω of the current sweep for the lagged exchanges (None: plain relaxation).
+    omega_now: Option<f64>,
+    /// Noise / U of the last exchange (largest standard error of a particle mean).
+    last_noise: f64,
 }
 
 /// A failed run: the error and the report of what ran before it.
@@ -132,6 +138,9 @@ impl<'a> Session<'a> {
             series: crate::statistics::WindowSeries::new(plan),
             interfaces: crate::interface::Interfaces::new(case, plan),
             health: crate::health::Monitor::new(case),
+            accel: crate::acceleration::Aitken::default(),
+            omega_now: None,
+            last_noise: 0.0,
         };
         let mut report = RunReport::empty(case);
         let r = s.drive(&mut report, opts, out);
@@ -227,6 +236,7 @@ impl<'a> Session<'a> {
                         self.stats.start_phase();
                     }
                     self.series.start_phase();
+                    self.accel.reset();
                     if ph.average {
                         self.stats.start_average();
                     }
@@ -253,6 +263,7 @@ impl<'a> Session<'a> {
                 };
                 let t_it = Instant::now();
                 let (residual, noise, compute) = self.iterate(pi, iteration, flags)?;
+                self.last_noise = noise;
                 let wall = t_it.elapsed().as_secs_f64();
                 phase_wall += wall;
                 run.exchange_s += (wall - compute).max(0.0);
@@ -414,6 +425,7 @@ impl<'a> Session<'a> {
         let windows = case.phases[phase].average
             && case.phases[phase].boundary_values() == BoundaryValues::Window;
         let accumulated = flags & FLAG_ACCUMULATE != 0;
+        self.omega_now = self.sweep_omega(windows)?;
         match case.schedule.mode {
             Mode::Sequential => {
                 for &r in &order {
@@ -524,44 +536,98 @@ impl<'a> Session<'a> {
     /// Map the latest source samples onto region `r`'s coupled sides (units, relaxation,
     /// mass flux) and send them; with `windows`, a particle source's values of its last window
     /// alone (recorded in `series`) instead of its running averages.
+    /// The source's latest values at exchange `e`'s points, case units (with `windows`, a
+    /// particle source's last window instead of its running average).
+    fn sampled(&self, e: usize, windows: bool) -> Result<Vec<[f64; 2]>> {
+        let case = self.case;
+        let x = &self.plan.exchanges[e];
+        let src_map = self.plan.regions[x.source].map;
+        let msg = self.latest[x.source][x.source_set as usize]
+            .as_ref()
+            .ok_or_else(|| {
+                CouplerError::Proto(proto::ProtoError::Protocol(format!(
+                    "no samples yet from `{}` for {}",
+                    case.regions[x.source].name,
+                    x.label(case)
+                )))
+            })?;
+        if msg.records.len() != x.points.len() {
+            return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
+                "`{}` sent {} samples for {}, expected {}",
+                case.regions[x.source].name,
+                msg.records.len(),
+                x.label(case),
+                x.points.len()
+            ))));
+        }
+        let records = if windows {
+            self.series
+                .last_window(x.source, x.source_set as usize)
+                .unwrap_or(&msg.records)
+        } else {
+            &msg.records
+        };
+        Ok(records
+            .iter()
+            .map(|s| [s.u / src_map.velocity, s.v / src_map.velocity])
+            .collect())
+    }
+
+    /// Exchanges whose source advances after their receiver in a sweep (all of them when the
+    /// regions advance concurrently): the values one sweep hands to the next.
+    fn lagged(&self, e: usize) -> bool {
+        let case = self.case;
+        let x = &self.plan.exchanges[e];
+        match case.schedule.mode {
+            Mode::Concurrent => true,
+            Mode::Sequential => {
+                let pos = |r: usize| {
+                    case.schedule
+                        .order
+                        .iter()
+                        .position(|n| *n == case.regions[r].name)
+                };
+                pos(x.source) > pos(x.receiver)
+            }
+        }
+    }
+
+    /// ω of this sweep for the lagged exchanges ([`crate::acceleration`]); `None` without
+    /// acceleration.
+    fn sweep_omega(&mut self, windows: bool) -> Result<Option<f64>> {
+        let case = self.case;
+        if case.schedule.acceleration != Acceleration::Aitken {
+            return Ok(None);
+        }
+        let mut r = Vec::new();
+        for e in (0..self.plan.exchanges.len()).filter(|&e| self.lagged(e)) {
+            let Some(old) = self.bc[e].clone() else {
+                continue;
+            };
+            for (o, n) in old.iter().zip(self.sampled(e, windows)?) {
+                r.push(n[0] - o[0]);
+                r.push(n[1] - o[1]);
+            }
+        }
+        let u = case.velocity_scale.abs().max(f64::MIN_POSITIVE);
+        let active = !r.is_empty()
+            && (self.last_noise == 0.0
+                || crate::acceleration::rms(&r) / u
+                    > crate::acceleration::NOISE_MARGIN * self.last_noise);
+        Ok(Some(self.accel.omega(&r, case.schedule.relaxation, active)))
+    }
+
     fn send_boundaries(&mut self, r: usize, iteration: u64, windows: bool) -> Result<()> {
         let case = self.case;
-        let omega = case.schedule.relaxation;
         let ex: Vec<usize> = (0..self.plan.exchanges.len())
             .filter(|&e| self.plan.exchanges[e].receiver == r)
             .collect();
         for &e in &ex {
-            let x = &self.plan.exchanges[e];
-            let src_map = self.plan.regions[x.source].map;
-            let msg = self.latest[x.source][x.source_set as usize]
-                .as_ref()
-                .ok_or_else(|| {
-                    CouplerError::Proto(proto::ProtoError::Protocol(format!(
-                        "no samples yet from `{}` for {}",
-                        case.regions[x.source].name,
-                        x.label(case)
-                    )))
-                })?;
-            if msg.records.len() != x.points.len() {
-                return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
-                    "`{}` sent {} samples for {}, expected {}",
-                    case.regions[x.source].name,
-                    msg.records.len(),
-                    x.label(case),
-                    x.points.len()
-                ))));
-            }
-            let records = if windows {
-                self.series
-                    .last_window(x.source, x.source_set as usize)
-                    .unwrap_or(&msg.records)
-            } else {
-                &msg.records
+            let sampled = self.sampled(e, windows)?;
+            let omega = match self.omega_now {
+                Some(w) if self.lagged(e) => w,
+                _ => case.schedule.relaxation,
             };
-            let sampled: Vec<[f64; 2]> = records
-                .iter()
-                .map(|s| [s.u / src_map.velocity, s.v / src_map.velocity])
-                .collect();
             let new: Vec<[f64; 2]> = match &self.bc[e] {
                 None => sampled,
                 Some(old) => old

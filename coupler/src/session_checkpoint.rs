@@ -76,6 +76,7 @@ struct StateRef<'a> {
     stats: &'a Tracker,
     series: &'a WindowSeries,
     interfaces: &'a Interfaces,
+    accel: &'a crate::acceleration::Aitken,
     seqs: Vec<u64>,
 }
 
@@ -92,6 +93,7 @@ struct State {
     stats: Tracker,
     series: WindowSeries,
     interfaces: Interfaces,
+    accel: crate::acceleration::Aitken,
     seqs: Vec<u64>,
 }
 
@@ -237,6 +239,7 @@ impl Session<'_> {
             stats: &self.stats,
             series: &self.series,
             interfaces: &self.interfaces,
+            accel: &self.accel,
             seqs: self.links.iter().map(|l| l.seq()).collect(),
         };
         let file = checkpoint::coupler_file(iteration);
@@ -315,6 +318,7 @@ impl Session<'_> {
         self.stats = st.stats;
         self.series = st.series;
         self.interfaces = st.interfaces;
+        self.accel = st.accel;
         eprintln!(
             "resumed at exchange {} (phase {}, {} of its iterations done)",
             m.iteration, m.phase, st.position.done

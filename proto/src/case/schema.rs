@@ -160,6 +160,9 @@ pub struct Schedule {
     /// τ ← τ + β Δv_t (stress per velocity; case units).
     #[serde(default = "one")]
     pub interface_gain: f64,
+    /// Acceleration of the Schwarz fixed point on exchanges from continuum regions.
+    #[serde(default)]
+    pub acceleration: Acceleration,
     /// Start every region from the steady Navier–Stokes solution over the union of the regions
     /// (one NS region, the case's ν), computed by the coupler before the run.
     #[serde(default)]
@@ -171,6 +174,17 @@ fn default_timeout() -> f64 {
 }
 fn default_startup() -> f64 {
     60.0
+}
+
+/// Acceleration of the Schwarz fixed point (`schedule.acceleration`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Acceleration {
+    /// Plain under-relaxation with `schedule.relaxation`.
+    #[default]
+    None,
+    /// Aitken's Δ² relaxation per exchange whose source is a continuum region.
+    Aitken,
 }
 
 /// When a phase ends.
