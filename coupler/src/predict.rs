@@ -225,14 +225,7 @@ fn cache_key(probe: &Case, plan: &Plan) -> String {
 /// Where probes are cached: `$TD_CACHE_DIR`, else `$XDG_CACHE_HOME/triple-decker`, else
 /// `~/.cache/triple-decker`, each with `predict/`.
 fn cache_dir() -> Option<PathBuf> {
-    let base = if let Some(d) = std::env::var_os("TD_CACHE_DIR") {
-        PathBuf::from(d)
-    } else if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
-        PathBuf::from(d).join("triple-decker")
-    } else {
-        PathBuf::from(std::env::var_os("HOME")?).join(".cache/triple-decker")
-    };
-    Some(base.join("predict"))
+    Some(proto::cache::dir().join("predict"))
 }
 
 fn read_cached(path: &Path, iterations: u64) -> Option<Probe> {

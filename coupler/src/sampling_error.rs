@@ -13,18 +13,7 @@ use std::process::Command;
 /// The error level Eqs. (1)–(2) are quoted at (5%, as the paper).
 pub const E_V_TARGET: f64 = 0.05;
 
-/// A particle fluid's state as its solver reports it (`SOLVER describe --json`).
-#[derive(Debug, Clone, serde::Deserialize)]
-pub struct FluidState {
-    /// Fluid name.
-    pub fluid: String,
-    /// Number density n.
-    pub density: f64,
-    /// k_B T.
-    pub kbt: f64,
-    /// Particle mass m.
-    pub mass: f64,
-}
+pub use proto::solver::FluidState;
 
 /// Eqs. (1)–(2) for one particle region.
 #[derive(Debug, Clone, serde::Serialize)]

@@ -53,19 +53,9 @@ impl PressureTable {
         self.f[k] * (1.0 - w) + self.f[k + 1] * w
     }
 
-    /// Default cache directory: `$TD_CACHE_DIR`, else `$XDG_CACHE_HOME/triple-decker`, else
-    /// `$HOME/.cache/triple-decker`, else `target/td-cache`.
+    /// Default cache directory ([`proto::cache::dir`]).
     pub fn default_cache_dir() -> PathBuf {
-        if let Some(d) = std::env::var_os("TD_CACHE_DIR") {
-            return PathBuf::from(d);
-        }
-        if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
-            return PathBuf::from(d).join("triple-decker");
-        }
-        if let Some(d) = std::env::var_os("HOME") {
-            return PathBuf::from(d).join(".cache").join("triple-decker");
-        }
-        PathBuf::from("target").join("td-cache")
+        proto::cache::dir()
     }
 
     /// Cache file for a key.

@@ -5,6 +5,7 @@
 //! [`Solver`] trait and the [`serve`] loop every solver binary runs, and run cleanup
 //! ([`cleanup`]). Any executable that speaks this crate can stand in for a region solver.
 
+pub mod cache;
 pub mod case;
 pub mod channel;
 pub mod checkpoint;

@@ -6,6 +6,20 @@ use crate::payload::{Health, PointValue, SampleRecord};
 use crate::units::UnitMap;
 use std::path::{Path, PathBuf};
 
+/// A particle fluid's state as its solver reports it (`SOLVER describe --json`), the
+/// parameters of Eq. (1): M_v = k_B T / (v̄² ρ V E_v²) with ρ = m n.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FluidState {
+    /// Fluid name (preset, `-custom` if changed).
+    pub fluid: String,
+    /// Number density n (per unit volume, solver units).
+    pub density: f64,
+    /// k_B T (solver energy units).
+    pub kbt: f64,
+    /// Particle mass m.
+    pub mass: f64,
+}
+
 /// Everything a solver needs to build itself for a coupled run.
 pub struct SolverContext<'a> {
     /// The whole case (read-only).

@@ -17,19 +17,7 @@ pub fn run<C: SolverCli>(cmd: Cmd<C>) -> Result<(), CliError> {
     }
 }
 
-/// What `describe` prints: the state parameters of Eq. (1), M_v = k_B T / (v̄² ρ V E_v²)
-/// with ρ = m n.
-#[derive(Serialize)]
-struct FluidState {
-    /// Fluid name (preset, `-custom` if changed).
-    fluid: String,
-    /// Number density n (per unit volume, solver units).
-    density: f64,
-    /// k_B T (solver energy units).
-    kbt: f64,
-    /// Particle mass m.
-    mass: f64,
-}
+use proto::solver::FluidState;
 
 fn describe<C: SolverCli>(a: DescribeArgs<C>) -> Result<(), CliError> {
     let mut fluid = a.common.fluid()?;
