@@ -92,15 +92,7 @@ pub fn attach(case: &Case, plan: &mut Plan, out: &Path, opts: &RunOptions) -> Re
                 .cloned()
                 .collect();
             let rout = out.join("reference").join(&rc.name);
-            let ropts = RunOptions {
-                out: Some(rout.clone()),
-                overrides,
-                progress: opts.progress,
-                interrupted: opts.interrupted.clone(),
-                checkpoint: None,
-                resume: None,
-                existing: opts.existing,
-            };
+            let ropts = opts.sub_run(rout.clone(), overrides);
             eprintln!(
                 "reference: running {} for cut `{}`",
                 full.display(),

@@ -31,3 +31,20 @@ pub struct RunOutcome {
     /// Run folder.
     pub out_dir: PathBuf,
 }
+
+impl RunOptions {
+    /// Options of a run this one makes first (a reference or warm-start run) into `out`, with
+    /// its own binary overrides: the same progress, interruption and folder policy, no
+    /// checkpoints.
+    pub fn sub_run(&self, out: PathBuf, overrides: Vec<(String, PathBuf)>) -> RunOptions {
+        RunOptions {
+            out: Some(out),
+            overrides,
+            progress: self.progress,
+            interrupted: self.interrupted.clone(),
+            checkpoint: None,
+            resume: None,
+            existing: self.existing,
+        }
+    }
+}

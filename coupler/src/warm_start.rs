@@ -88,15 +88,7 @@ pub fn prepare(case: &Case, out: &Path, opts: &RunOptions) -> Result<Option<Warm
         .map(|(_, p)| vec![("warm".to_string(), p.clone())])
         .unwrap_or_default();
     let run_dir = dir.join("run");
-    let wopts = RunOptions {
-        out: Some(run_dir.clone()),
-        overrides,
-        progress: opts.progress,
-        interrupted: opts.interrupted.clone(),
-        checkpoint: None,
-        resume: None,
-        existing: opts.existing,
-    };
+    let wopts = opts.sub_run(run_dir.clone(), overrides);
     eprintln!(
         "warm start: NS over [{}, {}]×[{}, {}] on {}×{} cells, ν = {} ({})",
         union.x[0],
