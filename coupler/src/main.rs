@@ -5,6 +5,7 @@
 //!             [--checkpoint-every N|INTERVAL]
 //! coupler resume RUN_DIR [--set KEY=VALUE]...
 //! coupler check CASE.toml [--set KEY=VALUE]...
+//! coupler sweep CASE.toml --vary KEY=V1,V2,... [--vary ...] [--out DIR] [--set KEY=VALUE]...
 //! coupler bench exchange [--iterations N]
 //! ```
 
@@ -34,6 +35,7 @@ mod session;
 mod slow_mode;
 mod statistics;
 mod steady;
+mod sweep;
 mod warm_start;
 
 use clap::{Parser, Subcommand};
@@ -118,6 +120,9 @@ enum Cmd {
         #[arg(long)]
         fresh: bool,
     },
+    /// Run a case once per combination of key values and write the table and plot of wall
+    /// time against error (sweep.csv, sweep.md, sweep.png).
+    Sweep(sweep::SweepArgs),
     /// Benchmarks of the coupling machinery.
     Bench(bench::BenchArgs),
 }
@@ -314,6 +319,7 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             Ok(print_outcome(&outcome))
         }
         Cmd::Bench(args) => bench::run(args),
+        Cmd::Sweep(args) => sweep::run(&args),
     }
 }
 

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::sync::Once;
 
 /// Registers the bundled DejaVu Sans as plotters' `sans-serif` (pure-Rust text rendering).
-fn register_font() -> Result<(), Box<dyn std::error::Error>> {
+pub(crate) fn register_font() -> Result<(), Box<dyn std::error::Error>> {
     static ONCE: Once = Once::new();
     let mut result = Ok(());
     ONCE.call_once(|| {

@@ -1,7 +1,8 @@
 //! A particle region as the solvers drive it: a [`System`] built from a box, its faces and the
 //! run settings, with the boundary pressure-force table (7) attached to the faces that ask for
 //! it, and the calls of a region driver (boundary bins, body force, stepping, sampling).
-//! `dpd-solver` and `md-solver` wrap it with their fluid.
+//! [`crate::fluid_region::FluidRegion`] wraps it with a fluid's pair force, for every particle
+//! solver.
 
 use crate::adaptive_shear::AdaptiveShear;
 use crate::body_force::BodyForce;

@@ -79,11 +79,14 @@ fn check_gives_the_papers_sampling_estimates() {
 ///   run measures them (`total_se_rel`: sampling, coupling noise and what the average keeps of
 ///   the slow Schwarz mode), and the RMS error L2 within 3% + 1 standard error. The NS part on
 ///   40 × 24 (h = L/40) is inside the 3%: the 50² NS-only corner-cavity cuts at h = L/50 were
-///   within 0.7% of V along VV′ (docs/results.md). This test-sized run stops its transient
-///   after 400 time units (0.58 L²/ν), about 3.5 times the slow Schwarz mode's relaxation time
-///   (~115, fitted on a shorter run): the mode's deviation, σ_s ≈ 9% of V as the run measures it
-///   before averaging, dominates `total_se_rel` (~9%, above the channels' 5% ceiling
-///   `MAX_TOTAL_SE`), and the errors it leaves (L∞ 2–10% of V, largest in the MD region under
+///   within 0.7% of V along VV′ (docs/results.md). The run is warm-started
+///   (`schedule.warm_start`: every region starts from the NS solution over the whole cavity) and
+///   ends its transient after 60 exchanges instead of the case's 400 from rest: side by side on
+///   the portable kernel the warm 60 + 20 exchanges took 200 s against 374 s from rest, with
+///   the same errors within their standard errors and a smaller `total_se_rel` (7.9–8.1% against
+///   8.9–9.1%; docs/speed-vs-error.md). The slow Schwarz mode's deviation, σ_s ≈ 8% of V as the
+///   run measures it before averaging, dominates `total_se_rel` (above the channels' 5% ceiling
+///   `MAX_TOTAL_SE`), and the errors it leaves (L∞ 2–11% of V, largest in the MD region under
 ///   the lid and next to the singular corner) are of that size. The bound here therefore
 ///   allows `total_se_rel` up to 12%; the full `cavity-re50` (docs/results.md) is where the 3%
 ///   goal is measured.
@@ -96,7 +99,16 @@ fn check_gives_the_papers_sampling_estimates() {
 #[test]
 fn cavity_re50_small_matches_the_fine_reference() {
     let out = out_dir("cavity-re50");
-    let o = coupler_run(&case("cavity-re50-small.toml"), &out, &[]);
+    let o = coupler_run(
+        &case("cavity-re50-small.toml"),
+        &out,
+        &[
+            "--set",
+            "schedule.warm_start=true",
+            "--set",
+            "phase.transient.max_iterations=60",
+        ],
+    );
     assert!(o.status.success(), "{}", show(&o));
     let s = summary(&out);
     assert_eq!(s["status"], "converged", "{s:#}");
@@ -134,6 +146,10 @@ fn cavity_re50_small_matches_the_fine_reference() {
             .as_u64()
             .unwrap_or(0)
             >= 1
+    );
+    assert!(
+        s["warm_start"].is_object(),
+        "the warm start is not in the summary: {s:#}"
     );
     let iterations = s["iterations"].as_u64().expect("iterations");
     for region in ["md", "dpd"] {
