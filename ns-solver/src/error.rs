@@ -37,8 +37,9 @@ pub enum NsError {
     /// The velocity or pressure became NaN or infinite.
     #[error(
         "the flow field became non-finite at step {step} (t = {time}): {what}; \
-         the advective CFL number was {cfl:.3} with dt = {dt}; reduce dt (e.g. to {suggested_dt:.3e}) \
-         or check the boundary data"
+         the advective CFL number was {cfl:.3} at step {cfl_step} (the first step above 1, or this \
+         one) with dt = {dt}, and the scheme is stable to about 0.8; reduce dt (e.g. to \
+         {suggested_dt:.3e}) or check the boundary data"
     )]
     NonFinite {
         /// Step number (1-based) in which the blow-up was detected.
@@ -49,9 +50,11 @@ pub enum NsError {
         what: &'static str,
         /// Time step in use.
         dt: f64,
-        /// Advective CFL number dt (|u|/hx + |v|/hy) before the step.
+        /// Advective CFL number dt (|u|/hx + |v|/hy) at the start of step `cfl_step`.
         cfl: f64,
-        /// A time step that would give CFL 0.4 for the last finite field.
+        /// The first step whose CFL number exceeded 1, or the failing step if none did.
+        cfl_step: u64,
+        /// A time step that would give CFL 0.4 for the field of `cfl_step`.
         suggested_dt: f64,
     },
     /// A linear solve (pressure Poisson or velocity Helmholtz) did not converge.

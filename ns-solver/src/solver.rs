@@ -137,6 +137,8 @@ pub struct NsSolver {
     nu_prev: Vec<f64>,
     nv_prev: Vec<f64>,
     have_prev: bool,
+    /// The first step whose advective CFL number exceeded 1, and that number.
+    cfl_exceeded: Option<(u64, f64)>,
     p: Vec<f64>,
     phi: Vec<f64>,
     mg_u: Multigrid,
@@ -194,6 +196,7 @@ impl NsSolver {
             nu_prev: vec![0.0; n],
             nv_prev: vec![0.0; n],
             have_prev: false,
+            cfl_exceeded: None,
             p: vec![0.0; n],
             phi: vec![0.0; n],
             mg_u,
@@ -456,6 +459,9 @@ impl NsSolver {
     pub fn step(&mut self) -> Result<(), NsError> {
         let clock = std::time::Instant::now();
         let cfl_before = self.cfl();
+        if cfl_before > 1.0 && self.cfl_exceeded.is_none() {
+            self.cfl_exceeded = Some((self.steps + 1, cfl_before));
+        }
         self.apply_boundary();
         let (dt, nu) = (self.cfg.dt, self.cfg.nu);
         let bdf2 = self.have_prev;
@@ -530,7 +536,7 @@ impl NsSolver {
             .solve(&mut self.dv, &self.rv, HELMHOLTZ_RTOL, atol_v, MAX_ITER);
         for (s, what) in [(0, "u Helmholtz"), (1, "v Helmholtz")] {
             if !self.stats[s].converged {
-                return Err(self.not_converged(what, s, HELMHOLTZ_RTOL));
+                return Err(self.not_converged(what, s, HELMHOLTZ_RTOL, cfl_before));
             }
         }
         for j in 0..ny {
@@ -565,7 +571,7 @@ impl NsSolver {
             .mg_p
             .solve(&mut self.phi, &rhs, POISSON_RTOL, atol_p, MAX_ITER);
         if !self.stats[2].converged {
-            return Err(self.not_converged("pressure Poisson", 2, POISSON_RTOL));
+            return Err(self.not_converged("pressure Poisson", 2, POISSON_RTOL, cfl_before));
         }
         poisson::subtract_gradient(g, &self.phi, 1.0 / c, &mut self.u, &mut self.v);
         for ((p, phi), d) in self.p.iter_mut().zip(&self.phi).zip(&self.div) {
@@ -587,29 +593,54 @@ impl NsSolver {
         let finite_p = self.p.iter().all(|x| x.is_finite());
         if !finite_u || !finite_p {
             let what = if finite_u { "pressure" } else { "velocity" };
-            let suggested_dt = if cfl_before > 0.0 {
-                0.4 * dt / cfl_before
-            } else {
-                0.5 * dt
-            };
-            return Err(NsError::NonFinite {
-                step: self.steps,
-                time: self.time,
-                what,
-                dt,
-                cfl: cfl_before,
-                suggested_dt,
-            });
+            return Err(self.blow_up(self.steps, what, cfl_before));
         }
         Ok(())
     }
 
-    fn not_converged(&self, what: &'static str, s: usize, tolerance: f64) -> NsError {
+    /// [`NsError::NonFinite`] for a blow-up found in `step`: the CFL number is the one of the
+    /// first step above 1 if there was one, else `cfl_before` (this step's), and the suggested
+    /// dt gives 0.4 for it.
+    fn blow_up(&self, step: u64, what: &'static str, cfl_before: f64) -> NsError {
+        let dt = self.cfg.dt;
+        let (cfl_step, cfl) = self.cfl_exceeded.unwrap_or((step, cfl_before));
+        NsError::NonFinite {
+            step,
+            time: step as f64 * dt,
+            what,
+            dt,
+            cfl,
+            cfl_step,
+            suggested_dt: if cfl > 0.0 { 0.4 * dt / cfl } else { 0.5 * dt },
+        }
+    }
+
+    /// The error of a linear solve that failed; a non-finite residual means the field blew up
+    /// in this step, reported as [`NsError::NonFinite`] with the CFL number `cfl_before`.
+    fn not_converged(
+        &self,
+        what: &'static str,
+        s: usize,
+        tolerance: f64,
+        cfl_before: f64,
+    ) -> NsError {
+        let residual = self.stats[s].rel_residual;
+        if !residual.is_finite() {
+            return self.blow_up(
+                self.steps + 1,
+                match what {
+                    "pressure Poisson" => "the pressure Poisson right-hand side",
+                    "u Helmholtz" => "the u Helmholtz right-hand side",
+                    _ => "the v Helmholtz right-hand side",
+                },
+                cfl_before,
+            );
+        }
         NsError::NotConverged {
             what,
             step: self.steps + 1,
             iterations: self.stats[s].iterations,
-            residual: self.stats[s].rel_residual,
+            residual,
             tolerance,
         }
     }
