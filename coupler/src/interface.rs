@@ -37,6 +37,7 @@ use crate::statistics::{correlation_factor, standard_error};
 use proto::case::Case;
 use proto::channel::SampleMessage;
 use proto::payload::SampleRecord;
+use std::collections::BTreeMap;
 
 /// One exchange window of an interface, as seen by the coupler.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
@@ -50,6 +51,45 @@ struct Row {
     /// Mean over the points of the window jump, and its standard error.
     jump: f64,
     jump_se: f64,
+}
+
+/// `summary.json` → `interfaces` → one zero-overlap interface (case units): the tangential
+/// stress and velocity jump, averaged over the final span and of the last window.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct InterfaceReport {
+    /// Stress applied in the last window, mean over the points.
+    pub stress: f64,
+    /// Stress averaged over the averaged span, weighted by steps.
+    pub stress_averaged: f64,
+    /// Velocity jump of the final samples, mean over the points.
+    pub velocity_jump: f64,
+    /// Its standard error.
+    pub velocity_jump_se: f64,
+    /// Windows of the averaged span.
+    pub averaged_windows: usize,
+    /// Steps of the averaged span.
+    pub averaged_steps: u64,
+    /// Largest |jump| at one point.
+    pub max_point_jump: f64,
+    /// Jump of the last window.
+    pub window_jump: Option<f64>,
+    /// Its standard error.
+    pub window_jump_se: Option<f64>,
+    /// Every window.
+    pub history: InterfaceHistory,
+}
+
+/// Per window of an interface ([`InterfaceReport::history`]).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct InterfaceHistory {
+    /// Steps.
+    pub steps: Vec<u64>,
+    /// Mean stress.
+    pub stress: Vec<f64>,
+    /// Mean jump.
+    pub jump: Vec<f64>,
+    /// Its standard error.
+    pub jump_se: Vec<f64>,
 }
 
 /// Stress state of every interface of a run (case units, per exchange point).
@@ -383,8 +423,8 @@ impl Interfaces {
         case: &Case,
         plan: &Plan,
         latest: &[Vec<Option<SampleMessage>>],
-    ) -> serde_json::Map<String, serde_json::Value> {
-        let mut m = serde_json::Map::new();
+    ) -> BTreeMap<String, InterfaceReport> {
+        let mut m = BTreeMap::new();
         for (k, it) in plan.interfaces.iter().enumerate() {
             let t = it.tangential;
             let n = it.points.len().max(1) as f64;
@@ -416,23 +456,23 @@ impl Interfaces {
             let last = self.history[k].last();
             m.insert(
                 it.label(case),
-                serde_json::json!({
-                    "stress": self.stress[k].iter().map(|s| s[t]).sum::<f64>() / n,
-                    "stress_averaged": stress_avg,
-                    "velocity_jump": jump,
-                    "velocity_jump_se": jump_se,
-                    "averaged_windows": span.len(),
-                    "averaged_steps": steps,
-                    "max_point_jump": point_max,
-                    "window_jump": last.map(|r| r.jump),
-                    "window_jump_se": last.map(|r| r.jump_se),
-                    "history": {
-                        "steps": rows.iter().map(|r| r.steps).collect::<Vec<_>>(),
-                        "stress": rows.iter().map(|r| r.stress).collect::<Vec<_>>(),
-                        "jump": rows.iter().map(|r| r.jump).collect::<Vec<_>>(),
-                        "jump_se": rows.iter().map(|r| r.jump_se).collect::<Vec<_>>(),
+                InterfaceReport {
+                    stress: self.stress[k].iter().map(|s| s[t]).sum::<f64>() / n,
+                    stress_averaged: stress_avg,
+                    velocity_jump: jump,
+                    velocity_jump_se: jump_se,
+                    averaged_windows: span.len(),
+                    averaged_steps: steps,
+                    max_point_jump: point_max,
+                    window_jump: last.map(|r| r.jump),
+                    window_jump_se: last.map(|r| r.jump_se),
+                    history: InterfaceHistory {
+                        steps: rows.iter().map(|r| r.steps).collect(),
+                        stress: rows.iter().map(|r| r.stress).collect(),
+                        jump: rows.iter().map(|r| r.jump).collect(),
+                        jump_se: rows.iter().map(|r| r.jump_se).collect(),
                     },
-                }),
+                },
             );
         }
         m

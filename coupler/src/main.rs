@@ -19,6 +19,7 @@ mod interface;
 mod interrupt;
 mod launch;
 mod output;
+mod pipeline;
 mod plan;
 mod plot;
 mod predict;
@@ -34,7 +35,9 @@ mod session;
 mod slow_mode;
 mod statistics;
 mod steady;
+mod tracker;
 mod warm_start;
+mod window_series;
 
 use clap::{Parser, Subcommand};
 use error::CouplerError;

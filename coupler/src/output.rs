@@ -276,10 +276,12 @@ impl MapResult {
 
     /// `summary.json` entry: the density extremes relative to the bulk of the region that
     /// sampled them, where, and each region's bulk (median, case units).
-    pub fn summary(&self, region_names: &[String]) -> serde_json::Value {
+    pub fn summary(&self, region_names: &[String]) -> MapSummary {
         let (bulks, rel) = self.relative_density();
         if bulks.is_empty() {
-            return serde_json::json!({ "points": self.points.len() });
+            return MapSummary::Points {
+                points: self.points.len(),
+            };
         }
         let ext = |better: fn(f64, f64) -> bool| {
             let mut best: Option<(f64, [f64; 2])> = None;
@@ -294,25 +296,51 @@ impl MapResult {
         };
         let max = ext(|a, b| a > b);
         let min = ext(|a, b| a < b);
-        let bulk: serde_json::Map<String, serde_json::Value> = bulks
+        let density_median = bulks
             .iter()
             .map(|(r, b)| {
                 let name = region_names
                     .get(*r)
                     .cloned()
                     .unwrap_or_else(|| r.to_string());
-                (name, serde_json::json!(b))
+                (name, *b)
             })
             .collect();
-        serde_json::json!({
-            "points": self.points.len(),
-            "density_median": bulk,
-            "density_max_rel": max.map(|m| m.0),
-            "density_max_at": max.map(|m| m.1),
-            "density_min_rel": min.map(|m| m.0),
-            "density_min_at": min.map(|m| m.1),
-        })
+        MapSummary::Density {
+            points: self.points.len(),
+            density_median,
+            density_max_rel: max.map(|m| m.0),
+            density_max_at: max.map(|m| m.1),
+            density_min_rel: min.map(|m| m.0),
+            density_min_at: min.map(|m| m.1),
+        }
     }
+}
+
+/// `summary.json` → `maps` → one field map.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(untagged)]
+pub enum MapSummary {
+    /// No region sampled a density.
+    Points {
+        /// Points of the map.
+        points: usize,
+    },
+    /// The density extremes relative to the bulk of the region that sampled them.
+    Density {
+        /// Points of the map.
+        points: usize,
+        /// Each sampling region's median density, case units.
+        density_median: BTreeMap<String, f64>,
+        /// Largest density relative to its region's median.
+        density_max_rel: Option<f64>,
+        /// Where.
+        density_max_at: Option<[f64; 2]>,
+        /// Smallest density relative to its region's median.
+        density_min_rel: Option<f64>,
+        /// Where.
+        density_min_at: Option<[f64; 2]>,
+    },
 }
 
 impl CutResult {
@@ -448,13 +476,90 @@ impl CutResult {
     }
 }
 
+/// How a run ended (`summary.json` → `status`, written as its string).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RunStatus {
+    /// Every phase that tests steadiness reached it.
+    Converged,
+    /// A phase ended at its `max_iterations` before it was steady or settled.
+    MaxIterations,
+    /// Outside the `[health]` bounds (a verdict `fail`): never converged.
+    Unhealthy,
+    /// Stopped by SIGINT/SIGTERM.
+    Interrupted,
+    /// Stopped by an error (`summary.json` → `error`).
+    Failed,
+}
+
+impl RunStatus {
+    /// Every status, for parsing.
+    pub const ALL: [RunStatus; 5] = [
+        RunStatus::Converged,
+        RunStatus::MaxIterations,
+        RunStatus::Unhealthy,
+        RunStatus::Interrupted,
+        RunStatus::Failed,
+    ];
+
+    /// The string of `summary.json`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            RunStatus::Converged => "converged",
+            RunStatus::MaxIterations => "max_iterations",
+            RunStatus::Unhealthy => "unhealthy",
+            RunStatus::Interrupted => "interrupted",
+            RunStatus::Failed => "failed",
+        }
+    }
+}
+
+impl std::fmt::Display for RunStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl PartialEq<&str> for RunStatus {
+    fn eq(&self, other: &&str) -> bool {
+        self.as_str() == *other
+    }
+}
+
+impl std::str::FromStr for RunStatus {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        RunStatus::ALL
+            .into_iter()
+            .find(|k| k.as_str() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown run status `{s}`; expected one of {}",
+                    RunStatus::ALL.map(|k| k.as_str()).join(", ")
+                )
+            })
+    }
+}
+
+impl serde::Serialize for RunStatus {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for RunStatus {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
 /// Everything `summary.json` says.
 #[derive(Debug, Clone)]
 pub struct RunReport {
     /// Case name.
     pub case: String,
-    /// `converged`, `max_iterations`, `unhealthy` (a health verdict `fail`) or `failed`.
-    pub status: String,
+    /// How the run ended.
+    pub status: RunStatus,
     /// Failure reason.
     pub error: Option<String>,
     /// When the failure was detected (unix seconds).
@@ -484,13 +589,15 @@ pub struct RunReport {
     /// (iteration, phase, residual, noise).
     pub residuals: Vec<(u64, usize, f64, f64)>,
     /// Per particle-sourced boundary: expected and measured statistical error.
-    pub statistical_error: serde_json::Map<String, serde_json::Value>,
+    pub statistical_error: BTreeMap<String, crate::tracker::BoundaryError>,
     /// Per zero-overlap interface: stress and velocity jump.
-    pub interfaces: serde_json::Map<String, serde_json::Value>,
+    pub interfaces: BTreeMap<String, crate::interface::InterfaceReport>,
     /// The warm start the run began from (`schedule.warm_start`).
     pub warm_start: Option<WarmStartReport>,
     /// Per particle region: its health in each phase (docs/health.md).
     pub health: BTreeMap<String, Vec<crate::health::PhaseHealth>>,
+    /// Wall time per stage of the coupler in this process.
+    pub timers: crate::pipeline::timers::TimersReport,
     region_names: Vec<String>,
 }
 
@@ -512,7 +619,7 @@ pub struct WarmStartReport {
     /// Windows run.
     pub iterations: u64,
     /// `converged` or `max_iterations`.
-    pub status: String,
+    pub status: RunStatus,
     /// Wall time, seconds.
     pub wall_s: f64,
 }
@@ -522,7 +629,7 @@ impl RunReport {
     pub fn empty(case: &Case) -> Self {
         RunReport {
             case: case.name.clone(),
-            status: "failed".into(),
+            status: RunStatus::Failed,
             error: None,
             failed_at_unix: None,
             run_id: String::new(),
@@ -536,54 +643,113 @@ impl RunReport {
             cuts: Vec::new(),
             maps: Vec::new(),
             residuals: Vec::new(),
-            statistical_error: serde_json::Map::new(),
-            interfaces: serde_json::Map::new(),
+            statistical_error: BTreeMap::new(),
+            interfaces: BTreeMap::new(),
             warm_start: None,
             health: BTreeMap::new(),
+            timers: Default::default(),
             region_names: case.regions.iter().map(|r| r.name.clone()).collect(),
         }
     }
 
     /// The JSON document.
     pub fn to_json(&self) -> serde_json::Value {
-        let mut regions = BTreeMap::new();
-        for (n, r) in self.region_names.iter().zip(&self.regions) {
-            let mut r = r.clone();
-            r.finish();
-            regions.insert(n.clone(), r);
-        }
-        let errors: BTreeMap<String, &CutErrors> = self
-            .cuts
-            .iter()
-            .filter_map(|c| c.errors.as_ref().map(|e| (c.name.clone(), e)))
-            .collect();
-        let maps: BTreeMap<String, serde_json::Value> = self
-            .maps
-            .iter()
-            .map(|m| (m.name.clone(), m.summary(&self.region_names)))
-            .collect();
-        serde_json::json!({
-            "case": self.case,
-            "status": self.status,
-            "error": self.error,
-            "failed_at_unix": self.failed_at_unix,
-            "run_id": self.run_id,
-            "iterations": self.iterations,
-            "wall_s": self.wall_s,
-            "coupled_s": self.coupled_s,
-            "exchange_s": self.exchange_s,
-            "exchange_fraction": if self.coupled_s > 0.0 { self.exchange_s / self.coupled_s } else { 0.0 },
-            "phases": self.phases,
-            "phase_wall_s": self.phase_wall_s,
-            "regions": regions,
-            "errors": errors,
-            "maps": maps,
-            "statistical_error": self.statistical_error,
-            "interfaces": self.interfaces,
-            "warm_start": self.warm_start,
-            "health": self.health,
-        })
+        serde_json::to_value(self.summary()).unwrap_or(serde_json::Value::Null)
     }
+
+    /// The typed `summary.json`.
+    pub fn summary(&self) -> Summary<'_> {
+        let regions = self
+            .region_names
+            .iter()
+            .zip(&self.regions)
+            .map(|(n, r)| {
+                let mut r = r.clone();
+                r.finish();
+                (n.clone(), r)
+            })
+            .collect();
+        Summary {
+            case: &self.case,
+            status: &self.status,
+            error: self.error.as_deref(),
+            failed_at_unix: self.failed_at_unix,
+            run_id: &self.run_id,
+            iterations: self.iterations,
+            wall_s: self.wall_s,
+            coupled_s: self.coupled_s,
+            exchange_s: self.exchange_s,
+            exchange_fraction: if self.coupled_s > 0.0 {
+                self.exchange_s / self.coupled_s
+            } else {
+                0.0
+            },
+            phases: &self.phases,
+            phase_wall_s: &self.phase_wall_s,
+            regions,
+            errors: self
+                .cuts
+                .iter()
+                .filter_map(|c| c.errors.as_ref().map(|e| (c.name.clone(), e)))
+                .collect(),
+            maps: self
+                .maps
+                .iter()
+                .map(|m| (m.name.clone(), m.summary(&self.region_names)))
+                .collect(),
+            statistical_error: &self.statistical_error,
+            interfaces: &self.interfaces,
+            warm_start: self.warm_start.as_ref(),
+            health: &self.health,
+            timers: self.timers,
+        }
+    }
+}
+
+/// `summary.json` (README lists every key; serialised through `serde_json::Value`, so the keys
+/// come out sorted).
+#[derive(Debug, serde::Serialize)]
+pub struct Summary<'r> {
+    /// Case name.
+    pub case: &'r str,
+    /// [`RunReport::status`].
+    pub status: &'r RunStatus,
+    /// Failure reason.
+    pub error: Option<&'r str>,
+    /// When the failure was detected (unix seconds).
+    pub failed_at_unix: Option<f64>,
+    /// Run id.
+    pub run_id: &'r str,
+    /// Schwarz iterations in all phases.
+    pub iterations: u64,
+    /// Total wall time, seconds.
+    pub wall_s: f64,
+    /// Wall time of the coupled iterations, seconds.
+    pub coupled_s: f64,
+    /// Exchange overhead, seconds.
+    pub exchange_s: f64,
+    /// `exchange_s` / `coupled_s`.
+    pub exchange_fraction: f64,
+    /// Per phase.
+    pub phases: &'r [PhaseReport],
+    /// Wall time per phase, seconds.
+    pub phase_wall_s: &'r BTreeMap<String, f64>,
+    /// Per region, by name.
+    pub regions: BTreeMap<String, RegionReport>,
+    /// Per cut with a reference, by name.
+    pub errors: BTreeMap<String, &'r CutErrors>,
+    /// Per field map, by name.
+    pub maps: BTreeMap<String, MapSummary>,
+    /// Per particle-sourced boundary.
+    pub statistical_error: &'r BTreeMap<String, crate::tracker::BoundaryError>,
+    /// Per zero-overlap interface.
+    pub interfaces: &'r BTreeMap<String, crate::interface::InterfaceReport>,
+    /// The warm start.
+    pub warm_start: Option<&'r WarmStartReport>,
+    /// Per particle region: its health in each phase.
+    pub health: &'r BTreeMap<String, Vec<crate::health::PhaseHealth>>,
+    /// Wall time per stage of the coupler.
+    pub timers: crate::pipeline::timers::TimersReport,
 }
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> CouplerError + '_ {
@@ -620,35 +786,9 @@ pub fn attach_open_boundaries(out: &Path, report: &mut RunReport) {
     }
 }
 
-/// Write the summary, the cut CSVs and plots, and the residual history.
-pub fn write_all(case: &Case, out: &Path, report: &RunReport) -> Result<()> {
-    write_summary(out, report)?;
-    for c in &report.cuts {
-        write_cut_csv(out, c)?;
-        let png = out.join(format!("{}.png", c.name));
-        if let Err(e) = crate::plot::cut_plot(&png, case, c) {
-            eprintln!("warning: could not draw {}: {e}", png.display());
-        }
-        for (suffix, draw) in [
-            (
-                "density",
-                crate::plot::cut_density_plot as crate::plot::CutPlot,
-            ),
-            ("divergence", crate::plot::cut_divergence_plot),
-        ] {
-            let png = out.join(format!("{}-{suffix}.png", c.name));
-            if let Err(e) = draw(&png, case, c) {
-                eprintln!("warning: could not draw {}: {e}", png.display());
-            }
-        }
-    }
-    for m in &report.maps {
-        write_map_csv(out, m)?;
-        let png = out.join(format!("{}.png", m.name));
-        if let Err(e) = crate::plot::map_plot(&png, case, m) {
-            eprintln!("warning: could not draw {}: {e}", png.display());
-        }
-    }
+/// Write `residuals.csv`: iteration, phase, residual and noise (relative to the velocity
+/// scale) of every exchange.
+pub fn write_residuals(case: &Case, out: &Path, report: &RunReport) -> Result<()> {
     let p = out.join("residuals.csv");
     let mut f = std::fs::File::create(&p).map_err(io_err(&p))?;
     writeln!(f, "iteration,phase,residual,noise").map_err(io_err(&p))?;
@@ -743,6 +883,19 @@ pub fn write_map_csv(out: &Path, m: &MapResult) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn run_status_is_written_as_its_string() {
+        for k in RunStatus::ALL {
+            let j = serde_json::to_value(&k).unwrap();
+            assert_eq!(j, serde_json::json!(k.as_str()));
+            assert_eq!(serde_json::from_value::<RunStatus>(j).unwrap(), k);
+            assert_eq!(k.as_str().parse::<RunStatus>(), Ok(k.clone()));
+        }
+        assert!(RunStatus::MaxIterations == "max_iterations");
+        let e = "done".parse::<RunStatus>().unwrap_err();
+        assert!(e.contains("`done`") && e.contains("converged"), "{e}");
+    }
 
     #[test]
     fn divergence_of_a_linear_field_is_exact() {

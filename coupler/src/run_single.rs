@@ -2,7 +2,7 @@
 //! and shared memory whatever happened, then the output files. The caller claims the run folder.
 
 use crate::error::{CouplerError, Result};
-use crate::output::{self, RunReport};
+use crate::output::{self, RunReport, RunStatus};
 use crate::plan::Plan;
 use crate::run_options::{RunOptions, RunOutcome};
 use crate::session::{unix_now, Session};
@@ -44,7 +44,7 @@ pub fn run(case: &Case, plan: &Plan, out: &Path, opts: &RunOptions) -> Result<Ru
             report.wall_s = wall;
             report.run_id = run_id;
             output::attach_open_boundaries(out, &mut report);
-            output::write_all(case, out, &report)?;
+            crate::pipeline::report::write_all(case, out, &report)?;
             Ok(RunOutcome {
                 report,
                 out_dir: out.to_path_buf(),
@@ -54,9 +54,9 @@ pub fn run(case: &Case, plan: &Plan, out: &Path, opts: &RunOptions) -> Result<Ru
             let (e, partial) = *failure;
             let mut report = partial.unwrap_or_else(|| RunReport::empty(case));
             report.status = if matches!(e, CouplerError::Interrupted) {
-                "interrupted".into()
+                RunStatus::Interrupted
             } else {
-                "failed".into()
+                RunStatus::Failed
             };
             report.error = Some(e.to_string());
             report.failed_at_unix = report.failed_at_unix.or(Some(failure_time));

@@ -2,19 +2,18 @@
 //! sampling, output and cleanup (ARCHITECTURE.md §5).
 
 use crate::error::{CouplerError, Result};
-use crate::launch::Fleet;
-use crate::output::{self, CutResult, MapResult, RegionReport, RunReport};
+use crate::output::{self, CutResult, MapResult, RegionReport, RunReport, RunStatus};
+use crate::pipeline::schwarz;
+use crate::pipeline::timers::Timers;
+use crate::pipeline::transport::{Heard, Transport};
 use crate::plan::Plan;
 use crate::run_options::RunOptions;
 use crate::steady::Steadiness;
 use indicatif::{ProgressBar, ProgressStyle};
-use proto::case::{Acceleration, BoundaryValues, Case, Mode, SolverKind, Until};
-use proto::channel::{create_node, CouplerWake, RegionLink, SampleMessage};
+use proto::case::{Acceleration, BoundaryValues, Case, Mode, Until};
 use proto::payload::*;
 use std::io::IsTerminal;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 #[path = "session_checkpoint.rs"]
@@ -41,22 +40,17 @@ struct SlowModeEstimate {
 pub(crate) struct Session<'a> {
     case: &'a Case,
     plan: &'a Plan,
-    links: Vec<RegionLink>,
-    wake: CouplerWake,
-    fleet: Fleet,
-    /// latest samples per region and probe set
-    latest: Vec<Vec<Option<SampleMessage>>>,
+    /// channels, processes and the latest samples ([`crate::pipeline::transport`])
+    t: Transport<'a>,
     /// current boundary values per exchange (case units, [u, v] per point)
     bc: Vec<Option<Vec<[f64; 2]>>>,
     /// sampled values of the previous iteration per region and probe set (case units)
     previous: Vec<Vec<Option<Vec<[f64; 2]>>>>,
-    last_heard: Vec<Instant>,
     regions: Vec<RegionReport>,
     timeout: Duration,
-    interrupted: Option<Arc<AtomicBool>>,
-    stats: crate::statistics::Tracker,
+    stats: crate::tracker::Tracker,
     /// per-window samples of the current phase (errors of the final averages)
-    series: crate::statistics::WindowSeries,
+    series: crate::window_series::WindowSeries,
     interfaces: crate::interface::Interfaces,
     health: crate::health::Monitor,
     /// Aitken state of the lagged exchanges (`schedule.acceleration`).
@@ -65,6 +59,8 @@ pub(crate) struct Session<'a> {
     omega_now: Option<f64>,
     /// Noise / U of the last exchange (largest standard error of a particle mean).
     last_noise: f64,
+    /// Wall time per stage.
+    timers: Timers,
 }
 
 /// A failed run: the error and the report of what ran before it.
@@ -80,52 +76,20 @@ impl<'a> Session<'a> {
         opts: &RunOptions,
     ) -> std::result::Result<RunReport, Failure> {
         let fail = |e: CouplerError| Box::new((e, None));
-        let node = create_node(run_id, "td-coupler").map_err(|e| fail(e.into()))?;
-        let wake =
-            CouplerWake::open(&node, run_id, case.regions.len()).map_err(|e| fail(e.into()))?;
-        let mut links = Vec::new();
-        for (i, r) in case.regions.iter().enumerate() {
-            let max_bc = plan
-                .regions
-                .iter()
-                .flat_map(|p| p.probe_sets.iter().map(Vec::len))
-                .chain(plan.exchanges.iter().map(|e| e.points.len()))
-                .max()
-                .unwrap_or(1);
-            links.push(
-                RegionLink::open(&node, run_id, &r.name, i as u32, max_bc)
-                    .map_err(|e| fail(e.into()))?,
-            );
-        }
-        let fleet = Fleet::spawn(case, plan, run_id, out).map_err(fail)?;
-        let _ = std::fs::write(
-            out.join("processes.json"),
-            serde_json::to_string_pretty(&serde_json::json!({
-                "coupler": std::process::id(),
-                "run_id": run_id,
-                "regions": fleet.pids().into_iter().map(|(n, p)| (n, p.unwrap_or(0))).collect::<std::collections::BTreeMap<_, _>>(),
-            }))
-            .unwrap_or_default(),
-        );
-        let n = case.regions.len();
+        let mut timers = Timers::default();
+        timers.startup.start();
+        let t = Transport::open(case, plan, run_id, out, opts.interrupted.clone()).map_err(fail)?;
+        crate::pipeline::report::write_processes(out, run_id, &t.fleet);
         let mut s = Session {
             case,
             plan,
-            links,
-            wake,
-            fleet,
-            latest: plan
-                .regions
-                .iter()
-                .map(|p| vec![None; p.probe_sets.len()])
-                .collect(),
+            t,
             bc: vec![None; plan.exchanges.len()],
             previous: plan
                 .regions
                 .iter()
                 .map(|p| vec![None; p.probe_sets.len()])
                 .collect(),
-            last_heard: vec![Instant::now(); n],
             regions: case
                 .regions
                 .iter()
@@ -133,31 +97,34 @@ impl<'a> Session<'a> {
                 .map(|(i, r)| RegionReport::new(r, &plan.regions[i].binary))
                 .collect(),
             timeout: Duration::from_secs_f64(case.schedule.timeout_s),
-            interrupted: opts.interrupted.clone(),
-            stats: crate::statistics::Tracker::new(plan),
-            series: crate::statistics::WindowSeries::new(plan),
+            stats: crate::tracker::Tracker::new(plan),
+            series: crate::window_series::WindowSeries::new(plan),
             interfaces: crate::interface::Interfaces::new(case, plan),
             health: crate::health::Monitor::new(case),
             accel: crate::acceleration::Aitken::default(),
             omega_now: None,
             last_noise: 0.0,
+            timers,
         };
         let mut report = RunReport::empty(case);
         let r = s.drive(&mut report, opts, out);
         match r {
             Ok(()) => {
-                s.fleet.wait_all(Duration::from_secs(5));
+                s.t.fleet.wait_all(Duration::from_secs(5));
                 report.regions = s.regions.clone();
+                report.timers = s.timers.report();
+                eprintln!("{}", report.timers.line());
                 Ok(report)
             }
             Err(e) => {
                 report.failed_at_unix = Some(unix_now());
                 // stop everybody, politely first
-                for l in s.links.iter_mut() {
+                for l in s.t.links.iter_mut() {
                     let _ = l.command(CommandKind::Shutdown, 0, 0, 0, 0.0);
                 }
-                s.fleet.wait_all(Duration::from_millis(500));
+                s.t.fleet.wait_all(Duration::from_millis(500));
                 report.regions = s.regions.clone();
+                report.timers = s.timers.report();
                 s.health.stopped();
                 report.health = s.health.report();
                 Err(Box::new((e, Some(report))))
@@ -175,19 +142,13 @@ impl<'a> Session<'a> {
             &vec![0; all.len()],
             Duration::from_secs_f64(case.schedule.startup_timeout_s),
         )?;
+        self.timers.startup.stop();
         // 2. probe sets, then initial samples
         for (ri, p) in self.plan.regions.iter().enumerate() {
             for (set, pts) in p.probe_sets.iter().enumerate() {
-                let recs: Vec<PointValue> = pts
-                    .iter()
-                    .map(|q| PointValue {
-                        x: q[0] * p.map.length,
-                        y: q[1] * p.map.length,
-                        u: 0.0,
-                        v: 0.0,
-                    })
-                    .collect();
-                self.links[ri].send_bc(
+                let recs = schwarz::probe_points(pts, p.map);
+                self.t.send_bc(
+                    ri,
                     BcKind::Probes,
                     set as u32,
                     0,
@@ -202,7 +163,7 @@ impl<'a> Session<'a> {
             Some(m) => Some(self.restore_checkpoint(m, out)?),
             None => {
                 let seqs: Vec<u64> = (0..all.len())
-                    .map(|ri| self.links[ri].command(CommandKind::Sample, 0, 0, 0, 0.0))
+                    .map(|ri| self.t.links[ri].command(CommandKind::Sample, 0, 0, 0, 0.0))
                     .collect::<proto::Result<_>>()?;
                 self.wait_for(&all, StatusKind::Done, &seqs, self.timeout)?;
                 let _ = self.change_since_last(); // the initial state is the first reference point
@@ -268,14 +229,20 @@ impl<'a> Session<'a> {
                 phase_wall += wall;
                 run.exchange_s += (wall - compute).max(0.0);
                 run.residual_log.push((iteration, pi, residual, noise));
-                self.stats
-                    .record(case, self.plan, &self.latest, flags & FLAG_ACCUMULATE != 0);
+                self.timers.judgement.start();
+                self.stats.record(
+                    case,
+                    self.plan,
+                    &self.t.latest,
+                    flags & FLAG_ACCUMULATE != 0,
+                );
                 self.series
-                    .record(case, &self.latest, flags & FLAG_ACCUMULATE != 0);
+                    .record(case, &self.t.latest, flags & FLAG_ACCUMULATE != 0);
                 if ph.average && ph.boundary_values() == BoundaryValues::Window {
-                    self.series.record_continuum(case, &self.latest);
+                    self.series.record_continuum(case, &self.t.latest);
                 }
                 let done = steady.push(residual, noise);
+                self.timers.judgement.stop();
                 k += 1;
                 if let Some(b) = &bar {
                     b.set_position(k);
@@ -300,7 +267,9 @@ impl<'a> Session<'a> {
                         done: k,
                         ended: stop.then_some(true),
                     };
+                    self.timers.checkpoint.start();
                     self.write_checkpoint(&mut ckpt, &pos, &steady, &run)?;
+                    self.timers.checkpoint.stop();
                 }
                 if stop {
                     break;
@@ -317,7 +286,9 @@ impl<'a> Session<'a> {
                     done: k,
                     ended: reached.then_some(true),
                 };
+                self.timers.checkpoint.start();
                 self.write_checkpoint(&mut ckpt, &pos, &steady, &run)?;
+                self.timers.checkpoint.stop();
             }
             let iters = steady.count();
             run.phases.push(output::PhaseReport {
@@ -329,7 +300,7 @@ impl<'a> Session<'a> {
             report.phases = run.phases.clone();
             *report.phase_wall_s.entry(ph.name.clone()).or_insert(0.0) += phase_wall;
             if matches!(ph.until, Until::Steady | Until::Settled) && !reached {
-                run.status = "max_iterations".into();
+                run.status = RunStatus::MaxIterations;
             }
             eprintln!(
                 "phase {:<12} {:>6} iterations, residual {:.2e}{}",
@@ -352,12 +323,13 @@ impl<'a> Session<'a> {
         report.status = run.status;
         report.health = self.health.report();
         if self.health.failed() {
-            report.status = "unhealthy".into(); // outside the [health] bounds: never converged
+            report.status = RunStatus::Unhealthy; // outside the [health] bounds: never converged
         }
         report.exchange_s = run.exchange_s;
         report.coupled_s = coupled_before + t_run.elapsed().as_secs_f64();
         report.residuals = run.residual_log;
         // 4. cuts
+        self.timers.report.start();
         report.cuts = self.collect_cuts()?;
         report.maps = self.collect_maps()?;
         let slow = self.slow_mode_estimate(&report.phases);
@@ -367,10 +339,11 @@ impl<'a> Session<'a> {
             }
         }
         report.statistical_error = self.stats.report(case, self.plan);
-        report.interfaces = self.interfaces.report(case, self.plan, &self.latest);
+        report.interfaces = self.interfaces.report(case, self.plan, &self.t.latest);
+        self.timers.report.stop();
         // 5. output by the solvers, then they exit
         let seqs: Vec<u64> = (0..all.len())
-            .map(|ri| self.links[ri].command(CommandKind::Finish, 0, iteration, 0, 0.0))
+            .map(|ri| self.t.links[ri].command(CommandKind::Finish, 0, iteration, 0, 0.0))
             .collect::<proto::Result<_>>()?;
         self.wait_for(
             &all,
@@ -417,8 +390,13 @@ impl<'a> Session<'a> {
             .collect();
         let before: Vec<f64> = self.regions.iter().map(|r| r.compute_s).collect();
         if !self.plan.interfaces.is_empty() {
-            self.interfaces.update(case, self.plan, &self.latest, phase);
+            self.timers.schwarz_update.start();
+            self.interfaces
+                .update(case, self.plan, &self.t.latest, phase);
+            self.timers.schwarz_update.stop();
+            self.timers.transport_send.start();
             self.send_interface_stress(iteration)?;
+            self.timers.transport_send.stop();
         }
         // an averaging phase with `boundary_values = "window"` sends each window's own values of
         // the particle regions, recovered from the running averages as they arrive
@@ -430,7 +408,7 @@ impl<'a> Session<'a> {
             Mode::Sequential => {
                 for &r in &order {
                     if windows {
-                        self.series.record(case, &self.latest, accumulated);
+                        self.series.record(case, &self.t.latest, accumulated);
                     }
                     self.send_boundaries(r, iteration, windows)?;
                     let seq = self.advance(r, phase, iteration, flags)?;
@@ -439,7 +417,7 @@ impl<'a> Session<'a> {
             }
             Mode::Concurrent => {
                 if windows {
-                    self.series.record(case, &self.latest, accumulated);
+                    self.series.record(case, &self.t.latest, accumulated);
                 }
                 for &r in &order {
                     self.send_boundaries(r, iteration, windows)?;
@@ -461,7 +439,9 @@ impl<'a> Session<'a> {
             Mode::Sequential => deltas.iter().sum(),
             Mode::Concurrent => deltas.iter().cloned().fold(0.0, f64::max),
         };
+        self.timers.judgement.start();
         let (residual, noise) = self.change_since_last();
+        self.timers.judgement.stop();
         Ok((residual, noise, compute))
     }
 
@@ -471,7 +451,7 @@ impl<'a> Session<'a> {
         let u_scale = self.case.velocity_scale;
         let mut residual: f64 = 0.0;
         let mut noise: f64 = 0.0;
-        for (r, sets) in self.latest.iter().enumerate() {
+        for (r, sets) in self.t.latest.iter().enumerate() {
             let vel = self.plan.regions[r].map.velocity;
             for (k, msg) in sets.iter().enumerate() {
                 let Some(msg) = msg else { continue };
@@ -503,18 +483,9 @@ impl<'a> Session<'a> {
         for (k, it) in self.plan.interfaces.iter().enumerate() {
             for (r, side, sign) in [(it.a, it.side_a, -1.0), (it.b, it.side_b, 1.0)] {
                 let map = self.plan.regions[r].map;
-                let recs: Vec<PointValue> = it
-                    .points
-                    .iter()
-                    .zip(&self.interfaces.stress[k])
-                    .map(|(p, t)| PointValue {
-                        x: p[0] * map.length,
-                        y: p[1] * map.length,
-                        u: sign * t[0],
-                        v: sign * t[1],
-                    })
-                    .collect();
-                self.links[r].send_bc(
+                let recs = schwarz::to_region(&it.points, &self.interfaces.stress[k], sign, map);
+                self.t.send_bc(
+                    r,
                     BcKind::Stress,
                     side as u32,
                     iteration,
@@ -529,67 +500,25 @@ impl<'a> Session<'a> {
     fn advance(&mut self, r: usize, phase: usize, iteration: u64, flags: u32) -> Result<u64> {
         let steps = self.plan.regions[r].steps[phase];
         let tau = steps as f64 * self.case.regions[r].dt;
-        self.last_heard[r] = Instant::now();
-        Ok(self.links[r].command(CommandKind::Advance, flags, iteration, steps, tau)?)
+        self.t.last_heard[r] = Instant::now();
+        self.timers.transport_send.start();
+        let seq = self
+            .t
+            .command(r, CommandKind::Advance, flags, iteration, steps, tau);
+        self.timers.transport_send.stop();
+        seq
     }
 
-    /// Map the latest source samples onto region `r`'s coupled sides (units, relaxation,
-    /// mass flux) and send them; with `windows`, a particle source's values of its last window
-    /// alone (recorded in `series`) instead of its running averages.
-    /// The source's latest values at exchange `e`'s points, case units (with `windows`, a
-    /// particle source's last window instead of its running average).
+    /// The source's latest values at exchange `e`'s points ([`schwarz::sampled`]).
     fn sampled(&self, e: usize, windows: bool) -> Result<Vec<[f64; 2]>> {
-        let case = self.case;
-        let x = &self.plan.exchanges[e];
-        let src_map = self.plan.regions[x.source].map;
-        let msg = self.latest[x.source][x.source_set as usize]
-            .as_ref()
-            .ok_or_else(|| {
-                CouplerError::Proto(proto::ProtoError::Protocol(format!(
-                    "no samples yet from `{}` for {}",
-                    case.regions[x.source].name,
-                    x.label(case)
-                )))
-            })?;
-        if msg.records.len() != x.points.len() {
-            return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
-                "`{}` sent {} samples for {}, expected {}",
-                case.regions[x.source].name,
-                msg.records.len(),
-                x.label(case),
-                x.points.len()
-            ))));
-        }
-        let records = if windows {
-            self.series
-                .last_window(x.source, x.source_set as usize)
-                .unwrap_or(&msg.records)
-        } else {
-            &msg.records
-        };
-        Ok(records
-            .iter()
-            .map(|s| [s.u / src_map.velocity, s.v / src_map.velocity])
-            .collect())
-    }
-
-    /// Exchanges whose source advances after their receiver in a sweep (all of them when the
-    /// regions advance concurrently): the values one sweep hands to the next.
-    fn lagged(&self, e: usize) -> bool {
-        let case = self.case;
-        let x = &self.plan.exchanges[e];
-        match case.schedule.mode {
-            Mode::Concurrent => true,
-            Mode::Sequential => {
-                let pos = |r: usize| {
-                    case.schedule
-                        .order
-                        .iter()
-                        .position(|n| *n == case.regions[r].name)
-                };
-                pos(x.source) > pos(x.receiver)
-            }
-        }
+        schwarz::sampled(
+            self.case,
+            self.plan,
+            &self.t.latest,
+            &self.series,
+            e,
+            windows,
+        )
     }
 
     /// ω of this sweep for the lagged exchanges ([`crate::acceleration`]); `None` without
@@ -599,153 +528,75 @@ impl<'a> Session<'a> {
         if case.schedule.acceleration != Acceleration::Aitken {
             return Ok(None);
         }
-        let mut r = Vec::new();
-        for e in (0..self.plan.exchanges.len()).filter(|&e| self.lagged(e)) {
-            let Some(old) = self.bc[e].clone() else {
-                continue;
-            };
-            for (o, n) in old.iter().zip(self.sampled(e, windows)?) {
-                r.push(n[0] - o[0]);
-                r.push(n[1] - o[1]);
+        let mut pairs = Vec::new();
+        for e in (0..self.plan.exchanges.len()).filter(|&e| schwarz::lagged(case, self.plan, e)) {
+            if self.bc[e].is_some() {
+                pairs.push((e, self.sampled(e, windows)?));
             }
         }
-        let u = case.velocity_scale.abs().max(f64::MIN_POSITIVE);
-        let active = !r.is_empty()
-            && (self.last_noise == 0.0
-                || crate::acceleration::rms(&r) / u
-                    > crate::acceleration::NOISE_MARGIN * self.last_noise);
-        Ok(Some(self.accel.omega(&r, case.schedule.relaxation, active)))
+        let r = schwarz::sweep_residual(
+            pairs
+                .into_iter()
+                .filter_map(|(e, new)| self.bc[e].as_deref().map(|old| (old, new))),
+        );
+        Ok(Some(schwarz::sweep_omega(
+            &mut self.accel,
+            &r,
+            case.schedule.relaxation,
+            case.velocity_scale,
+            self.last_noise,
+        )))
     }
 
+    /// Map the latest source samples onto region `r`'s coupled sides (units, relaxation,
+    /// mass flux) and send them; with `windows`, a particle source's values of its last window
+    /// alone (recorded in `series`) instead of its running averages.
     fn send_boundaries(&mut self, r: usize, iteration: u64, windows: bool) -> Result<()> {
         let case = self.case;
+        self.timers.schwarz_update.start();
         let ex: Vec<usize> = (0..self.plan.exchanges.len())
             .filter(|&e| self.plan.exchanges[e].receiver == r)
             .collect();
         for &e in &ex {
             let sampled = self.sampled(e, windows)?;
             let omega = match self.omega_now {
-                Some(w) if self.lagged(e) => w,
+                Some(w) if schwarz::lagged(case, self.plan, e) => w,
                 _ => case.schedule.relaxation,
             };
-            let new: Vec<[f64; 2]> = match &self.bc[e] {
-                None => sampled,
-                Some(old) => old
-                    .iter()
-                    .zip(&sampled)
-                    .map(|(o, s)| {
-                        [
-                            (1.0 - omega) * o[0] + omega * s[0],
-                            (1.0 - omega) * o[1] + omega * s[1],
-                        ]
-                    })
-                    .collect(),
-            };
-            self.bc[e] = Some(new);
+            self.bc[e] = Some(schwarz::relax(self.bc[e].as_deref(), sampled, omega));
         }
         if case.schedule.mass_flux_correction && !ex.is_empty() {
             crate::flux::correct(self.plan, &ex, &mut self.bc, &case.regions[r]);
         }
         let map = self.plan.regions[r].map;
+        let mut out = Vec::with_capacity(ex.len());
         for &e in &ex {
             let x = &self.plan.exchanges[e];
-            let vals = self.bc[e].as_ref().expect("set above");
-            let recs: Vec<PointValue> = x
-                .points
-                .iter()
-                .zip(vals)
-                .map(|(p, v)| PointValue {
-                    x: p[0] * map.length,
-                    y: p[1] * map.length,
-                    u: v[0] * map.velocity,
-                    v: v[1] * map.velocity,
-                })
-                .collect();
-            self.links[r].send_bc(
+            let Some(vals) = self.bc[e].as_ref() else {
+                continue; // set above
+            };
+            out.push((
+                x.side,
+                schwarz::to_region(&x.points, vals, map.velocity, map),
+            ));
+        }
+        self.timers.schwarz_update.stop();
+        self.timers.transport_send.start();
+        for (side, recs) in out {
+            self.t.send_bc(
+                r,
                 BcKind::Values,
-                x.side as u32,
+                side as u32,
                 iteration,
                 (map.length, map.velocity),
                 &recs,
             )?;
         }
+        self.timers.transport_send.stop();
         Ok(())
     }
 
-    /// Read every waiting status message of region `r`, recording what it reports and removing
-    /// it from `pending` when it is the awaited `kind`.
-    fn drain_status(
-        &mut self,
-        r: usize,
-        kind: StatusKind,
-        pending: &mut Vec<(usize, u64)>,
-    ) -> Result<()> {
-        while let Some(st) = self.links[r].next_status()? {
-            self.last_heard[r] = Instant::now();
-            let answers = matches!(
-                StatusKind::from_u32(st.kind),
-                Some(StatusKind::Done | StatusKind::Heartbeat | StatusKind::Finished)
-            );
-            let (seq, _) = self.links[r].last_command();
-            if answers && st.seq != seq {
-                return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
-                    "region `{}` sent a {:?} status with field `seq` = {}, expected {seq} (the last command); not applied",
-                    self.case.regions[r].name,
-                    StatusKind::from_u32(st.kind).expect("matched above"),
-                    st.seq
-                ))));
-            }
-            match StatusKind::from_u32(st.kind) {
-                Some(StatusKind::Error) => {
-                    return Err(CouplerError::SolverFailed {
-                        region: self.case.regions[r].name.clone(),
-                        reason: st.text(),
-                    })
-                }
-                Some(StatusKind::Heartbeat) => {}
-                Some(k) => {
-                    let rep = &mut self.regions[r];
-                    if k == StatusKind::Ready {
-                        rep.describe = st.text();
-                        let expected = self.case.regions[r].solver;
-                        let announced = SolverKind::from_u32(st.solver);
-                        rep.solver = announced.map_or("not stated", |k| k.as_str()).into();
-                        if announced != Some(expected) {
-                            return Err(CouplerError::WrongSolver {
-                                region: self.case.regions[r].name.clone(),
-                                binary: rep.binary.clone(),
-                                announced: rep.solver.clone(),
-                                describe: rep.describe.clone(),
-                                expected: expected.as_str().into(),
-                            });
-                        }
-                    }
-                    rep.steps = st.steps.max(rep.steps);
-                    rep.particles = st.particles;
-                    rep.compute_s = st.compute_s.max(rep.compute_s);
-                    rep.flux_correction = st.flux_correction;
-                    if k == StatusKind::Done {
-                        // before the region's samples reach another region
-                        let iteration = self.links[r].last_command().1;
-                        self.health.record(r, &st.health, iteration)?;
-                    }
-                    if k == kind {
-                        pending.retain(|&(pr, ps)| !(pr == r && (ps == 0 || ps == st.seq)));
-                    }
-                }
-                None => {
-                    return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
-                        "region `{}` sent a status with unknown field `kind` = {}; not applied",
-                        self.case.regions[r].name, st.kind
-                    ))))
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Wait until every region in `who` reports `kind` for its `seqs` entry (0 = any), while
-    /// storing samples, watching exits, deadlines and Ctrl-C.
+    /// [`Transport::wait_for`], recording what the status messages report.
     fn wait_for(
         &mut self,
         who: &[usize],
@@ -753,148 +604,14 @@ impl<'a> Session<'a> {
         seqs: &[u64],
         deadline: Duration,
     ) -> Result<()> {
-        let mut pending: Vec<(usize, u64)> =
-            who.iter().cloned().zip(seqs.iter().cloned()).collect();
-        for &(r, _) in &pending {
-            self.last_heard[r] = Instant::now();
-        }
-        let deadline_key = match kind {
-            StatusKind::Ready => "schedule.startup_timeout_s",
-            _ => "schedule.timeout_s",
+        let mut heard = Heard {
+            regions: &mut self.regions,
+            health: &mut self.health,
         };
-        loop {
-            // first: a Ctrl-C in a terminal also reaches the solvers, whose exits are no failure
-            if self
-                .interrupted
-                .as_ref()
-                .is_some_and(|f| f.load(Ordering::Relaxed))
-            {
-                return Err(CouplerError::Interrupted);
-            }
-            for r in 0..self.links.len() {
-                self.drain_status(r, kind, &mut pending)?;
-                while let Some(m) = self.links[r].next_samples()? {
-                    self.check_samples(r, &m)?;
-                    let set = m.header.set as usize;
-                    self.latest[r][set] = Some(m);
-                }
-            }
-            if pending.is_empty() {
-                return Ok(());
-            }
-            if let Some((i, why)) = self.fleet.exited() {
-                // a solver publishes `Finished` and exits: its last message may have arrived
-                // after the reads above, so read again before calling the exit a failure
-                self.drain_status(i, kind, &mut pending)?;
-                let finished =
-                    kind == StatusKind::Finished && !pending.iter().any(|&(pr, _)| pr == i);
-                if !finished {
-                    return Err(CouplerError::SolverFailed {
-                        region: self.case.regions[i].name.clone(),
-                        reason: why,
-                    });
-                }
-                continue;
-            }
-            for &(r, _) in &pending {
-                let quiet = self.last_heard[r].elapsed();
-                if quiet > deadline {
-                    return Err(CouplerError::SolverFailed {
-                        region: self.case.regions[r].name.clone(),
-                        reason: format!(
-                            "no message for {:.1} s while waiting for {:?} (hung or stopped?); deadline {deadline_key} = {} (on a loaded or niced machine raise it, e.g. --set {deadline_key}=60){}",
-                            quiet.as_secs_f64(),
-                            kind,
-                            deadline.as_secs_f64(),
-                            self.fleet.log_tail(r)
-                        ),
-                    });
-                }
-            }
-            self.wake.wait(Duration::from_millis(100))?;
-        }
-    }
-
-    /// A samples message of region `r` before it is used: it answers the last command sent
-    /// (`seq`, `iteration`), names a probe set of the region (`set`), holds as many records as
-    /// its header says and the set has points (`len`), and finite values. Anything else is a
-    /// protocol error that names the region and the field; the message is not applied.
-    fn check_samples(&self, r: usize, m: &SampleMessage) -> Result<()> {
-        let h = &m.header;
-        let (seq, iteration) = self.links[r].last_command();
-        let sets = &self.plan.regions[r].probe_sets;
-        let bad = |field: &str, got: String, want: String| {
-            CouplerError::Proto(proto::ProtoError::Protocol(format!(
-                "region `{}` sent samples with field `{field}` = {got}, expected {want}; not applied",
-                self.case.regions[r].name
-            )))
-        };
-        if h.seq != seq {
-            return Err(bad(
-                "seq",
-                h.seq.to_string(),
-                format!("{seq} (the last command)"),
-            ));
-        }
-        if h.iteration != iteration {
-            return Err(bad(
-                "iteration",
-                h.iteration.to_string(),
-                format!("{iteration} (the last command's)"),
-            ));
-        }
-        let Some(points) = sets.get(h.set as usize) else {
-            return Err(bad(
-                "set",
-                h.set.to_string(),
-                format!("a probe set below {}", sets.len()),
-            ));
-        };
-        if h.len as usize != m.records.len() {
-            return Err(bad(
-                "len",
-                h.len.to_string(),
-                format!("{} (the records it carries)", m.records.len()),
-            ));
-        }
-        if m.records.len() != points.len() {
-            return Err(bad(
-                "len",
-                m.records.len().to_string(),
-                format!("{} (the points of probe set {})", points.len(), h.set),
-            ));
-        }
-        for (k, s) in m.records.iter().enumerate() {
-            let fields = [
-                ("u", s.u),
-                ("v", s.v),
-                ("var_u", s.var_u),
-                ("var_v", s.var_v),
-                ("density", s.density),
-                ("count", s.count),
-            ];
-            // velocities finite; variances, density and count finite and not negative
-            if let Some((name, x)) = fields
-                .iter()
-                .enumerate()
-                .find(|(i, (_, x))| !x.is_finite() || (*i >= 2 && *x < 0.0))
-                .map(|(_, f)| *f)
-            {
-                return Err(bad(
-                    name,
-                    format!(
-                        "{x} at point {k} ({}, {}) of probe set {} in iteration {iteration}",
-                        s.x, s.y, h.set
-                    ),
-                    if name == "u" || name == "v" {
-                        "a finite velocity".into()
-                    } else {
-                        "a finite value >= 0".into()
-                    },
-                ));
-            }
-        }
-        Ok(())
+        self.timers.transport_wait.start();
+        let r = self.t.wait_for(&mut heard, who, kind, seqs, deadline);
+        self.timers.transport_wait.stop();
+        r
     }
 
     /// The value a region reports at point `idx` of probe set `set`, in case units.
@@ -904,7 +621,7 @@ impl<'a> Session<'a> {
             cut: what.to_string(),
             reason: format!("region `{}` {reason}", self.case.regions[r].name),
         };
-        let msg = self.latest[r][set as usize]
+        let msg = self.t.latest[r][set as usize]
             .as_ref()
             .ok_or_else(|| missing("sent no samples for it"))?;
         let s = msg

@@ -9,10 +9,11 @@ use super::Session;
 use crate::checkpoint::{self, BinaryRecord, Every, Manifest};
 use crate::error::{CouplerError, Result};
 use crate::interface::Interfaces;
-use crate::output::PhaseReport;
+use crate::output::{PhaseReport, RunStatus};
 use crate::plan::Plan;
-use crate::statistics::{Tracker, WindowSeries};
 use crate::steady::Steadiness;
+use crate::tracker::Tracker;
+use crate::window_series::WindowSeries;
 use proto::case::Case;
 use proto::channel::SampleMessage;
 use proto::checkpoint::FORMAT_VERSION;
@@ -38,7 +39,7 @@ pub(super) struct Progress {
     pub iteration: u64,
     pub exchange_s: f64,
     pub coupled_s: f64,
-    pub status: String,
+    pub status: RunStatus,
     pub residual_log: Vec<(u64, usize, f64, f64)>,
     pub phases: Vec<PhaseReport>,
 }
@@ -49,7 +50,7 @@ impl Progress {
             iteration: 0,
             exchange_s: 0.0,
             coupled_s: 0.0,
-            status: "converged".into(),
+            status: RunStatus::Converged,
             residual_log: Vec::new(),
             phases: Vec::new(),
         }
@@ -221,10 +222,10 @@ impl Session<'_> {
         };
         let t0 = Instant::now();
         let iteration = progress.iteration;
-        let all: Vec<usize> = (0..self.links.len()).collect();
+        let all: Vec<usize> = (0..self.t.links.len()).collect();
         let seqs: Vec<u64> = all
             .iter()
-            .map(|&r| self.links[r].command(CommandKind::Checkpoint, 0, iteration, 0, 0.0))
+            .map(|&r| self.t.links[r].command(CommandKind::Checkpoint, 0, iteration, 0, 0.0))
             .collect::<proto::Result<_>>()?;
         let deadline = self.timeout.max(Duration::from_secs(120));
         self.wait_for(&all, StatusKind::Done, &seqs, deadline)?;
@@ -233,14 +234,14 @@ impl Session<'_> {
             position,
             steady,
             progress,
-            latest: &self.latest,
+            latest: &self.t.latest,
             bc: &self.bc,
             previous: &self.previous,
             stats: &self.stats,
             series: &self.series,
             interfaces: &self.interfaces,
             accel: &self.accel,
-            seqs: self.links.iter().map(|l| l.seq()).collect(),
+            seqs: self.t.links.iter().map(|l| l.seq()).collect(),
         };
         let file = checkpoint::coupler_file(iteration);
         let path = proto::checkpoint::dir(&ck.out).join(&file);
@@ -293,26 +294,26 @@ impl Session<'_> {
             .map_err(|e| refuse(format!("cannot decode the coupler state: {e}")))?;
         let fits = st.format == FORMAT_VERSION
             && st.progress.iteration == m.iteration
-            && st.latest.len() == self.latest.len()
+            && st.latest.len() == self.t.latest.len()
             && st.bc.len() == self.bc.len()
-            && st.seqs.len() == self.links.len();
+            && st.seqs.len() == self.t.links.len();
         if !fits {
             return Err(refuse(format!(
                 "the coupler state (format {}, exchange {}) does not fit the manifest (exchange {}) or this case's regions and exchanges",
                 st.format, st.progress.iteration, m.iteration
             )));
         }
-        let all: Vec<usize> = (0..self.links.len()).collect();
+        let all: Vec<usize> = (0..self.t.links.len()).collect();
         let seqs: Vec<u64> = all
             .iter()
-            .map(|&r| self.links[r].command(CommandKind::Restore, 0, m.iteration, 0, 0.0))
+            .map(|&r| self.t.links[r].command(CommandKind::Restore, 0, m.iteration, 0, 0.0))
             .collect::<proto::Result<_>>()?;
         let deadline = self.timeout.max(Duration::from_secs(120));
         self.wait_for(&all, StatusKind::Done, &seqs, deadline)?;
-        for (l, s) in self.links.iter_mut().zip(&st.seqs) {
+        for (l, s) in self.t.links.iter_mut().zip(&st.seqs) {
             l.continue_after(*s);
         }
-        self.latest = st.latest;
+        self.t.latest = st.latest;
         self.bc = st.bc;
         self.previous = st.previous;
         self.stats = st.stats;

@@ -15,6 +15,7 @@
 //! velocities, so the deterministic approach to the steady state decays with the same slowest
 //! rate that relaxes the noise-driven wandering.
 
+use crate::statistics::{mean, successive_variance};
 use std::collections::VecDeque;
 
 /// Windows kept per boundary for [`slow_mode_sd`].
@@ -46,7 +47,7 @@ pub fn slow_mode_sd(history: &VecDeque<Vec<[f64; 2]>>) -> Option<f64> {
                 .iter()
                 .map(|w| w.get(i).map_or(0.0, |p| p[c]))
                 .collect();
-            let m = x.iter().sum::<f64>() / n as f64;
+            let m = mean(&x);
             let slope = x
                 .iter()
                 .enumerate()
@@ -59,8 +60,7 @@ pub fn slow_mode_sd(history: &VecDeque<Vec<[f64; 2]>>) -> Option<f64> {
                 .map(|(k, v)| v - m - slope * (k as f64 - tm))
                 .collect();
             let tot = r.iter().map(|v| v * v).sum::<f64>() / (n - 2) as f64;
-            let fast =
-                r.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / (2.0 * (n - 1) as f64);
+            let fast = successive_variance(&r).unwrap_or(0.0);
             excess = excess.max(tot - fast);
         }
         acc += excess.max(0.0);

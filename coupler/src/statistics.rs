@@ -1,4 +1,6 @@
-//! Statistical error of velocities extracted from particles (paper Eqs. 1–2).
+//! Pure estimators of the statistical error of velocities extracted from particles (paper
+//! Eqs. 1–2), each written once; the state they are applied to is kept by
+//! [`crate::tracker::Tracker`] and [`crate::window_series::WindowSeries`].
 //!
 //! Eq. (1): M_v = k_BT / (v̄² ρ V E_v²) independent samples give relative error E_v; with
 //! samples taken every step and correlated over τ_v, Eq. (2) asks for M_v^c = 2 τ_v/δt · M_v.
@@ -9,15 +11,8 @@
 //! The measured counterpart is the scatter of the same boundary value from one exchange window
 //! to the next while the flow is steady (windows that are not accumulated).
 
-use crate::plan::Plan;
-use crate::slow_mode::{relaxation_windows, slow_mode_sd, strongest_mode, LONG_HISTORY};
 use proto::case::Case;
-use proto::channel::SampleMessage;
 use proto::payload::SampleRecord;
-use std::collections::VecDeque;
-
-/// Windows kept per boundary for the measured scatter and the drift test.
-const HISTORY: usize = 200;
 
 /// Block-drift test of one boundary's window history (oldest first): with m₁, m₂ the means of
 /// the two last blocks of `window` windows at every point and component, and σ² the
@@ -37,11 +32,13 @@ pub fn block_drift<'a>(
     let (mut r2, mut s2, mut cnt) = (0.0, 0.0, 0.0);
     for i in 0..npts {
         for c in 0..2 {
-            let x = |k: usize| recent[k].get(i).map_or(0.0, |p| p[c]);
-            let m1 = (0..window).map(x).sum::<f64>() / window as f64;
-            let m2 = (window..2 * window).map(x).sum::<f64>() / window as f64;
-            let d2: f64 = (1..2 * window).map(|k| (x(k) - x(k - 1)).powi(2)).sum();
-            let var = d2 / (2.0 * (2 * window - 1) as f64);
+            let x: Vec<f64> = recent
+                .iter()
+                .map(|w| w.get(i).map_or(0.0, |p| p[c]))
+                .collect();
+            let m1 = mean(&x[..window]);
+            let m2 = mean(&x[window..]);
+            let var = successive_variance(&x).unwrap_or(0.0);
             r2 += (m2 - m1).powi(2);
             s2 += 2.0 * var / window as f64;
             cnt += 1.0;
@@ -56,17 +53,32 @@ pub fn block_drift<'a>(
 /// Blocks of the batch-means standard error of an averaged value ([`batch_se`]).
 pub const BLOCKS: usize = 4;
 
+/// Mean of `xs`: Σ x_k / n (NaN when empty).
+pub fn mean(xs: &[f64]) -> f64 {
+    xs.iter().sum::<f64>() / xs.len() as f64
+}
+
+/// Successive-difference (von Neumann) variance of `xs`: σ² = Σ (x_{k+1} − x_k)² / (2 (n − 1)).
+/// A slow drift or a slowly wandering component cancels to first order, so this is the
+/// variance of the fast (sample-to-sample) part alone. None with fewer than 2 values.
+pub fn successive_variance(xs: &[f64]) -> Option<f64> {
+    let n = xs.len();
+    if n < 2 {
+        return None;
+    }
+    let d2: f64 = xs.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum();
+    Some(d2 / (2.0 * (n - 1) as f64))
+}
+
 /// Standard error of the mean of `xs` as if the values were independent, from their
-/// successive-difference (von Neumann) variance σ² = Σ (x_{k+1} − x_k)² / (2 (n − 1)):
-/// √(σ²/n). A slow drift or a slowly wandering component cancels to first order, so this is the
-/// error of the window-to-window noise alone. None with fewer than 3 values.
+/// [`successive_variance`] σ²: √(σ²/n), the error of the window-to-window noise alone. None
+/// with fewer than 3 values.
 pub fn successive_se(xs: &[f64]) -> Option<f64> {
     let n = xs.len();
     if n < 3 {
         return None;
     }
-    let d2: f64 = xs.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum();
-    Some((d2 / (2.0 * (n - 1) as f64) / n as f64).sqrt())
+    Some((successive_variance(xs)? / n as f64).sqrt())
 }
 
 /// Batch-means standard error of the mean of `xs`: the last `blocks` · ⌊n/blocks⌋ values in
@@ -80,11 +92,8 @@ pub fn batch_se(xs: &[f64], blocks: usize) -> Option<f64> {
         return None;
     }
     let used = &xs[xs.len() - blocks * b..];
-    let means: Vec<f64> = used
-        .chunks(b)
-        .map(|c| c.iter().sum::<f64>() / b as f64)
-        .collect();
-    let m = means.iter().sum::<f64>() / blocks as f64;
+    let means: Vec<f64> = used.chunks(b).map(mean).collect();
+    let m = mean(&means);
     let ss: f64 = means.iter().map(|x| (x - m).powi(2)).sum();
     Some((ss / (blocks * (blocks - 1)) as f64).sqrt())
 }
@@ -117,140 +126,6 @@ pub fn window_values(
             s
         })
         .collect()
-}
-
-/// Records as a region sent them, with the steps they average.
-type Sent = (u64, Vec<SampleRecord>);
-
-/// Samples summed, and the sums of (u, v) per point.
-type Sums = (usize, Vec<[f64; 2]>);
-
-/// Per-window values of every particle region's probe sets: the windows that the latest
-/// samples average (all of an averaging phase so far, else the last window alone).
-#[derive(serde::Serialize, serde::Deserialize)]
-pub struct WindowSeries {
-    /// [region][set] → windows (oldest first) of records of that window alone.
-    windows: Vec<Vec<Vec<Vec<SampleRecord>>>>,
-    /// [region][set] → (steps, records) as last sent.
-    last: Vec<Vec<Option<Sent>>>,
-    /// [region][set] → command sequence number of the last recorded samples.
-    seq: Vec<Vec<Option<u64>>>,
-    /// [region][set] → records of the last recorded window alone (kept across phases).
-    current: Vec<Vec<Option<Vec<SampleRecord>>>>,
-    /// [region][set] → (samples, sums of u and v) of a continuum region's values over the
-    /// phase ([`WindowSeries::record_continuum`]).
-    continuum: Vec<Vec<Option<Sums>>>,
-}
-
-impl WindowSeries {
-    /// Empty series for every probe set of the plan.
-    pub fn new(plan: &Plan) -> Self {
-        fn per_set<T: Clone>(plan: &Plan, empty: T) -> Vec<Vec<T>> {
-            plan.regions
-                .iter()
-                .map(|p| vec![empty.clone(); p.probe_sets.len()])
-                .collect()
-        }
-        WindowSeries {
-            windows: per_set(plan, Vec::new()),
-            last: per_set(plan, None),
-            seq: per_set(plan, None),
-            current: per_set(plan, None),
-            continuum: per_set(plan, None),
-        }
-    }
-
-    /// Add the latest values of every continuum region to their sums over the phase (after
-    /// each iteration of an averaging phase with `boundary_values = "window"`: the continuum
-    /// regions then follow each window's boundary values, and their average over the windows
-    /// is the profile that belongs to the particle regions' running averages).
-    pub fn record_continuum(&mut self, case: &Case, latest: &[Vec<Option<SampleMessage>>]) {
-        for (r, sets) in latest.iter().enumerate() {
-            if case.regions[r].solver.is_particle() {
-                continue;
-            }
-            for (set, msg) in sets.iter().enumerate() {
-                let Some(msg) = msg else { continue };
-                let acc = self.continuum[r][set]
-                    .get_or_insert_with(|| (0, vec![[0.0; 2]; msg.records.len()]));
-                if acc.1.len() != msg.records.len() {
-                    continue;
-                }
-                acc.0 += 1;
-                for (a, s) in acc.1.iter_mut().zip(&msg.records) {
-                    a[0] += s.u;
-                    a[1] += s.v;
-                }
-            }
-        }
-    }
-
-    /// Mean (u, v) of point `idx` of a continuum region's probe set `set` over the phase's
-    /// iterations, when [`WindowSeries::record_continuum`] recorded any.
-    pub fn continuum_mean(&self, r: usize, set: usize, idx: usize) -> Option<[f64; 2]> {
-        let (n, sums) = self.continuum.get(r)?.get(set)?.as_ref()?;
-        let s = sums.get(idx)?;
-        (*n > 0).then(|| [s[0] / *n as f64, s[1] / *n as f64])
-    }
-
-    /// Forget the windows (at the start of every phase: the final cuts average the last one).
-    pub fn start_phase(&mut self) {
-        self.windows.iter_mut().flatten().for_each(|w| w.clear());
-        self.last.iter_mut().flatten().for_each(|l| *l = None);
-        self.continuum.iter_mut().flatten().for_each(|c| *c = None);
-    }
-
-    /// Record the samples of every particle region after an iteration (or after a region's
-    /// advance within it: samples already recorded are skipped); `accumulated`: new samples
-    /// average this window together with the earlier ones of the phase.
-    pub fn record(
-        &mut self,
-        case: &Case,
-        latest: &[Vec<Option<SampleMessage>>],
-        accumulated: bool,
-    ) {
-        for (r, sets) in latest.iter().enumerate() {
-            if !case.regions[r].solver.is_particle() {
-                continue;
-            }
-            for (set, msg) in sets.iter().enumerate() {
-                let Some(msg) = msg else { continue };
-                if self.seq[r][set] == Some(msg.header.seq) {
-                    continue; // not sampled again since the last record
-                }
-                self.seq[r][set] = Some(msg.header.seq);
-                let now = (msg.header.window_steps, msg.records.as_slice());
-                let prev = if accumulated {
-                    self.last[r][set].as_ref().map(|(w, v)| (*w, v.as_slice()))
-                } else {
-                    None
-                };
-                let win = window_values(prev, now);
-                if prev.is_none() {
-                    // a new window: the samples no longer average the earlier ones
-                    self.windows[r][set].clear();
-                }
-                self.current[r][set] = Some(win.clone());
-                self.windows[r][set].push(win);
-                self.last[r][set] = Some((msg.header.window_steps, msg.records.clone()));
-            }
-        }
-    }
-
-    /// The values of the last recorded window alone of probe set `set` of region `r` (None
-    /// for continuum regions and before the first record).
-    pub fn last_window(&self, r: usize, set: usize) -> Option<&[SampleRecord]> {
-        self.current.get(r)?.get(set)?.as_deref()
-    }
-
-    /// Series of point `idx` of probe set `set` of region `r` over the phase's windows.
-    pub fn point(&self, r: usize, set: usize, idx: usize) -> Vec<SampleRecord> {
-        self.windows
-            .get(r)
-            .and_then(|s| s.get(set))
-            .map(|w| w.iter().filter_map(|rec| rec.get(idx).copied()).collect())
-            .unwrap_or_default()
-    }
 }
 
 /// Standard errors of a particle-sampled point's average over a phase, from its window series.
@@ -308,202 +183,10 @@ pub fn standard_error(rec: &SampleRecord, factor: f64) -> Option<[f64; 2]> {
     }
 }
 
-/// Per-boundary bookkeeping.
-#[derive(serde::Serialize, serde::Deserialize)]
-pub struct Tracker {
-    /// The last ≤ [`LONG_HISTORY`] exchanged windows of each boundary (for [`slow_mode_sd`]);
-    /// the newest ≤ [`HISTORY`] of them recorded since the phase began are the phase's
-    /// history ([`Tracker::phase_history`]: the measured scatter and the drift test).
-    long: Vec<VecDeque<Vec<[f64; 2]>>>,
-    /// Windows recorded since the phase began.
-    since_phase: Vec<usize>,
-    /// `long` as it was when the last averaging phase began.
-    before_average: Vec<Option<VecDeque<Vec<[f64; 2]>>>>,
-    last_window: Vec<Option<Vec<SampleRecord>>>,
-    last: Vec<Option<Vec<SampleRecord>>>,
-}
-
-impl Tracker {
-    /// One tracker per exchange of the plan.
-    pub fn new(plan: &Plan) -> Self {
-        let n = plan.exchanges.len();
-        Tracker {
-            long: vec![VecDeque::new(); n],
-            since_phase: vec![0; n],
-            before_average: vec![None; n],
-            last_window: vec![None; n],
-            last: vec![None; n],
-        }
-    }
-
-    /// Record the samples behind every particle-sourced exchange after an iteration.
-    /// `accumulated`: the samples average over several windows (final averaging).
-    pub fn record(
-        &mut self,
-        case: &Case,
-        plan: &Plan,
-        latest: &[Vec<Option<SampleMessage>>],
-        accumulated: bool,
-    ) {
-        for (e, x) in plan.exchanges.iter().enumerate() {
-            if !case.regions[x.source].solver.is_particle() {
-                continue;
-            }
-            let Some(msg) = &latest[x.source][x.source_set as usize] else {
-                continue;
-            };
-            if !accumulated {
-                self.since_phase[e] += 1;
-                let l = &mut self.long[e];
-                l.push_back(msg.records.iter().map(|r| [r.u, r.v]).collect());
-                if l.len() > LONG_HISTORY {
-                    l.pop_front();
-                }
-                self.last_window[e] = Some(msg.records.clone());
-            } else {
-                // a new accumulated phase: the earlier scatter no longer describes the flow
-            }
-            self.last[e] = Some(msg.records.clone());
-        }
-    }
-
-    /// Keep the window history as it is at the start of an averaging phase: the state of the
-    /// slow Schwarz mode there is what the average keeps ([`slow_mode_sd`]).
-    pub fn start_average(&mut self) {
-        self.before_average = self.long.iter().map(|h| Some(h.clone())).collect();
-    }
-
-    /// The slow Schwarz mode before the last averaging phase at the particle-sampled boundary
-    /// where it is largest: its [`slow_mode_sd`] (case units) and the relaxation time
-    /// (exchange windows) of [`strongest_mode`].
-    pub fn slow_mode(&self, plan: &Plan) -> Option<(f64, Option<f64>)> {
-        let per: Vec<(f64, Option<f64>)> = plan
-            .exchanges
-            .iter()
-            .enumerate()
-            .filter(|(e, _)| self.last_window[*e].is_some())
-            .filter_map(|(e, x)| {
-                let h = self.before_average[e].as_ref()?;
-                Some((
-                    slow_mode_sd(h)? / plan.regions[x.source].map.velocity,
-                    relaxation_windows(h),
-                ))
-            })
-            .collect();
-        strongest_mode(&per)
-    }
-
-    /// Forget the window history (at the start of a phase judged by [`Tracker::settled`]).
-    pub fn start_phase(&mut self) {
-        self.since_phase.iter_mut().for_each(|k| *k = 0);
-    }
-
-    /// The newest ≤ [`HISTORY`] windows of boundary `e` recorded since the phase began,
-    /// oldest first.
-    fn phase_history(&self, e: usize) -> std::collections::vec_deque::Iter<'_, Vec<[f64; 2]>> {
-        let l = &self.long[e];
-        let k = self.since_phase[e].min(HISTORY).min(l.len());
-        l.range(l.len() - k..)
-    }
-
-    /// The `settled` test of a phase (see [`block_drift`]): every particle-sampled boundary has
-    /// R ≤ tolerance · U + 3 S, U its source region's velocity scale. False until every one
-    /// has 2 · `window` windows.
-    pub fn settled(&self, plan: &Plan, window: usize, tolerance: f64) -> bool {
-        let mut any = false;
-        for (e, x) in plan.exchanges.iter().enumerate() {
-            if self.last_window[e].is_none() {
-                continue;
-            }
-            let Some((r, s)) = block_drift(self.phase_history(e), window) else {
-                return false;
-            };
-            let vel = plan.regions[x.source].map.velocity;
-            if r > tolerance * vel + 3.0 * s {
-                return false;
-            }
-            any = true;
-        }
-        any
-    }
-
-    /// The `statistical_error` section of summary.json.
-    pub fn report(&self, case: &Case, plan: &Plan) -> serde_json::Map<String, serde_json::Value> {
-        let mut out = serde_json::Map::new();
-        for (e, x) in plan.exchanges.iter().enumerate() {
-            let (Some(win), Some(last)) = (&self.last_window[e], &self.last[e]) else {
-                continue;
-            };
-            let f = correlation_factor(case, x.source);
-            let vel = plan.regions[x.source].map.velocity;
-            let mean_abs = |recs: &[SampleRecord]| {
-                recs.iter().map(|r| r.u.abs().max(r.v.abs())).sum::<f64>()
-                    / recs.len().max(1) as f64
-            };
-            // tangential and normal errors together: use the larger component per point
-            let se_mean = |recs: &[SampleRecord]| {
-                recs.iter()
-                    .filter_map(|r| standard_error(r, f).map(|s| s[0].max(s[1])))
-                    .sum::<f64>()
-                    / recs.len().max(1) as f64
-            };
-            let vbar = mean_abs(win);
-            let h: Vec<&Vec<[f64; 2]>> = self.phase_history(e).collect();
-            // scatter of successive windows about the slowly moving mean (the von Neumann
-            // estimator sigma^2 = sum (x_{k+1} - x_k)^2 / (2 (n - 1))): windows are tau_v-
-            // decorrelated, and a residual drift of the Schwarz transient cancels to first order
-            let measured = if h.len() >= 5 {
-                let n = h.len() as f64;
-                let npts = h[0].len();
-                let mut acc = 0.0;
-                for i in 0..npts {
-                    let (mut du2, mut dv2) = (0.0, 0.0);
-                    for (w0, w1) in h.iter().zip(&h[1..]) {
-                        du2 += (w1[i][0] - w0[i][0]).powi(2);
-                        dv2 += (w1[i][1] - w0[i][1]).powi(2);
-                    }
-                    let vu = du2 / (2.0 * (n - 1.0));
-                    let vv = dv2 / (2.0 * (n - 1.0));
-                    acc += vu.max(vv).sqrt();
-                }
-                Some(acc / npts.max(1) as f64)
-            } else {
-                None
-            };
-            let rel = |x: f64, v: f64| {
-                if v > 0.0 {
-                    serde_json::json!(x / v)
-                } else {
-                    serde_json::Value::Null
-                }
-            };
-            out.insert(
-                x.label(case),
-                serde_json::json!({
-                    "source": case.regions[x.source].name,
-                    "tau_v": case.regions[x.source].particles.as_ref().and_then(|p| p.autocorrelation_time),
-                    "correlation_factor": f,
-                    "mean_speed": vbar / vel,
-                    "se_expected": se_mean(win) / vel,
-                    "e_v_expected": rel(se_mean(win), vbar),
-                    "se_measured": measured.map(|m| m / vel),
-                    "e_v_measured": measured.map(|m| rel(m, vbar)),
-                    "windows_measured": h.len(),
-                    "slow_mode_sd": self.before_average[e].as_ref().and_then(slow_mode_sd).map(|m| m / vel),
-                    "slow_mode_windows": self.before_average[e].as_ref().map(VecDeque::len),
-                    "slow_mode_relaxation_windows": self.before_average[e].as_ref().and_then(relaxation_windows),
-                    "se_final_expected": se_mean(last) / vel,
-                    "e_v_final_expected": rel(se_mean(last), mean_abs(last)),
-                }),
-            );
-        }
-        out
-    }
-}
-
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use std::collections::VecDeque;
 
     /// Deterministic noise with zero mean and unit variance (a hash of the index).
     pub(crate) fn noise(k: u64) -> f64 {
