@@ -153,6 +153,123 @@ fn publish_slice<
     Ok(())
 }
 
+/// Which end of a region's channels [`open_region`] opens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum End {
+    /// The coupler: publishes `cmd` and `bc` (slices up to `max_bc` records), subscribes to
+    /// `samples` and `status`, notifies `wake`.
+    Coupler {
+        /// Longest bc slice.
+        max_bc: usize,
+    },
+    /// The solver: the mirror image (samples slices up to `max_samples` records), listens on
+    /// `wake`.
+    Solver {
+        /// Longest samples slice.
+        max_samples: usize,
+    },
+}
+
+/// The ports of one end of a region's channels: each service's publisher or subscriber,
+/// whichever `End` owns (the other is `None`), and the wake event port.
+struct Ports {
+    names: [String; 4],
+    cmd_pub: Option<CmdPub>,
+    cmd_sub: Option<CmdSub>,
+    bc_pub: Option<BcPub>,
+    bc_sub: Option<BcSub>,
+    samples_pub: Option<SamplePub>,
+    samples_sub: Option<SampleSub>,
+    status_pub: Option<StatusPub>,
+    status_sub: Option<StatusSub>,
+    wake_notify: Option<Notifier<ipc::Service>>,
+    wake_listen: Option<Listener<ipc::Service>>,
+}
+
+/// A ports field that `open_region` sets for this end.
+fn port<T>(p: Option<T>, name: &str) -> Result<T> {
+    p.ok_or_else(|| {
+        ProtoError::Protocol(format!(
+            "internal: port of service `{name}` not opened for this end of the channels"
+        ))
+    })
+}
+
+/// Open (or create) the `cmd`, `bc`, `samples`, `status` and `wake` services of `region` in run
+/// `run_id`, with the attributes of docs/protocol.md, and the ports of `end` on them: the one
+/// routine both ends use, so the two can never disagree on a service's attributes.
+fn open_region(node: &Node<ipc::Service>, run_id: &str, region: &str, end: End) -> Result<Ports> {
+    let names = [
+        service_name(run_id, region, "cmd"),
+        service_name(run_id, region, "bc"),
+        service_name(run_id, region, "samples"),
+        service_name(run_id, region, "status"),
+    ];
+    let cmd_svc = pubsub!(node, names[0].clone(), Command);
+    let bc_svc = pubsub!(node, names[1].clone(), [PointValue], BcHeader);
+    let s_svc = pubsub!(node, names[2].clone(), [SampleRecord], SampleHeader);
+    let st_svc = pubsub!(node, names[3].clone(), Status);
+    let wname = service_name(run_id, region, "wake");
+    let wake_svc = event_service(node, &wname, 1)?;
+    macro_rules! subscriber {
+        ($svc:expr, $name:expr) => {
+            $svc.subscriber_builder()
+                .buffer_size(BUFFER)
+                .create()
+                .map_err(|e| ProtoError::ipc("subscriber creation", $name, e))?
+        };
+    }
+    macro_rules! fixed_publisher {
+        ($svc:expr, $name:expr) => {
+            $svc.publisher_builder()
+                .max_loaned_samples(2)
+                .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+                .create()
+                .map_err(|e| ProtoError::ipc("publisher creation", $name, e))?
+        };
+    }
+    let mut p = Ports {
+        names: names.clone(),
+        cmd_pub: None,
+        cmd_sub: None,
+        bc_pub: None,
+        bc_sub: None,
+        samples_pub: None,
+        samples_sub: None,
+        status_pub: None,
+        status_sub: None,
+        wake_notify: None,
+        wake_listen: None,
+    };
+    match end {
+        End::Coupler { max_bc } => {
+            p.cmd_pub = Some(fixed_publisher!(cmd_svc, &names[0]));
+            p.bc_pub = Some(slice_publisher(&bc_svc, &names[1], max_bc)?);
+            p.samples_sub = Some(subscriber!(s_svc, &names[2]));
+            p.status_sub = Some(subscriber!(st_svc, &names[3]));
+            p.wake_notify = Some(
+                wake_svc
+                    .notifier_builder()
+                    .create()
+                    .map_err(|e| ProtoError::ipc("notifier creation", &wname, e))?,
+            );
+        }
+        End::Solver { max_samples } => {
+            p.cmd_sub = Some(subscriber!(cmd_svc, &names[0]));
+            p.bc_sub = Some(subscriber!(bc_svc, &names[1]));
+            p.samples_pub = Some(slice_publisher(&s_svc, &names[2], max_samples)?);
+            p.status_pub = Some(fixed_publisher!(st_svc, &names[3]));
+            p.wake_listen = Some(
+                wake_svc
+                    .listener_builder()
+                    .create()
+                    .map_err(|e| ProtoError::ipc("listener creation", &wname, e))?,
+            );
+        }
+    }
+    Ok(p)
+}
+
 /// The solver's end of its region's channels.
 pub struct SolverEnd {
     /// Run id.
@@ -180,38 +297,13 @@ impl SolverEnd {
     /// Open the channels of `region` in run `run_id`; `n_regions` sizes the shared wake event.
     pub fn open(run_id: &str, region: &str, n_regions: usize, max_samples: usize) -> Result<Self> {
         let node = create_node(run_id, &format!("td-{region}"))?;
-        let names = [
-            service_name(run_id, region, "cmd"),
-            service_name(run_id, region, "bc"),
-            service_name(run_id, region, "samples"),
-            service_name(run_id, region, "status"),
-        ];
-        let cmd_svc = pubsub!(node, names[0].clone(), Command);
-        let bc_svc = pubsub!(node, names[1].clone(), [PointValue], BcHeader);
-        let s_svc = pubsub!(node, names[2].clone(), [SampleRecord], SampleHeader);
-        let st_svc = pubsub!(node, names[3].clone(), Status);
-        let cmd = cmd_svc
-            .subscriber_builder()
-            .buffer_size(BUFFER)
-            .create()
-            .map_err(|e| ProtoError::ipc("subscriber creation", &names[0], e))?;
-        let bc = bc_svc
-            .subscriber_builder()
-            .buffer_size(BUFFER)
-            .create()
-            .map_err(|e| ProtoError::ipc("subscriber creation", &names[1], e))?;
-        let samples = slice_publisher(&s_svc, &names[2], max_samples)?;
-        let status = st_svc
-            .publisher_builder()
-            .max_loaned_samples(2)
-            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
-            .create()
-            .map_err(|e| ProtoError::ipc("publisher creation", &names[3], e))?;
-        let wname = service_name(run_id, region, "wake");
-        let wake = event_service(&node, &wname, 1)?
-            .listener_builder()
-            .create()
-            .map_err(|e| ProtoError::ipc("listener creation", &wname, e))?;
+        let p = open_region(&node, run_id, region, End::Solver { max_samples })?;
+        let names = p.names.clone();
+        let cmd = port(p.cmd_sub, &names[0])?;
+        let bc = port(p.bc_sub, &names[1])?;
+        let samples = port(p.samples_pub, &names[2])?;
+        let status = port(p.status_pub, &names[3])?;
+        let wake = port(p.wake_listen, "wake")?;
         let cname = service_name(run_id, "coupler", "wake");
         let notify = event_service(&node, &cname, n_regions.max(1))?
             .notifier_builder()
@@ -348,38 +440,13 @@ impl RegionLink {
         index: u32,
         max_bc: usize,
     ) -> Result<Self> {
-        let names = [
-            service_name(run_id, region, "cmd"),
-            service_name(run_id, region, "bc"),
-            service_name(run_id, region, "samples"),
-            service_name(run_id, region, "status"),
-        ];
-        let cmd_svc = pubsub!(node, names[0].clone(), Command);
-        let bc_svc = pubsub!(node, names[1].clone(), [PointValue], BcHeader);
-        let s_svc = pubsub!(node, names[2].clone(), [SampleRecord], SampleHeader);
-        let st_svc = pubsub!(node, names[3].clone(), Status);
-        let cmd = cmd_svc
-            .publisher_builder()
-            .max_loaned_samples(2)
-            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
-            .create()
-            .map_err(|e| ProtoError::ipc("publisher creation", &names[0], e))?;
-        let bc = slice_publisher(&bc_svc, &names[1], max_bc)?;
-        let samples = s_svc
-            .subscriber_builder()
-            .buffer_size(BUFFER)
-            .create()
-            .map_err(|e| ProtoError::ipc("subscriber creation", &names[2], e))?;
-        let status = st_svc
-            .subscriber_builder()
-            .buffer_size(BUFFER)
-            .create()
-            .map_err(|e| ProtoError::ipc("subscriber creation", &names[3], e))?;
-        let wname = service_name(run_id, region, "wake");
-        let wake = event_service(node, &wname, 1)?
-            .notifier_builder()
-            .create()
-            .map_err(|e| ProtoError::ipc("notifier creation", &wname, e))?;
+        let p = open_region(node, run_id, region, End::Coupler { max_bc })?;
+        let names = p.names.clone();
+        let cmd = port(p.cmd_pub, &names[0])?;
+        let bc = port(p.bc_pub, &names[1])?;
+        let samples = port(p.samples_sub, &names[2])?;
+        let status = port(p.status_sub, &names[3])?;
+        let wake = port(p.wake_notify, "wake")?;
         Ok(RegionLink {
             region: region.to_string(),
             index,

@@ -3,6 +3,7 @@
 //! their layout (ARCHITECTURE.md §3).
 
 use crate::case::SolverKind;
+use crate::error::ProtoError;
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Longest text a [`Status`] message carries (UTF-8, truncated on a character boundary).
@@ -28,18 +29,31 @@ pub enum CommandKind {
     Restore = 6,
 }
 
-impl CommandKind {
-    /// Decode a wire value.
-    pub fn from_u32(v: u32) -> Option<Self> {
-        Some(match v {
+impl TryFrom<u32> for CommandKind {
+    type Error = ProtoError;
+    /// Decode a wire value; an unknown one is a protocol error naming it (the receiver adds
+    /// the sender).
+    fn try_from(v: u32) -> Result<Self, ProtoError> {
+        Ok(match v {
             1 => Self::Advance,
             2 => Self::Sample,
             3 => Self::Finish,
             4 => Self::Shutdown,
             5 => Self::Checkpoint,
             6 => Self::Restore,
-            _ => return None,
+            _ => {
+                return Err(ProtoError::Protocol(format!(
+                    "unknown command kind {v} (known: 1, 2, 3, 4, 5, 6)"
+                )))
+            }
         })
+    }
+}
+
+impl CommandKind {
+    /// Decode a wire value (None when unknown; [`TryFrom`] says which).
+    pub fn from_u32(v: u32) -> Option<Self> {
+        Self::try_from(v).ok()
     }
 }
 
@@ -77,6 +91,24 @@ pub enum BcKind {
     /// Tangential stress (u = τ_x, v = τ_y: force per unit area on this region's fluid) to apply
     /// at the zero-overlap interface on side `index`, at the given points.
     Stress = 2,
+}
+
+impl TryFrom<u32> for BcKind {
+    type Error = ProtoError;
+    /// Decode a wire value; an unknown one is a protocol error naming it (the receiver adds
+    /// the sender).
+    fn try_from(v: u32) -> Result<Self, ProtoError> {
+        Ok(match v {
+            0 => Self::Values,
+            1 => Self::Probes,
+            2 => Self::Stress,
+            _ => {
+                return Err(ProtoError::Protocol(format!(
+                    "unknown bc kind {v} (known: 0, 1, 2)"
+                )))
+            }
+        })
+    }
 }
 
 /// User header of a `bc` message.
@@ -179,17 +211,30 @@ pub enum StatusKind {
     Finished = 5,
 }
 
-impl StatusKind {
-    /// Decode a wire value.
-    pub fn from_u32(v: u32) -> Option<Self> {
-        Some(match v {
+impl TryFrom<u32> for StatusKind {
+    type Error = ProtoError;
+    /// Decode a wire value; an unknown one is a protocol error naming it (the receiver adds
+    /// the sender).
+    fn try_from(v: u32) -> Result<Self, ProtoError> {
+        Ok(match v {
             1 => Self::Ready,
             2 => Self::Done,
             3 => Self::Heartbeat,
             4 => Self::Error,
             5 => Self::Finished,
-            _ => return None,
+            _ => {
+                return Err(ProtoError::Protocol(format!(
+                    "unknown status kind {v} (known: 1, 2, 3, 4, 5)"
+                )))
+            }
         })
+    }
+}
+
+impl StatusKind {
+    /// Decode a wire value (None when unknown; [`TryFrom`] says which).
+    pub fn from_u32(v: u32) -> Option<Self> {
+        Self::try_from(v).ok()
     }
 }
 
@@ -325,4 +370,30 @@ pub fn run_hash(run_id: &str) -> u64 {
         h = h.wrapping_mul(0x100000001b3);
     }
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wire_kinds_round_trip_and_unknown_ones_are_named() {
+        for k in [BcKind::Values, BcKind::Probes, BcKind::Stress] {
+            assert_eq!(BcKind::try_from(k as u32).ok(), Some(k));
+        }
+        for v in 1..=6 {
+            assert_eq!(CommandKind::try_from(v).map(|k| k as u32).ok(), Some(v));
+        }
+        for v in 1..=5 {
+            assert_eq!(StatusKind::try_from(v).map(|k| k as u32).ok(), Some(v));
+        }
+        for (e, what) in [
+            (BcKind::try_from(3).err(), "unknown bc kind 3"),
+            (CommandKind::try_from(0).err(), "unknown command kind 0"),
+            (StatusKind::try_from(99).err(), "unknown status kind 99"),
+        ] {
+            let e = e.map(|e| e.to_string()).unwrap_or_default();
+            assert!(e.contains(what), "{e}");
+        }
+    }
 }

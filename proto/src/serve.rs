@@ -160,9 +160,8 @@ fn run_loop<S: Solver>(
             // again now that the command is here: had the loop woken between the two, they would
             // otherwise be applied one command late, and the run would depend on timing.
             drain_bc(end, solver, &mut sets, ctx.region_index, &boundaries)?;
-            let Some(kind) = CommandKind::from_u32(cmd.kind) else {
-                return Err(format!("unknown command kind {}", cmd.kind));
-            };
+            let kind = CommandKind::try_from(cmd.kind)
+                .map_err(|e| format!("{e} in a command from the coupler (seq {})", cmd.seq))?;
             match kind {
                 CommandKind::Advance | CommandKind::Sample => {
                     let t0 = Instant::now();
@@ -286,7 +285,9 @@ fn drain_bc<S: Solver>(
                 format!("{} (the records it carries)", msg.records.len()),
             ));
         }
-        let side_kind = h.kind == BcKind::Values as u32 || h.kind == BcKind::Stress as u32;
+        let kind = BcKind::try_from(h.kind)
+            .map_err(|e| format!("{e} in a bc message from the coupler; not applied"))?;
+        let side_kind = matches!(kind, BcKind::Values | BcKind::Stress);
         if side_kind && !boundaries.contains(&(h.index as usize)) {
             return Err(bad(
                 "index",
@@ -294,16 +295,18 @@ fn drain_bc<S: Solver>(
                 format!("a boundary of this region {boundaries:?}"),
             ));
         }
-        if h.kind == BcKind::Values as u32 {
-            solver
-                .set_boundary(h.index as usize, &msg.records)
-                .map_err(err)?;
-        } else if h.kind == BcKind::Probes as u32 {
-            let pts: Vec<[f64; 2]> = msg.records.iter().map(|r| [r.x, r.y]).collect();
-            solver.define_probes(h.index, &pts).map_err(err)?;
-            sets.insert(h.index);
-        } else if h.kind == BcKind::Stress as u32 {
-            match solver.set_interface_stress(h.index as usize, &msg.records) {
+        match kind {
+            BcKind::Values => {
+                solver
+                    .set_boundary(h.index as usize, &msg.records)
+                    .map_err(err)?;
+            }
+            BcKind::Probes => {
+                let pts: Vec<[f64; 2]> = msg.records.iter().map(|r| [r.x, r.y]).collect();
+                solver.define_probes(h.index, &pts).map_err(err)?;
+                sets.insert(h.index);
+            }
+            BcKind::Stress => match solver.set_interface_stress(h.index as usize, &msg.records) {
                 Some(r) => r.map_err(err)?,
                 None => {
                     return Err(format!(
@@ -312,9 +315,7 @@ fn drain_bc<S: Solver>(
                         h.index
                     ))
                 }
-            }
-        } else {
-            return Err(format!("unknown bc message kind {}", h.kind));
+            },
         }
     }
     Ok(())

@@ -116,28 +116,34 @@ impl<'a> Transport<'a> {
     ) -> Result<()> {
         while let Some(st) = self.links[r].next_status()? {
             self.last_heard[r] = Instant::now();
+            let got = StatusKind::try_from(st.kind).map_err(|_| {
+                CouplerError::Proto(proto::ProtoError::Protocol(format!(
+                    "region `{}` sent a status with unknown field `kind` = {}; not applied",
+                    self.case.regions[r].name, st.kind
+                )))
+            })?;
             let answers = matches!(
-                StatusKind::from_u32(st.kind),
-                Some(StatusKind::Done | StatusKind::Heartbeat | StatusKind::Finished)
+                got,
+                StatusKind::Done | StatusKind::Heartbeat | StatusKind::Finished
             );
             let (seq, _) = self.links[r].last_command();
             if answers && st.seq != seq {
                 return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
                     "region `{}` sent a {:?} status with field `seq` = {}, expected {seq} (the last command); not applied",
                     self.case.regions[r].name,
-                    StatusKind::from_u32(st.kind).expect("matched above"),
+                    got,
                     st.seq
                 ))));
             }
-            match StatusKind::from_u32(st.kind) {
-                Some(StatusKind::Error) => {
+            match got {
+                StatusKind::Error => {
                     return Err(CouplerError::SolverFailed {
                         region: self.case.regions[r].name.clone(),
                         reason: st.text(),
                     })
                 }
-                Some(StatusKind::Heartbeat) => {}
-                Some(k) => {
+                StatusKind::Heartbeat => {}
+                k => {
                     let rep = &mut heard.regions[r];
                     if k == StatusKind::Ready {
                         rep.describe = st.text();
@@ -166,12 +172,6 @@ impl<'a> Transport<'a> {
                     if k == kind {
                         pending.retain(|&(pr, ps)| !(pr == r && (ps == 0 || ps == st.seq)));
                     }
-                }
-                None => {
-                    return Err(CouplerError::Proto(proto::ProtoError::Protocol(format!(
-                        "region `{}` sent a status with unknown field `kind` = {}; not applied",
-                        self.case.regions[r].name, st.kind
-                    ))))
                 }
             }
         }
