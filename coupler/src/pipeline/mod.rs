@@ -1,7 +1,7 @@
 //! The stages of a coupled run (ARCHITECTURE.md §2, §5): [`transport`] (channels, waiting,
-//! message checks), [`schwarz`] (the boundary-value update), the phase loop in
-//! `crate::session`, [`report`] (the typed `summary.json`) and a [`timers::Timers`] field per
-//! stage.
+//! message checks), [`schwarz`] (the boundary-value update), `phases.rs` (the phase loop) and
+//! `collect.rs` (the final sampling), which are `impl crate::session::Session` in modules of
+//! `crate::session`, [`report`] (the run folder's files) and one [`timers::Timer`] per stage.
 
 pub mod report;
 pub mod schwarz;

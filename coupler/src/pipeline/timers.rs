@@ -31,7 +31,8 @@ impl Timer {
 /// One timer per stage of a run in this process (a resumed run counts from the resume).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Timers {
-    /// Launch and handshake until every solver is ready.
+    /// Launch and handshake until every solver is ready (its wait also counts in
+    /// `transport_wait`).
     pub startup: Timer,
     /// Waiting for, draining and validating solver messages.
     pub transport_wait: Timer,
