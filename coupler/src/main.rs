@@ -20,6 +20,7 @@ mod interface;
 mod interrupt;
 mod launch;
 mod output;
+mod pipeline;
 mod plan;
 mod plot;
 mod predict;
@@ -36,7 +37,9 @@ mod slow_mode;
 mod statistics;
 mod steady;
 mod sweep;
+mod tracker;
 mod warm_start;
+mod window_series;
 
 use clap::{Parser, Subcommand};
 use error::CouplerError;
