@@ -18,6 +18,7 @@ mod flux;
 mod health;
 mod interface;
 mod interrupt;
+mod iqn_ils;
 mod launch;
 mod output;
 mod pipeline;

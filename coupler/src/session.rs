@@ -45,6 +45,10 @@ pub(crate) struct Session<'a> {
     health: crate::health::Monitor,
     /// Aitken state of the lagged exchanges (`schedule.acceleration`).
     accel: crate::acceleration::Aitken,
+    /// IQN-ILS state of the lagged exchanges (`schedule.acceleration = "iqn-ils"`).
+    iqn: crate::iqn_ils::IqnIls,
+    /// IQN-ILS's values of this sweep for each lagged exchange (taken when it is sent).
+    iqn_next: Vec<Option<Vec<[f64; 2]>>>,
     /// ω of the current sweep for the lagged exchanges (None: plain relaxation).
     omega_now: Option<f64>,
     /// Noise / U of the last exchange (largest standard error of a particle mean).
@@ -92,6 +96,8 @@ impl<'a> Session<'a> {
             interfaces: crate::interface::Interfaces::new(case, plan),
             health: crate::health::Monitor::new(case),
             accel: crate::acceleration::Aitken::default(),
+            iqn: crate::iqn_ils::IqnIls::default(),
+            iqn_next: vec![None; plan.exchanges.len()],
             omega_now: None,
             last_noise: 0.0,
             timers,
@@ -153,11 +159,12 @@ impl<'a> Session<'a> {
         )
     }
 
-    /// ω of this sweep for the lagged exchanges ([`crate::acceleration`]); `None` without
-    /// acceleration.
+    /// The acceleration of this sweep for the lagged exchanges: Aitken's ω
+    /// ([`crate::acceleration`]), or IQN-ILS's values ([`crate::iqn_ils`], kept in `iqn_next`);
+    /// `None` for an ω without acceleration.
     fn sweep_omega(&mut self, windows: bool) -> Result<Option<f64>> {
         let case = self.case;
-        if case.schedule.acceleration != Acceleration::Aitken {
+        if case.schedule.acceleration == Acceleration::None {
             return Ok(None);
         }
         let mut pairs = Vec::new();
@@ -166,18 +173,40 @@ impl<'a> Session<'a> {
                 pairs.push((e, self.sampled(e, windows)?));
             }
         }
+        let active =
+            |r: &[f64]| schwarz::acceleration_active(r, case.velocity_scale, self.last_noise);
+        if case.schedule.acceleration == Acceleration::IqnIls {
+            let (mut x, mut xt) = (Vec::new(), Vec::new());
+            for (e, new) in &pairs {
+                let Some(old) = self.bc[*e].as_deref() else {
+                    continue;
+                };
+                x.extend(old.iter().flatten());
+                xt.extend(new.iter().flatten());
+            }
+            let r: Vec<f64> = xt.iter().zip(&x).map(|(a, b)| a - b).collect();
+            let on = active(&r);
+            let next = self.iqn.next(&x, &xt, case.schedule.relaxation, on);
+            let mut k = 0;
+            for (e, new) in &pairs {
+                let n = new.len();
+                self.iqn_next[*e] = Some(
+                    next[2 * k..2 * (k + n)]
+                        .chunks_exact(2)
+                        .map(|c| [c[0], c[1]])
+                        .collect(),
+                );
+                k += n;
+            }
+            return Ok(None);
+        }
         let r = schwarz::sweep_residual(
             pairs
                 .into_iter()
                 .filter_map(|(e, new)| self.bc[e].as_deref().map(|old| (old, new))),
         );
-        Ok(Some(schwarz::sweep_omega(
-            &mut self.accel,
-            &r,
-            case.schedule.relaxation,
-            case.velocity_scale,
-            self.last_noise,
-        )))
+        let on = active(&r);
+        Ok(Some(self.accel.omega(&r, case.schedule.relaxation, on)))
     }
 
     /// Map the latest source samples onto region `r`'s coupled sides (units, relaxation,
@@ -190,6 +219,10 @@ impl<'a> Session<'a> {
             .filter(|&e| self.plan.exchanges[e].receiver == r)
             .collect();
         for &e in &ex {
+            if let Some(v) = self.iqn_next[e].take() {
+                self.bc[e] = Some(v);
+                continue;
+            }
             let sampled = self.sampled(e, windows)?;
             let omega = match self.omega_now {
                 Some(w) if schwarz::lagged(case, self.plan, e) => w,

@@ -78,6 +78,7 @@ struct StateRef<'a> {
     series: &'a WindowSeries,
     interfaces: &'a Interfaces,
     accel: &'a crate::acceleration::Aitken,
+    iqn: &'a crate::iqn_ils::IqnIls,
     seqs: Vec<u64>,
 }
 
@@ -95,6 +96,7 @@ struct State {
     series: WindowSeries,
     interfaces: Interfaces,
     accel: crate::acceleration::Aitken,
+    iqn: crate::iqn_ils::IqnIls,
     seqs: Vec<u64>,
 }
 
@@ -241,6 +243,7 @@ impl Session<'_> {
             series: &self.series,
             interfaces: &self.interfaces,
             accel: &self.accel,
+            iqn: &self.iqn,
             seqs: self.t.links.iter().map(|l| l.seq()).collect(),
         };
         let file = checkpoint::coupler_file(iteration);
@@ -320,6 +323,7 @@ impl Session<'_> {
         self.series = st.series;
         self.interfaces = st.interfaces;
         self.accel = st.accel;
+        self.iqn = st.iqn;
         eprintln!(
             "resumed at exchange {} (phase {}, {} of its iterations done)",
             m.iteration, m.phase, st.position.done

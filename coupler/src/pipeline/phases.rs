@@ -88,6 +88,7 @@ impl Session<'_> {
                     }
                     self.series.start_phase();
                     self.accel.reset();
+                    self.iqn.reset();
                     if ph.average {
                         self.stats.start_average();
                     }

@@ -3,7 +3,7 @@
 //! (Eq. 13, `proto::units::UnitMap`), under-relaxation, the Aitken ω of the lagged exchanges
 //! ([`crate::acceleration`]) and the wire records in the receiver's units.
 
-use crate::acceleration::{rms, Aitken, NOISE_MARGIN};
+use crate::acceleration::{rms, NOISE_MARGIN};
 use crate::error::{CouplerError, Result};
 use crate::plan::Plan;
 use crate::window_series::WindowSeries;
@@ -144,19 +144,12 @@ pub fn sweep_residual<'v>(
     r
 }
 
-/// Aitken's ω of a sweep from its residual `r` ([`crate::acceleration`]): active while
-/// RMS(r)/U exceeds [`NOISE_MARGIN`] × the previous exchange's noise/U (`last_noise`; always
-/// when that is zero), else plain `relaxation`.
-pub fn sweep_omega(
-    accel: &mut Aitken,
-    r: &[f64],
-    relaxation: f64,
-    velocity_scale: f64,
-    last_noise: f64,
-) -> f64 {
+/// Whether a sweep's acceleration acts on its residual `r`: while RMS(r)/U exceeds
+/// [`NOISE_MARGIN`] × the previous exchange's noise/U (`last_noise`; always when that is zero);
+/// else plain relaxation ([`crate::acceleration`]).
+pub fn acceleration_active(r: &[f64], velocity_scale: f64, last_noise: f64) -> bool {
     let u = velocity_scale.abs().max(f64::MIN_POSITIVE);
-    let active = !r.is_empty() && (last_noise == 0.0 || rms(r) / u > NOISE_MARGIN * last_noise);
-    accel.omega(r, relaxation, active)
+    !r.is_empty() && (last_noise == 0.0 || rms(r) / u > NOISE_MARGIN * last_noise)
 }
 
 #[cfg(test)]
@@ -199,7 +192,13 @@ mod tests {
         let old = [[1.0, 1.0], [0.0, 0.0]];
         let r = sweep_residual([(&old[..], vec![[2.0, 0.0], [0.5, -0.5]])]);
         assert_eq!(r, vec![1.0, -1.0, 0.5, -0.5]);
-        // no residual: plain relaxation
-        assert_eq!(sweep_omega(&mut Aitken::default(), &[], 0.7, 1.0, 0.0), 0.7);
+        // no residual: plain relaxation; a residual at the noise: plain relaxation
+        assert!(!acceleration_active(&[], 1.0, 0.0));
+        assert!(acceleration_active(&[1e-3], 1.0, 0.0), "no noise measured");
+        assert!(
+            !acceleration_active(&[1e-3], 1.0, 1e-3),
+            "within 10 × the noise"
+        );
+        assert!(acceleration_active(&[1e-1], 1.0, 1e-3));
     }
 }

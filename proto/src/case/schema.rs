@@ -183,8 +183,12 @@ pub enum Acceleration {
     /// Plain under-relaxation with `schedule.relaxation`.
     #[default]
     None,
-    /// Aitken's Δ² relaxation per exchange whose source is a continuum region.
+    /// Aitken's Δ² ω for the values one sweep hands to the next (the lagged exchanges).
     Aitken,
+    /// Interface quasi-Newton with a least-squares inverse Jacobian (IQN-ILS) on the lagged
+    /// exchanges' values.
+    #[serde(rename = "iqn-ils")]
+    IqnIls,
 }
 
 /// When a phase ends.
