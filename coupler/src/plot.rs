@@ -21,6 +21,41 @@ pub(crate) fn register_font() -> Result<(), Box<dyn std::error::Error>> {
     result.map_err(Into::into)
 }
 
+/// One marker and shading colour per region, by its index in the case.
+const REGION_COLOURS: [RGBColor; 4] = [
+    RGBColor(0, 140, 0),
+    RGBColor(230, 120, 0),
+    RGBColor(120, 0, 160),
+    RGBColor(0, 140, 140),
+];
+
+/// Maximal runs of equal values: (value, first index, last index).
+fn region_runs(region: &[usize]) -> Vec<(usize, usize, usize)> {
+    let mut out: Vec<(usize, usize, usize)> = Vec::new();
+    for (k, &r) in region.iter().enumerate() {
+        match out.last_mut() {
+            Some(last) if last.0 == r && last.2 + 1 == k => last.2 = k,
+            _ => out.push((r, k, k)),
+        }
+    }
+    out
+}
+
+/// Maximal runs of `Some`: (first index, last index).
+fn some_runs(v: &[Option<f64>]) -> Vec<(usize, usize)> {
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    for (k, x) in v.iter().enumerate() {
+        if x.is_none() {
+            continue;
+        }
+        match out.last_mut() {
+            Some(last) if last.1 + 1 == k => last.1 = k,
+            _ => out.push((k, k)),
+        }
+    }
+    out
+}
+
 /// A plot of one cut.
 pub type CutPlot = fn(&Path, &Case, &CutResult) -> Result<(), Box<dyn std::error::Error>>;
 
@@ -330,6 +365,65 @@ pub fn cut_plot(path: &Path, case: &Case, c: &CutResult) -> Result<(), Box<dyn s
         ))
         .y_desc(format!("velocity {vname}"))
         .draw()?;
+    // the stretch of the cut each region's values came from, shaded in its marker colour
+    let (ylo, yhi) = (lo - pad, hi + pad);
+    for (ri, k0, k1) in region_runs(&c.region) {
+        let a = if k0 == 0 {
+            0.0
+        } else {
+            0.5 * (sc[k0 - 1] + sc[k0])
+        };
+        let b = if k1 + 1 >= sc.len() {
+            smax
+        } else {
+            0.5 * (sc[k1] + sc[k1 + 1])
+        };
+        let col = REGION_COLOURS[ri % REGION_COLOURS.len()];
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(a, ylo), (b, yhi)],
+            col.mix(0.08).filled(),
+        )))?;
+    }
+    // ± one standard error of the particle-sampled values (the largest of the a priori and the
+    // measured estimates at each point)
+    let se: Vec<Option<f64>> = (0..sc.len())
+        .map(|k| {
+            let a = c.averaged.get(k).and_then(|a| a.as_ref());
+            [
+                c.se.get(k).copied().flatten(),
+                a.and_then(|a| a.window),
+                a.and_then(|a| a.batch),
+            ]
+            .into_iter()
+            .flatten()
+            .filter(|x| x.is_finite())
+            .reduce(f64::max)
+            .map(|x| x / vs)
+        })
+        .collect();
+    let mut band_label = true;
+    for (vals, col) in [(c_u, BLUE), (c_v, RED)] {
+        if std::ptr::eq(vals, c_v) && !show_v {
+            continue;
+        }
+        for (k0, k1) in some_runs(&se) {
+            let mut poly: Vec<(f64, f64)> = (k0..=k1)
+                .filter_map(|k| Some((sc[k], vals[k] + se[k]?)))
+                .collect();
+            poly.extend(
+                (k0..=k1)
+                    .rev()
+                    .filter_map(|k| Some((sc[k], vals[k] - se[k]?))),
+            );
+            let series = chart.draw_series(std::iter::once(Polygon::new(poly, col.mix(0.18))))?;
+            if band_label {
+                band_label = false;
+                series.label("± 1 standard error").legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 4), (x + 20, y + 4)], col.mix(0.18).filled())
+                });
+            }
+        }
+    }
     let pts_u: Vec<(f64, f64)> = sc.iter().cloned().zip(c_u.iter().cloned()).collect();
     chart
         .draw_series(LineSeries::new(pts_u.clone(), BLUE.stroke_width(2)))?
@@ -344,13 +438,7 @@ pub fn cut_plot(path: &Path, case: &Case, c: &CutResult) -> Result<(), Box<dyn s
     }
     // which region each value came from: one marker colour per region
     for (ri, r) in case.regions.iter().enumerate() {
-        const MARKERS: [RGBColor; 4] = [
-            RGBColor(0, 140, 0),
-            RGBColor(230, 120, 0),
-            RGBColor(120, 0, 160),
-            RGBColor(0, 140, 140),
-        ];
-        let col = MARKERS[ri % MARKERS.len()];
+        let col = REGION_COLOURS[ri % REGION_COLOURS.len()];
         let mine = |vals: &[f64]| -> Vec<(f64, f64)> {
             (0..vals.len())
                 .filter(|&k| c.region[k] == ri)
