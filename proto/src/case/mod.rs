@@ -11,8 +11,6 @@ mod schema;
 pub mod sizes;
 mod validate;
 
-mod exclude;
-
 pub use schema::*;
 
 use crate::error::{ProtoError, Result};

@@ -1,13 +1,12 @@
 //! Load-time validation of the excluded rectangle of an NS region (`ns.exclude`) and of the
 //! coupled boundaries that meet it.
 
-use super::validate::interior_covers;
-use super::{Boundary, Case, SolverKind, INNER_BASE};
+use super::geometry::interior_covers;
+use crate::case::{Boundary, Case, SolverKind, INNER_BASE};
 use crate::error::Result;
 use crate::side::Side;
 
-/// Relative tolerance of the grid-line and coincidence tests.
-const REL_EPS: f64 = 1e-9;
+use super::rules::REL_EPS;
 
 pub(super) fn validate(case: &Case) -> Result<()> {
     for (ri, r) in case.regions.iter().enumerate() {
@@ -135,7 +134,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                     format!(
                         "region[{ri}] ({}).{}.source",
                         r.name,
-                        super::Region::boundary_name(i)
+                        crate::case::Region::boundary_name(i)
                     ),
                     format!(
                         "the boundary {p0:?}–{p1:?} runs through the rectangle excluded from \
@@ -151,7 +150,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
 
 /// Whether segment p0–p1 (horizontal or vertical) passes through the open excluded rectangle of
 /// region `src`.
-fn cuts_exclusion(src: &super::Region, p0: [f64; 2], p1: [f64; 2]) -> bool {
+fn cuts_exclusion(src: &crate::case::Region, p0: [f64; 2], p1: [f64; 2]) -> bool {
     let Some(x) = src.exclude() else {
         return false;
     };

@@ -1,0 +1,72 @@
+//! Each `[[region]]`'s generic keys: name, dt, initial, extent, body force, units, periodic
+//! pairs, and that every phase's τ is a whole number of its steps.
+
+use super::rules::{positive, REL_EPS};
+use super::solver_keys;
+use crate::case::{Boundary, Case};
+use crate::error::Result;
+use crate::side::Side;
+use std::collections::HashSet;
+
+pub(super) fn check(case: &Case) -> Result<()> {
+    let mut names = HashSet::new();
+    for (ri, r) in case.regions.iter().enumerate() {
+        let key = |k: &str| format!("region[{ri}] ({}).{k}", r.name);
+        if r.name.is_empty()
+            || !r
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(case.invalid(key("name"), "use letters, digits, '_' or '-' only"));
+        }
+        if !names.insert(r.name.as_str()) {
+            return Err(case.invalid(key("name"), "region names must be unique"));
+        }
+        positive(case, &key("dt"), r.dt)?;
+        if let Some(f) = &r.initial {
+            crate::initial_field::VelocityField::load(&case.resolve(&f.file))
+                .map_err(|e| case.invalid(key("initial.file"), e.to_string()))?;
+        }
+        for (k, [a, b]) in [("x", r.x), ("y", r.y)] {
+            if !(a.is_finite() && b.is_finite() && b > a) {
+                return Err(case.invalid(
+                    key(k),
+                    format!("need [lower, upper] with upper > lower, got [{a}, {b}]"),
+                ));
+            }
+        }
+        for (k, f) in [("body_force", r.body_force)] {
+            if !f.iter().all(|v| v.is_finite()) {
+                return Err(case.invalid(key(k), "must be finite"));
+            }
+        }
+        if let Some(u) = r.units {
+            positive(case, &key("units.length"), u.length)?;
+            positive(case, &key("units.nu"), u.nu)?;
+        }
+        // periodic sides come in pairs
+        for (a, b) in [(Side::Left, Side::Right), (Side::Bottom, Side::Top)] {
+            let pa = matches!(r.side(a), Boundary::Periodic);
+            let pb = matches!(r.side(b), Boundary::Periodic);
+            if pa != pb {
+                let (p, q) = if pa { (a, b) } else { (b, a) };
+                return Err(case.invalid(
+                    key(q.name()),
+                    format!("{p} is periodic, so {q} must be periodic too"),
+                ));
+            }
+        }
+        solver_keys::check(case, ri, r)?;
+        for (pi, ph) in case.phases.iter().enumerate() {
+            let steps = ph.tau / r.dt;
+            if (steps - steps.round()).abs() > REL_EPS * steps.max(1.0) || steps.round() < 1.0 {
+                return Err(case.invalid(
+                    format!("phase[{pi}] ({}).tau", ph.name),
+                    format!("tau = {} is not an integer multiple of region {}'s dt = {} (tau/dt = {steps:.6})", ph.tau, r.name, r.dt),
+                ));
+            }
+        }
+    }
+    Ok(())
+}

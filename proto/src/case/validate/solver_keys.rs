@@ -1,0 +1,102 @@
+//! The solver-specific keys of a region: `ns`, `nu` and `particles`.
+
+use super::rules::positive;
+use crate::case::{Case, Region, SolverKind};
+use crate::error::Result;
+
+pub(super) fn check(case: &Case, ri: usize, r: &Region) -> Result<()> {
+    let key = |k: &str| format!("region[{ri}] ({}).{k}", r.name);
+    match r.solver {
+        SolverKind::Ns => {
+            let Some(ns) = &r.ns else {
+                return Err(
+                    case.invalid(key("ns"), "an ns region needs [region.ns] with nx and ny")
+                );
+            };
+            if ns.nx < 2 || ns.ny < 2 {
+                return Err(case.invalid(key("ns"), "nx and ny must be at least 2"));
+            }
+            match r.nu {
+                Some(nu) => positive(case, &key("nu"), nu)?,
+                None => {
+                    return Err(
+                        case.invalid(key("nu"), "an ns region needs its kinematic viscosity nu")
+                    )
+                }
+            }
+            if r.particles.is_some() {
+                return Err(case.invalid(
+                    key("particles"),
+                    "only dpd and md regions take [region.particles]",
+                ));
+            }
+        }
+        SolverKind::Dpd | SolverKind::Md => {
+            let Some(p) = &r.particles else {
+                return Err(case.invalid(
+                    key("particles"),
+                    "a particle region needs [region.particles] with at least `fluid`",
+                ));
+            };
+            positive(case, &key("particles.depth"), p.depth)?;
+            if !["table1", "table2"].contains(&p.fluid.as_str()) {
+                return Err(case.invalid(
+                    key("particles.fluid"),
+                    format!(
+                        "unknown fluid `{}`: use table1 or table2 (the paper's Tables 1 and 2)",
+                        p.fluid
+                    ),
+                ));
+            }
+            positive(case, &key("particles.bin_width"), p.bin_width)?;
+            positive(case, &key("particles.sample_cell[0]"), p.sample_cell[0])?;
+            positive(case, &key("particles.sample_cell[1]"), p.sample_cell[1])?;
+            if let Some(fp) = &p.params {
+                for (name, v) in [
+                    ("gamma", fp.gamma),
+                    ("epsilon", fp.epsilon),
+                    ("sigma_lj", fp.sigma_lj),
+                    ("a", fp.a),
+                    ("k", fp.k),
+                ] {
+                    if let Some(v) = v {
+                        positive(case, &key(&format!("particles.params.{name}")), v)?;
+                    }
+                }
+                let md_only = fp.epsilon.is_some() || fp.sigma_lj.is_some();
+                let dpd_only = fp.a.is_some() || fp.k.is_some();
+                if md_only && r.solver != SolverKind::Md {
+                    return Err(case.invalid(
+                        key("particles.params"),
+                        "epsilon and sigma_lj are Lennard-Jones (md) parameters",
+                    ));
+                }
+                if dpd_only && r.solver != SolverKind::Dpd {
+                    return Err(case.invalid(key("particles.params"), "a and k are DPD parameters"));
+                }
+            }
+            if let Some(t) = p.autocorrelation_time {
+                positive(case, &key("particles.autocorrelation_time"), t)?;
+            }
+            if let Some(sh) = &p.shear {
+                positive(case, &key("particles.shear.alpha"), sh.alpha)?;
+                if sh.m == 0 {
+                    return Err(case.invalid(key("particles.shear.m"), "must be at least 1"));
+                }
+                if let Some(k0) = sh.gain_decay {
+                    positive(case, &key("particles.shear.gain_decay"), k0)?;
+                }
+                if !(1..=8).contains(&sh.weight_power) {
+                    return Err(case.invalid(
+                        key("particles.shear.weight_power"),
+                        "must be an integer from 1 to 8 (paper: 4)",
+                    ));
+                }
+            }
+            if r.ns.is_some() {
+                return Err(case.invalid(key("ns"), "only ns regions take [region.ns]"));
+            }
+        }
+    }
+    Ok(())
+}
