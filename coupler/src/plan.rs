@@ -219,7 +219,14 @@ pub fn resolve_binary(
         }
         return which(&r.name, b);
     }
-    which(&r.name, r.solver.default_binary())
+    match r.solver.default_binary() {
+        Some(b) => which(&r.name, b),
+        None => Err(CouplerError::Binary {
+            region: r.name.clone(),
+            binary: r.solver.to_string(),
+            reason: "is a third-party solver: give its executable with `binary = \"PATH\"` in the region or --region NAME.binary=PATH".into(),
+        }),
+    }
 }
 
 fn check_exe(region: &str, p: PathBuf) -> Result<PathBuf> {
@@ -437,8 +444,8 @@ impl Plan {
         );
         for (i, r) in case.regions.iter().enumerate() {
             let p = &self.regions[i];
-            let size = match (r.solver, &r.ns, &r.particles) {
-                (SolverKind::Ns, Some(ns), _) => {
+            let size = match (r.solver.known(), &r.ns, &r.particles) {
+                (Some(SolverKind::Ns), Some(ns), _) => {
                     format!("{}×{} cells, ν = {}", ns.nx, ns.ny, r.nu.unwrap_or(0.0))
                 }
                 (_, _, Some(pp)) => format!("fluid {}, depth {}", pp.fluid, pp.depth),

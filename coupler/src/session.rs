@@ -707,10 +707,10 @@ impl<'a> Session<'a> {
                     let rep = &mut self.regions[r];
                     if k == StatusKind::Ready {
                         rep.describe = st.text();
-                        let expected = self.case.regions[r].solver;
+                        let expected = &self.case.regions[r].solver;
                         let announced = SolverKind::from_u32(st.solver);
                         rep.solver = announced.map_or("not stated", |k| k.as_str()).into();
-                        if announced != Some(expected) {
+                        if expected.known().is_some_and(|k| announced != Some(k)) {
                             return Err(CouplerError::WrongSolver {
                                 region: self.case.regions[r].name.clone(),
                                 binary: rep.binary.clone(),

@@ -4,7 +4,8 @@
 //! It takes no time steps of its own; every sample is that profile (region units).
 //!
 //! `couette_region --case CASE --region NAME --run-id ID [--out DIR] [--set KEY=VALUE]...`,
-//! named in a case by `binary = "..."` (with `solver = "ns"`, the continuum it stands for) or
+//! named in a case by `binary = "..."` with `solver = "ns"` (the continuum it stands for) or
+//! under a name of its own (`solver = "couette-example"`, a third-party solver), or by
 //! `coupler run CASE --region NAME.binary=PATH`.
 
 use clap::Parser;

@@ -89,6 +89,62 @@ fn example_solver_between_ns_layers() {
     assert!(e < 1e-6, "linf_rel {e}");
 }
 
+/// The example under its own solver name, as a third-party solver is named: the middle layer
+/// of `ns-ns-couette` says `solver = "couette-example"` and `binary = PATH` (no `ns` grid: the
+/// example has none), in a case written beside the run. The coupler launches that binary and
+/// accepts its handshake (a third-party name is not checked against the announced model); the
+/// bound is the NS layers' Schwarz remainder, as in `example_solver_between_ns_layers`. The
+/// same region without `binary` is refused by `coupler check` with the key `solver`.
+#[test]
+fn example_solver_under_its_own_name() {
+    let ex = example();
+    let out = out_dir("example-named");
+    let text = std::fs::read_to_string(case("ns-ns-couette.toml")).expect("read ns-ns-couette");
+    let (head, rest) = text
+        .split_once("name = \"middle\"\nsolver = \"ns\"\n")
+        .expect("the middle region of ns-ns-couette");
+    let (middle, tail) = rest
+        .split_once("ns = { nx = 4, ny = 32 }\n")
+        .expect("the middle region's grid");
+    let named = |binary: &str| {
+        format!("{head}name = \"middle\"\nsolver = \"couette-example\"\n{binary}{middle}{tail}")
+    };
+    let dir = out.with_extension("cases");
+    std::fs::create_dir_all(&dir).expect("create case dir");
+    let with = dir.join("named.toml");
+    std::fs::write(
+        &with,
+        named(&format!("binary = {:?}\n", ex.display().to_string())),
+    )
+    .expect("write case");
+    let without = dir.join("named-without-binary.toml");
+    std::fs::write(&without, named("")).expect("write case");
+
+    let o = coupler_run(&with, &out, &[]);
+    assert!(o.status.success(), "{}", show(&o));
+    let s = summary(&out);
+    assert_eq!(s["status"], "converged", "{s:#}");
+    let d = s["regions"]["middle"]["describe"]
+        .as_str()
+        .unwrap_or_default();
+    assert!(d.starts_with("couette_region"), "describe of middle: {s:#}");
+    let e = linf(&s);
+    assert!(e < 1e-6, "linf_rel {e}");
+
+    let o = coupler()
+        .arg("check")
+        .arg(&without)
+        .output()
+        .expect("coupler check");
+    assert_eq!(o.status.code(), Some(2), "{}", show(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("key `region[1] (middle).solver`") && err.contains("binary = \"PATH\""),
+        "{}",
+        show(&o)
+    );
+}
+
 /// The launcher of the Python example, `proto/examples/python/couette_region`: it runs
 /// `couette_region.py` with `$TD_PYTHON`, else `python3`, as the coupler's child.
 fn python_example() -> PathBuf {

@@ -9,9 +9,11 @@ mod output_keys;
 mod overrides;
 mod schema;
 pub mod sizes;
+mod solver_name;
 mod validate;
 
 pub use schema::*;
+pub use solver_name::{SolverKind, SolverName};
 
 use crate::error::{ProtoError, Result};
 use std::path::{Path, PathBuf};

@@ -1,5 +1,6 @@
 //! Serde schema of the case file. Unknown keys are rejected everywhere.
 
+use super::solver_name::SolverName;
 use crate::side::Side;
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::PathBuf;
@@ -277,50 +278,16 @@ fn default_window() -> u64 {
     3
 }
 
-/// Which model a region runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum SolverKind {
-    /// Incompressible Navier–Stokes (`ns-solver`).
-    Ns,
-    /// Dissipative particle dynamics (`dpd-solver`).
-    Dpd,
-    /// Molecular dynamics (`md-solver`).
-    Md,
-}
-
-impl SolverKind {
-    /// Default executable name.
-    pub fn default_binary(self) -> &'static str {
-        match self {
-            SolverKind::Ns => "ns-solver",
-            SolverKind::Dpd => "dpd-solver",
-            SolverKind::Md => "md-solver",
-        }
-    }
-    /// Lower-case name as written in case files.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            SolverKind::Ns => "ns",
-            SolverKind::Dpd => "dpd",
-            SolverKind::Md => "md",
-        }
-    }
-    /// Whether the region samples particles (noisy values with variances).
-    pub fn is_particle(self) -> bool {
-        !matches!(self, SolverKind::Ns)
-    }
-}
-
 /// One subdomain, a rectangle [x0,x1]×[y0,y1] in case coordinates.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Region {
     /// Unique name; also the channel scope `td/<run>/<name>/...`.
     pub name: String,
-    /// Model.
-    pub solver: SolverKind,
-    /// Executable to launch instead of the default (relative to the case file or on PATH).
+    /// Solver name: `ns`, `dpd`, `md`, or a third-party solver's (which needs `binary`).
+    pub solver: SolverName,
+    /// Executable to launch instead of the known solver's (relative to the case file or on
+    /// PATH); required for a third-party solver.
     #[serde(default)]
     pub binary: Option<String>,
     /// Time step (region time units).

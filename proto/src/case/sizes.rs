@@ -22,8 +22,8 @@ pub const MAX_POINTS: usize = 100_000;
 /// Estimated memory of a region's solver process, bytes; with what it counts.
 pub fn region_bytes(case: &Case, index: usize) -> (f64, String) {
     let r = &case.regions[index];
-    match (r.solver, &r.ns, &r.particles) {
-        (SolverKind::Ns, Some(ns), _) => {
+    match (r.solver.known(), &r.ns, &r.particles) {
+        (Some(SolverKind::Ns), Some(ns), _) => {
             let cells = ns.nx as f64 * ns.ny as f64;
             (
                 cells * NS_BYTES_PER_CELL,
@@ -96,8 +96,8 @@ pub(super) fn check(case: &Case) -> Result<()> {
     for (ri, r) in case.regions.iter().enumerate() {
         let (bytes, what) = region_bytes(case, ri);
         if bytes.is_nan() || bytes > mem {
-            let key = match r.solver {
-                SolverKind::Ns => "ns",
+            let key = match r.solver.known() {
+                Some(SolverKind::Ns) => "ns",
                 _ => "particles.depth",
             };
             return Err(case.invalid(

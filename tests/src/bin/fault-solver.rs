@@ -214,7 +214,7 @@ fn main() -> ExitCode {
     }
     serve(&cli.args, |ctx| {
         Ok::<_, MockError>(Mock {
-            kind: ctx.region.solver,
+            kind: ctx.region.solver.known().unwrap_or(SolverKind::Ns),
             dt: ctx.region.dt,
             t: 0.0,
             steps: 0,
@@ -250,7 +250,7 @@ fn malformed(args: &SolverArgs, what: Malformed, at: u64) -> Result<(), String> 
         0,
         &format!("fault-solver ({what:?} at {at})"),
     );
-    ready.solver = region.solver.to_u32();
+    ready.solver = region.solver.known().map_or(0, SolverKind::to_u32);
     end.publish_status(ready).map_err(|e| e.to_string())?;
     let mut probes: BTreeMap<u32, Vec<[f64; 2]>> = BTreeMap::new();
     let mut advances = 0u64;

@@ -12,7 +12,7 @@ pub(super) fn validate(case: &Case) -> Result<()> {
     for (ri, r) in case.regions.iter().enumerate() {
         let Some(x) = r.exclude() else { continue };
         let key = |k: &str| format!("region[{ri}] ({}).ns.exclude.{k}", r.name);
-        if r.solver != SolverKind::Ns {
+        if r.solver.known() != Some(SolverKind::Ns) {
             return Err(case.invalid(key("x"), "only ns regions take an excluded rectangle"));
         }
         let ns = r.ns.as_ref().expect("exclude lives in ns");

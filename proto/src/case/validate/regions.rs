@@ -3,7 +3,7 @@
 
 use super::rules::{positive, REL_EPS};
 use super::solver_keys;
-use crate::case::{Boundary, Case};
+use crate::case::{Boundary, Case, Region, SolverKind};
 use crate::error::Result;
 use crate::side::Side;
 use std::collections::HashSet;
@@ -23,6 +23,7 @@ pub(super) fn check(case: &Case) -> Result<()> {
         if !names.insert(r.name.as_str()) {
             return Err(case.invalid(key("name"), "region names must be unique"));
         }
+        solver_name(case, &key("solver"), r)?;
         positive(case, &key("dt"), r.dt)?;
         if let Some(f) = &r.initial {
             crate::initial_field::VelocityField::load(&case.resolve(&f.file))
@@ -67,6 +68,31 @@ pub(super) fn check(case: &Case) -> Result<()> {
                 ));
             }
         }
+    }
+    Ok(())
+}
+
+/// `solver` is a known short name, or any name with the solver's `binary`.
+fn solver_name(case: &Case, key: &str, r: &Region) -> Result<()> {
+    let name = r.solver.as_str();
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        return Err(case.invalid(key, "use letters, digits, '_' or '-' only"));
+    }
+    if r.solver.known().is_none() && r.binary.is_none() {
+        let known: Vec<&str> = SolverKind::ALL.iter().map(|k| k.as_str()).collect();
+        return Err(case.invalid(
+            key,
+            format!(
+                "`{name}` is not one of this workspace's solvers ({}): a third-party solver \
+                 needs its executable: add `binary = \"PATH\"` to region `{}`",
+                known.join(", "),
+                r.name
+            ),
+        ));
     }
     Ok(())
 }

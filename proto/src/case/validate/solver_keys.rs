@@ -6,8 +6,8 @@ use crate::error::Result;
 
 pub(super) fn check(case: &Case, ri: usize, r: &Region) -> Result<()> {
     let key = |k: &str| format!("region[{ri}] ({}).{k}", r.name);
-    match r.solver {
-        SolverKind::Ns => {
+    match r.solver.known() {
+        Some(SolverKind::Ns) => {
             let Some(ns) = &r.ns else {
                 return Err(
                     case.invalid(key("ns"), "an ns region needs [region.ns] with nx and ny")
@@ -31,7 +31,7 @@ pub(super) fn check(case: &Case, ri: usize, r: &Region) -> Result<()> {
                 ));
             }
         }
-        SolverKind::Dpd | SolverKind::Md => {
+        Some(SolverKind::Dpd | SolverKind::Md) => {
             let Some(p) = &r.particles else {
                 return Err(case.invalid(
                     key("particles"),
@@ -95,6 +95,20 @@ pub(super) fn check(case: &Case, ri: usize, r: &Region) -> Result<()> {
             }
             if r.ns.is_some() {
                 return Err(case.invalid(key("ns"), "only ns regions take [region.ns]"));
+            }
+        }
+        None => {
+            // a third-party solver: the workspace's own solvers' sections are not its keys
+            for (k, present) in [("ns", r.ns.is_some()), ("particles", r.particles.is_some())] {
+                if present {
+                    return Err(case.invalid(
+                        key(k),
+                        format!(
+                            "[region.{k}] is read by this workspace's solvers, not by solver `{}`",
+                            r.solver
+                        ),
+                    ));
+                }
             }
         }
     }
