@@ -22,6 +22,14 @@ pub enum CouplerError {
         binary: String,
         reason: String,
     },
+    /// A region's binary refused the region's own keys (`validate`, docs/protocol.md).
+    #[error("region `{region}`: {errors} (from `{binary} validate`, {status})")]
+    RegionRejected {
+        region: String,
+        binary: String,
+        status: String,
+        errors: String,
+    },
     /// A region's binary announced another model than the region's `solver`.
     #[error("region `{region}`: its binary {binary} runs `{announced}` ({describe}), but the case says solver = \"{expected}\": give the region a {expected} solver binary (region.binary or --region {region}.binary=PATH)")]
     WrongSolver {

@@ -175,6 +175,7 @@ fn exit_code(e: &CouplerError) -> u8 {
         )
         | CouplerError::Usage(_)
         | CouplerError::Binary { .. }
+        | CouplerError::RegionRejected { .. }
         | CouplerError::WrongSolver { .. }
         | CouplerError::RunFolder(_)
         | CouplerError::ResumeRefused { .. } => 2,

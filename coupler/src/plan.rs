@@ -229,6 +229,41 @@ pub fn resolve_binary(
     }
 }
 
+/// Ask region `region`'s binary to check its own keys: `BINARY validate --case F --region R
+/// [--set KEY=VALUE]...` (docs/protocol.md), exit 0 valid, 2 with the errors on stderr.
+pub fn validate_region(case: &Case, region: usize, binary: &Path) -> Result<()> {
+    let name = &case.regions[region].name;
+    let mut cmd = std::process::Command::new(binary);
+    cmd.arg("validate")
+        .arg("--case")
+        .arg(&case.source_path)
+        .arg("--region")
+        .arg(name);
+    for o in &case.overrides {
+        cmd.arg("--set").arg(o);
+    }
+    let out = cmd.output().map_err(|e| CouplerError::Binary {
+        region: name.clone(),
+        binary: binary.display().to_string(),
+        reason: format!("cannot run `validate`: {e}"),
+    })?;
+    if out.status.success() {
+        return Ok(());
+    }
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let errors: Vec<&str> = stderr
+        .lines()
+        .map(|l| l.trim().trim_start_matches("error: "))
+        .filter(|l| !l.is_empty())
+        .collect();
+    Err(CouplerError::RegionRejected {
+        region: name.clone(),
+        binary: binary.display().to_string(),
+        status: out.status.to_string(),
+        errors: errors.join("; "),
+    })
+}
+
 fn check_exe(region: &str, p: PathBuf) -> Result<PathBuf> {
     if p.is_file() {
         Ok(p)
@@ -300,6 +335,9 @@ impl Plan {
                 binary: resolve_binary(case, i, overrides)?,
                 steps,
             });
+        }
+        for (i, rp) in regions.iter().enumerate() {
+            validate_region(case, i, &rp.binary)?;
         }
         let mut exchanges = Vec::new();
         for (ri, r) in case.regions.iter().enumerate() {

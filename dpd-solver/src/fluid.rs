@@ -115,6 +115,14 @@ impl ParticleFluid for DpdFluid {
         }
     }
 
+    /// The Lennard-Jones entries are the MD solver's.
+    fn check_case_params(params: &FluidParams) -> Result<(), String> {
+        if params.epsilon.is_some() || params.sigma_lj.is_some() {
+            return Err("epsilon and sigma_lj are Lennard-Jones (md) parameters".into());
+        }
+        Ok(())
+    }
+
     /// `a` and `k`.
     fn apply_case_params(&mut self, params: &FluidParams) {
         self.a = params.a.unwrap_or(self.a);

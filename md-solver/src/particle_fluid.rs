@@ -26,6 +26,14 @@ impl ParticleFluid for MdFluid {
         }
     }
 
+    /// The DPD entries are the DPD solver's.
+    fn check_case_params(params: &FluidParams) -> Result<(), String> {
+        if params.a.is_some() || params.k.is_some() {
+            return Err("a and k are DPD parameters".into());
+        }
+        Ok(())
+    }
+
     /// `epsilon` and `sigma_lj`.
     fn apply_case_params(&mut self, params: &FluidParams) {
         self.epsilon = params.epsilon.unwrap_or(self.epsilon);

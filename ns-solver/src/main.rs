@@ -2,8 +2,9 @@
 //!
 //! ```text
 //! ns-solver --case CASE.toml --region NAME --run-id ID [--out DIR] [--set KEY=VALUE]...
+//! ns-solver validate --case CASE.toml --region NAME [--set KEY=VALUE]...
 //! ```
-//! (started by the coupler). For standalone cavity runs see
+//! (started by the coupler; `validate` is asked before the run, docs/protocol.md). For standalone cavity runs see
 //! `cargo run --release -p ns-solver --example cavity -- --help`.
 
 use clap::Parser;
@@ -23,6 +24,10 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
+    if proto::solver::is_validate_command() {
+        // the grid and ν of an ns region are still checked by the case's own rules
+        return proto::solver::validate_main("ns-solver", |_, _| Ok(()));
+    }
     let cli = Cli::parse();
     proto::serve(&cli.args, NsRegion::new)
 }

@@ -3,7 +3,8 @@
 //! mean tangential velocities u_b, u_t of its bottom and top sides (walls or coupled values).
 //! It takes no time steps of its own; every sample is that profile (region units).
 //!
-//! `couette_region --case CASE --region NAME --run-id ID [--out DIR] [--set KEY=VALUE]...`,
+//! `couette_region --case CASE --region NAME --run-id ID [--out DIR] [--set KEY=VALUE]...`
+//! (and `couette_region validate --case CASE --region NAME [--set KEY=VALUE]...`),
 //! named in a case by `binary = "..."` with `solver = "ns"` (the continuum it stands for) or
 //! under a name of its own (`solver = "couette-example"`, a third-party solver), or by
 //! `coupler run CASE --region NAME.binary=PATH`.
@@ -90,6 +91,10 @@ impl Solver for Couette {
 }
 
 fn main() -> ExitCode {
+    if proto::solver::is_validate_command() {
+        // the example has no keys of its own: the case's generic rules are all there is
+        return proto::solver::validate_main("couette_region", |_, _| Ok(()));
+    }
     let cli = Cli::parse();
     proto::serve(&cli.args, Couette::new)
 }

@@ -122,3 +122,70 @@ pub trait Solver {
         Ok(())
     }
 }
+
+/// Arguments of `SOLVER validate --case F --region R [--set KEY=VALUE]...` (docs/protocol.md):
+/// the coupler asks every region's binary this before it creates or spawns anything.
+#[derive(Debug, Clone, clap::Parser)]
+#[command(about = "Check this solver's own keys of one region of a case (exit 0, or 2)")]
+pub struct ValidateArgs {
+    /// Case file.
+    #[arg(long)]
+    pub case: PathBuf,
+    /// Region of the case to check.
+    #[arg(long)]
+    pub region: String,
+    /// Case overrides KEY=VALUE, exactly as given to the coupler (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Exit code of `validate` for an invalid case or region (and bad arguments).
+pub const EXIT_INVALID: u8 = 2;
+
+/// Whether the command line is `SOLVER validate ...`.
+pub fn is_validate_command() -> bool {
+    std::env::args().nth(1).as_deref() == Some("validate")
+}
+
+/// The whole `validate` command of a solver binary `name`: parse `validate --case F --region
+/// R [--set KEY=VALUE]...`, load the case (its generic rules), then `check` the region's
+/// solver-owned keys (errors made with [`Case::invalid`], naming file, key and reason).
+/// Exit 0 valid; 2 with `error: ...` lines on stderr.
+pub fn validate_main(
+    name: &str,
+    check: impl FnOnce(&Case, usize) -> crate::Result<()>,
+) -> std::process::ExitCode {
+    use clap::{CommandFactory, FromArgMatches};
+    let mut cmd = ValidateArgs::command().bin_name(format!("{name} validate"));
+    let argv = std::env::args().skip(1);
+    let args = match cmd
+        .try_get_matches_from_mut(argv)
+        .and_then(|m| ValidateArgs::from_arg_matches(&m))
+    {
+        Ok(a) => a,
+        Err(e) => e.format(&mut cmd).exit(),
+    };
+    let usage = std::process::ExitCode::from(EXIT_INVALID);
+    let case = match Case::load_with(&args.case, &args.set) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return usage;
+        }
+    };
+    let Some(index) = case.region_index(&args.region) else {
+        eprintln!(
+            "error: --region {}: no such region in {}",
+            args.region,
+            args.case.display()
+        );
+        return usage;
+    };
+    match check(&case, index) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            usage
+        }
+    }
+}

@@ -76,6 +76,12 @@ pub trait ParticleFluid: RegionFluid + Sized {
     fn name(&self) -> &str;
     /// The parameters every particle fluid has.
     fn shared_mut(&mut self) -> SharedParams<'_>;
+    /// Refuse entries of a case's `particles.params` that are not this fluid's (the reason,
+    /// for the key `particles.params`).
+    fn check_case_params(params: &FluidParams) -> Result<(), String> {
+        let _ = params;
+        Ok(())
+    }
     /// Apply the fluid's own entries of a case's `particles.params` (gamma is done already).
     fn apply_case_params(&mut self, params: &FluidParams);
     /// The model line a coupled region describes itself with.

@@ -15,6 +15,7 @@ mod fluid;
 pub mod open_box;
 #[cfg(feature = "testing")]
 pub mod testing;
+mod validate;
 
 pub use args::{
     parse_box, BenchArgs, Cli, Cmd, CommonArgs, DescribeArgs, NoFlags, PressureForceArgs,
@@ -63,9 +64,12 @@ struct CoupledCli {
     args: proto::SolverArgs,
 }
 
-/// The whole `main` of a solver binary: coupled mode if `--case` is given, else one
-/// standalone subcommand. Exit codes: 0 done, 1 the command failed, 2 usage.
+/// The whole `main` of a solver binary: `validate` (the region's own keys, docs/protocol.md),
+/// coupled mode if `--case` is given, else one standalone subcommand. Exit codes: 0 done, 1 the command failed, 2 usage.
 pub fn main<C: SolverCli>() -> ExitCode {
+    if proto::solver::is_validate_command() {
+        return proto::solver::validate_main(C::NAME, validate::check::<C::Fluid>);
+    }
     if std::env::args().any(|a| a == "--case") {
         let mut cmd = CoupledCli::command().name(C::NAME);
         let cli = CoupledCli::from_arg_matches(&cmd.get_matches_mut())

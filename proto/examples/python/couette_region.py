@@ -181,7 +181,24 @@ class Link:
                         .notifier_builder().create())
 
 
+def validate(argv):
+    """`validate --case F --region R [--set K=V]...`: exit 0, or 2 naming file, key, reason."""
+    ap = argparse.ArgumentParser(prog="couette_region.py validate")
+    for a in ("--case", "--region"):
+        ap.add_argument(a, required=True)
+    ap.add_argument("--set", action="append", default=[])
+    args = ap.parse_args(argv)
+    try:
+        Couette(load_case(args.case, args.set), args.region)
+    except (OSError, ValueError, KeyError, TypeError, tomllib.TOMLDecodeError) as e:
+        print(f"error: {args.case}: region {args.region}: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
 def main():
+    if sys.argv[1:2] == ["validate"]:
+        return validate(sys.argv[2:])
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     for a in ("--case", "--region", "--run-id"):
         ap.add_argument(a, required=True)

@@ -113,7 +113,8 @@ impl Case {
         self.regions.iter().position(|r| r.name == name)
     }
 
-    pub(crate) fn invalid(&self, key: impl Into<String>, reason: impl Into<String>) -> ProtoError {
+    /// The error of key `key` of this case, for `reason` (file, key and reason in the message).
+    pub fn invalid(&self, key: impl Into<String>, reason: impl Into<String>) -> ProtoError {
         ProtoError::CaseInvalid {
             path: self.source_path.clone(),
             key: key.into(),

@@ -201,6 +201,9 @@ fn parse_fault(region: &str) -> Fault {
 }
 
 fn main() -> ExitCode {
+    if proto::solver::is_validate_command() {
+        return proto::solver::validate_main("fault-solver", |_, _| Ok(()));
+    }
     let cli = Cli::parse();
     let fault = parse_fault(&cli.args.region);
     if let Fault::Malformed(what, at) = fault {

@@ -39,15 +39,6 @@ pub(super) fn check(case: &Case, ri: usize, r: &Region) -> Result<()> {
                 ));
             };
             positive(case, &key("particles.depth"), p.depth)?;
-            if !["table1", "table2"].contains(&p.fluid.as_str()) {
-                return Err(case.invalid(
-                    key("particles.fluid"),
-                    format!(
-                        "unknown fluid `{}`: use table1 or table2 (the paper's Tables 1 and 2)",
-                        p.fluid
-                    ),
-                ));
-            }
             positive(case, &key("particles.bin_width"), p.bin_width)?;
             positive(case, &key("particles.sample_cell[0]"), p.sample_cell[0])?;
             positive(case, &key("particles.sample_cell[1]"), p.sample_cell[1])?;
@@ -62,17 +53,6 @@ pub(super) fn check(case: &Case, ri: usize, r: &Region) -> Result<()> {
                     if let Some(v) = v {
                         positive(case, &key(&format!("particles.params.{name}")), v)?;
                     }
-                }
-                let md_only = fp.epsilon.is_some() || fp.sigma_lj.is_some();
-                let dpd_only = fp.a.is_some() || fp.k.is_some();
-                if md_only && r.solver != SolverKind::Md {
-                    return Err(case.invalid(
-                        key("particles.params"),
-                        "epsilon and sigma_lj are Lennard-Jones (md) parameters",
-                    ));
-                }
-                if dpd_only && r.solver != SolverKind::Dpd {
-                    return Err(case.invalid(key("particles.params"), "a and k are DPD parameters"));
                 }
             }
             if let Some(t) = p.autocorrelation_time {
