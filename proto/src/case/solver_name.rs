@@ -98,3 +98,29 @@ impl std::fmt::Debug for SolverName {
         f.write_str(&self.0)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The known names map to their models and binaries; any other name is third-party, a
+    /// continuum without a default binary; `Debug` prints the bare name as the lower-cased
+    /// `SolverKind` did (plots and logs unchanged).
+    #[test]
+    fn known_and_third_party_names() {
+        for k in SolverKind::ALL {
+            let n = SolverName::from(k);
+            assert_eq!(n.known(), Some(k));
+            assert_eq!(n, k);
+            assert_eq!(n.default_binary(), Some(k.default_binary()));
+            assert_eq!(n.is_particle(), k.is_particle());
+            assert_eq!(format!("{n:?}"), format!("{k:?}").to_lowercase());
+        }
+        let t = SolverName::new("lbm");
+        assert_eq!(
+            (t.known(), t.default_binary(), t.is_particle()),
+            (None, None, false)
+        );
+        assert_ne!(t, SolverKind::Ns);
+    }
+}
