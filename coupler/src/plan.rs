@@ -219,7 +219,49 @@ pub fn resolve_binary(
         }
         return which(&r.name, b);
     }
-    which(&r.name, r.solver.default_binary())
+    match r.solver.default_binary() {
+        Some(b) => which(&r.name, b),
+        None => Err(CouplerError::Binary {
+            region: r.name.clone(),
+            binary: r.solver.to_string(),
+            reason: "is a third-party solver: give its executable with `binary = \"PATH\"` in the region or --region NAME.binary=PATH".into(),
+        }),
+    }
+}
+
+/// Ask region `region`'s binary to check its own keys: `BINARY validate --case F --region R
+/// [--set KEY=VALUE]...` (docs/protocol.md), exit 0 valid, 2 with the errors on stderr.
+pub fn validate_region(case: &Case, region: usize, binary: &Path) -> Result<()> {
+    let name = &case.regions[region].name;
+    let mut cmd = std::process::Command::new(binary);
+    cmd.arg("validate")
+        .arg("--case")
+        .arg(&case.source_path)
+        .arg("--region")
+        .arg(name);
+    for o in &case.overrides {
+        cmd.arg("--set").arg(o);
+    }
+    let out = cmd.output().map_err(|e| CouplerError::Binary {
+        region: name.clone(),
+        binary: binary.display().to_string(),
+        reason: format!("cannot run `validate`: {e}"),
+    })?;
+    if out.status.success() {
+        return Ok(());
+    }
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let errors: Vec<&str> = stderr
+        .lines()
+        .map(|l| l.trim().trim_start_matches("error: "))
+        .filter(|l| !l.is_empty())
+        .collect();
+    Err(CouplerError::RegionRejected {
+        region: name.clone(),
+        binary: binary.display().to_string(),
+        status: out.status.to_string(),
+        errors: errors.join("; "),
+    })
 }
 
 fn check_exe(region: &str, p: PathBuf) -> Result<PathBuf> {
@@ -293,6 +335,9 @@ impl Plan {
                 binary: resolve_binary(case, i, overrides)?,
                 steps,
             });
+        }
+        for (i, rp) in regions.iter().enumerate() {
+            validate_region(case, i, &rp.binary)?;
         }
         let mut exchanges = Vec::new();
         for (ri, r) in case.regions.iter().enumerate() {
@@ -437,8 +482,8 @@ impl Plan {
         );
         for (i, r) in case.regions.iter().enumerate() {
             let p = &self.regions[i];
-            let size = match (r.solver, &r.ns, &r.particles) {
-                (SolverKind::Ns, Some(ns), _) => {
+            let size = match (r.solver.known(), &r.ns, &r.particles) {
+                (Some(SolverKind::Ns), Some(ns), _) => {
                     format!("{}×{} cells, ν = {}", ns.nx, ns.ny, r.nu.unwrap_or(0.0))
                 }
                 (_, _, Some(pp)) => format!("fluid {}, depth {}", pp.fluid, pp.depth),
