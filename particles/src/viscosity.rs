@@ -72,35 +72,21 @@ pub struct ViscosityResult {
     pub profile_u: Vec<f64>,
 }
 
-/// Least-squares parabola u = c0 + c1 y + c2 y^2; returns c2.
+/// Least-squares parabola u = c0 + c1 t + c2 t², t = y − ȳ (centred for conditioning), by QR
+/// (nalgebra); returns c2, NaN with fewer than 3 distinct y.
 pub fn fit_curvature(y: &[f64], u: &[f64]) -> f64 {
-    let n = y.len() as f64;
-    let ym = y.iter().sum::<f64>() / n;
-    // centred powers for conditioning
-    let mut s = [[0.0f64; 3]; 3];
-    let mut b = [0.0f64; 3];
-    for (&yy, &uu) in y.iter().zip(u) {
-        let t = yy - ym;
-        let phi = [1.0, t, t * t];
-        for i in 0..3 {
-            for j in 0..3 {
-                s[i][j] += phi[i] * phi[j];
-            }
-            b[i] += phi[i] * uu;
-        }
+    let n = y.len().min(u.len());
+    if n < 3 {
+        return f64::NAN;
     }
-    // Cramer's rule for the t^2 coefficient
-    let det3 = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det3(s);
-    let mut m2 = s;
-    for i in 0..3 {
-        m2[i][2] = b[i];
+    let ym = y[..n].iter().sum::<f64>() / n as f64;
+    let a = nalgebra::DMatrix::from_fn(n, 3, |i, j| (y[i] - ym).powi(j as i32));
+    let qr = a.qr();
+    let b = qr.q().transpose() * nalgebra::DVector::from_column_slice(&u[..n]);
+    match qr.r().solve_upper_triangular(&b) {
+        Some(c) if c[2].is_finite() => c[2],
+        _ => f64::NAN,
     }
-    det3(m2) / d
 }
 
 struct Profile {
@@ -249,5 +235,19 @@ pub fn measure_on<F: PairForce>(
         wall_s: t0.elapsed().as_secs_f64(),
         profile_y: yc,
         profile_u: mean_u,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fit_curvature;
+
+    /// An exact parabola is recovered to rounding; the fit needs three points.
+    #[test]
+    fn the_fit_recovers_a_parabola() {
+        let y: Vec<f64> = (0..12).map(|i| 0.5 + i as f64).collect();
+        let u: Vec<f64> = y.iter().map(|y| 1.0 + 2.0 * y - 0.05 * y * y).collect();
+        assert!((fit_curvature(&y, &u) + 0.05).abs() < 1e-12);
+        assert!(fit_curvature(&y[..2], &u[..2]).is_nan());
     }
 }
