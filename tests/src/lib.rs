@@ -60,7 +60,7 @@ pub fn coupler() -> Command {
 
 /// Run `coupler run CASE --out OUT --quiet [extra]`.
 pub fn coupler_run(case: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut c = Command::new(bin("coupler"));
+    let mut c = coupler();
     c.arg("run")
         .arg(case)
         .arg("--out")

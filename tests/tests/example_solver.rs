@@ -13,7 +13,10 @@ use tests::*;
 fn example() -> PathBuf {
     let p = bin_dir().join("examples").join("couette_region");
     let mut c = Command::new(env!("CARGO"));
-    c.args(["build", "-p", "proto", "--example", "couette_region"])
+    // `--workspace`: the features of the workspace build (`cargo test --workspace` builds the
+    // examples too), so that this is a no-op after it instead of a rebuild of proto's
+    // dependencies with proto's features alone
+    c.args(["build", "--workspace", "--example", "couette_region"])
         .current_dir(root());
     if bin_dir().ends_with("release") {
         c.arg("--release");
