@@ -162,7 +162,6 @@ fn default_case() -> PathBuf {
 }
 
 fn main() -> ExitCode {
-    tracing_init();
     let cli = Cli::parse();
     match real_main(cli) {
         Ok(code) => code,
@@ -192,8 +191,6 @@ fn exit_code(e: &CouplerError) -> u8 {
         _ => 1,
     }
 }
-
-fn tracing_init() {}
 
 /// Under `cargo run`, build the solver binaries of the workspace first (they are separate
 /// packages, so `cargo run` alone builds only the coupler) so that the coupler never launches a

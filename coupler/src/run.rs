@@ -28,8 +28,8 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunOutcome> {
     let _folder = crate::run_folder::RunFolder::claim(&out, opts.existing)?;
     // what dead runs left in shared memory (never a live run's)
     let stale = proto::cleanup::remove_dead_runs(std::time::Duration::from_secs(2));
-    if stale > 0 {
-        tracing::debug!("removed {stale} files of dead runs");
+    if stale > 0 && opts.progress {
+        eprintln!("removed {stale} shared-memory files of dead runs");
     }
     // a resumed run keeps the warm start it was started with (its `initial` overrides)
     let warm = match opts.resume {

@@ -33,10 +33,8 @@ pub fn run(case: &Case, plan: &Plan, out: &Path, opts: &RunOptions) -> Result<Ru
     // cleanup whatever happened: dead nodes first, then any file of the run
     let cleaned = proto::cleanup::remove_dead_nodes(&run_id).unwrap_or(0);
     let removed = proto::cleanup::remove_leftovers(&run_id);
-    if cleaned + removed > 0 {
-        tracing::debug!(
-            "cleaned {cleaned} dead nodes and {removed} leftover files of run {run_id}"
-        );
+    if cleaned + removed > 0 && opts.progress {
+        eprintln!("cleaned {cleaned} dead nodes and {removed} leftover files of run {run_id}");
     }
     let wall = t0.elapsed().as_secs_f64();
     match result {

@@ -170,10 +170,34 @@ enum End {
     },
 }
 
+/// The names of a region's four pub/sub services (docs/protocol.md), for its ports and errors.
+#[derive(Debug, Clone)]
+struct ServiceNames {
+    /// `td/<run>/<region>/cmd`: commands, coupler → solver.
+    cmd: String,
+    /// `…/bc`: boundary values, coupler → solver.
+    bc: String,
+    /// `…/samples`: sampled values, solver → coupler.
+    samples: String,
+    /// `…/status`: status replies, solver → coupler.
+    status: String,
+}
+
+impl ServiceNames {
+    fn of(run_id: &str, region: &str) -> Self {
+        ServiceNames {
+            cmd: service_name(run_id, region, "cmd"),
+            bc: service_name(run_id, region, "bc"),
+            samples: service_name(run_id, region, "samples"),
+            status: service_name(run_id, region, "status"),
+        }
+    }
+}
+
 /// The ports of one end of a region's channels: each service's publisher or subscriber,
 /// whichever `End` owns (the other is `None`), and the wake event port.
 struct Ports {
-    names: [String; 4],
+    names: ServiceNames,
     cmd_pub: Option<CmdPub>,
     cmd_sub: Option<CmdSub>,
     bc_pub: Option<BcPub>,
@@ -199,16 +223,11 @@ fn port<T>(p: Option<T>, name: &str) -> Result<T> {
 /// `run_id`, with the attributes of docs/protocol.md, and the ports of `end` on them: the one
 /// routine both ends use, so the two can never disagree on a service's attributes.
 fn open_region(node: &Node<ipc::Service>, run_id: &str, region: &str, end: End) -> Result<Ports> {
-    let names = [
-        service_name(run_id, region, "cmd"),
-        service_name(run_id, region, "bc"),
-        service_name(run_id, region, "samples"),
-        service_name(run_id, region, "status"),
-    ];
-    let cmd_svc = pubsub!(node, names[0].clone(), Command);
-    let bc_svc = pubsub!(node, names[1].clone(), [PointValue], BcHeader);
-    let s_svc = pubsub!(node, names[2].clone(), [SampleRecord], SampleHeader);
-    let st_svc = pubsub!(node, names[3].clone(), Status);
+    let names = ServiceNames::of(run_id, region);
+    let cmd_svc = pubsub!(node, names.cmd.clone(), Command);
+    let bc_svc = pubsub!(node, names.bc.clone(), [PointValue], BcHeader);
+    let s_svc = pubsub!(node, names.samples.clone(), [SampleRecord], SampleHeader);
+    let st_svc = pubsub!(node, names.status.clone(), Status);
     let wname = service_name(run_id, region, "wake");
     let wake_svc = event_service(node, &wname, 1)?;
     macro_rules! subscriber {
@@ -243,10 +262,10 @@ fn open_region(node: &Node<ipc::Service>, run_id: &str, region: &str, end: End) 
     };
     match end {
         End::Coupler { max_bc } => {
-            p.cmd_pub = Some(fixed_publisher!(cmd_svc, &names[0]));
-            p.bc_pub = Some(slice_publisher(&bc_svc, &names[1], max_bc)?);
-            p.samples_sub = Some(subscriber!(s_svc, &names[2]));
-            p.status_sub = Some(subscriber!(st_svc, &names[3]));
+            p.cmd_pub = Some(fixed_publisher!(cmd_svc, &names.cmd));
+            p.bc_pub = Some(slice_publisher(&bc_svc, &names.bc, max_bc)?);
+            p.samples_sub = Some(subscriber!(s_svc, &names.samples));
+            p.status_sub = Some(subscriber!(st_svc, &names.status));
             p.wake_notify = Some(
                 wake_svc
                     .notifier_builder()
@@ -255,10 +274,10 @@ fn open_region(node: &Node<ipc::Service>, run_id: &str, region: &str, end: End) 
             );
         }
         End::Solver { max_samples } => {
-            p.cmd_sub = Some(subscriber!(cmd_svc, &names[0]));
-            p.bc_sub = Some(subscriber!(bc_svc, &names[1]));
-            p.samples_pub = Some(slice_publisher(&s_svc, &names[2], max_samples)?);
-            p.status_pub = Some(fixed_publisher!(st_svc, &names[3]));
+            p.cmd_sub = Some(subscriber!(cmd_svc, &names.cmd));
+            p.bc_sub = Some(subscriber!(bc_svc, &names.bc));
+            p.samples_pub = Some(slice_publisher(&s_svc, &names.samples, max_samples)?);
+            p.status_pub = Some(fixed_publisher!(st_svc, &names.status));
             p.wake_listen = Some(
                 wake_svc
                     .listener_builder()
@@ -282,7 +301,7 @@ pub struct SolverEnd {
     status: StatusPub,
     wake: Listener<ipc::Service>,
     notify: Notifier<ipc::Service>,
-    names: [String; 4],
+    names: ServiceNames,
 }
 
 /// One received bulk `bc` message.
@@ -299,10 +318,10 @@ impl SolverEnd {
         let node = create_node(run_id, &format!("td-{region}"))?;
         let p = open_region(&node, run_id, region, End::Solver { max_samples })?;
         let names = p.names.clone();
-        let cmd = port(p.cmd_sub, &names[0])?;
-        let bc = port(p.bc_sub, &names[1])?;
-        let samples = port(p.samples_pub, &names[2])?;
-        let status = port(p.status_pub, &names[3])?;
+        let cmd = port(p.cmd_sub, &names.cmd)?;
+        let bc = port(p.bc_sub, &names.bc)?;
+        let samples = port(p.samples_pub, &names.samples)?;
+        let status = port(p.status_pub, &names.status)?;
         let wake = port(p.wake_listen, "wake")?;
         let cname = service_name(run_id, "coupler", "wake");
         let notify = event_service(&node, &cname, n_regions.max(1))?
@@ -333,7 +352,7 @@ impl SolverEnd {
         Ok(self
             .cmd
             .receive()
-            .map_err(|e| ProtoError::ipc("receive", &self.names[0], e))?
+            .map_err(|e| ProtoError::ipc("receive", &self.names.cmd, e))?
             .map(|s| *s.payload()))
     }
 
@@ -342,7 +361,7 @@ impl SolverEnd {
         let Some(s) = self
             .bc
             .receive()
-            .map_err(|e| ProtoError::ipc("receive", &self.names[1], e))?
+            .map_err(|e| ProtoError::ipc("receive", &self.names.bc, e))?
         else {
             return Ok(None);
         };
@@ -350,7 +369,7 @@ impl SolverEnd {
         if header.run != self.run {
             return Err(ProtoError::Protocol(format!(
                 "bc message of another run on {}",
-                self.names[1]
+                self.names.bc
             )));
         }
         Ok(Some(BcMessage {
@@ -363,7 +382,7 @@ impl SolverEnd {
     pub fn publish_samples(&self, mut header: SampleHeader, data: &[SampleRecord]) -> Result<()> {
         header.run = self.run;
         header.len = data.len() as u32;
-        publish_slice(&self.samples, &self.names[2], header, data)?;
+        publish_slice(&self.samples, &self.names.samples, header, data)?;
         Ok(())
     }
 
@@ -375,7 +394,7 @@ impl SolverEnd {
         header: SampleHeader,
         data: &[SampleRecord],
     ) -> Result<()> {
-        publish_slice(&self.samples, &self.names[2], header, data)
+        publish_slice(&self.samples, &self.names.samples, header, data)
     }
 
     /// The run hash stamped in this end's headers.
@@ -387,7 +406,7 @@ impl SolverEnd {
     pub fn publish_status(&self, status: Status) -> Result<()> {
         self.status
             .send_copy(status)
-            .map_err(|e| ProtoError::ipc("send", &self.names[3], e))?;
+            .map_err(|e| ProtoError::ipc("send", &self.names.status, e))?;
         self.notify()
     }
 
@@ -417,7 +436,7 @@ pub struct RegionLink {
     samples: SampleSub,
     status: StatusSub,
     wake: Notifier<ipc::Service>,
-    names: [String; 4],
+    names: ServiceNames,
     seq: u64,
     iteration: u64,
 }
@@ -442,10 +461,10 @@ impl RegionLink {
     ) -> Result<Self> {
         let p = open_region(node, run_id, region, End::Coupler { max_bc })?;
         let names = p.names.clone();
-        let cmd = port(p.cmd_pub, &names[0])?;
-        let bc = port(p.bc_pub, &names[1])?;
-        let samples = port(p.samples_sub, &names[2])?;
-        let status = port(p.status_sub, &names[3])?;
+        let cmd = port(p.cmd_pub, &names.cmd)?;
+        let bc = port(p.bc_pub, &names.bc)?;
+        let samples = port(p.samples_sub, &names.samples)?;
+        let status = port(p.status_sub, &names.status)?;
         let wake = port(p.wake_notify, "wake")?;
         Ok(RegionLink {
             region: region.to_string(),
@@ -481,7 +500,7 @@ impl RegionLink {
             length_unit: units.0,
             velocity_unit: units.1,
         };
-        publish_slice(&self.bc, &self.names[1], header, data)
+        publish_slice(&self.bc, &self.names.bc, header, data)
     }
 
     /// Send a command and wake the solver; returns its sequence number.
@@ -505,7 +524,7 @@ impl RegionLink {
         };
         self.cmd
             .send_copy(c)
-            .map_err(|e| ProtoError::ipc("send", &self.names[0], e))?;
+            .map_err(|e| ProtoError::ipc("send", &self.names.cmd, e))?;
         self.wake()?;
         Ok(self.seq)
     }
@@ -531,7 +550,7 @@ impl RegionLink {
     pub fn wake(&self) -> Result<()> {
         self.wake
             .notify()
-            .map_err(|e| ProtoError::ipc("notify", &self.names[0], e))?;
+            .map_err(|e| ProtoError::ipc("notify", &self.names.cmd, e))?;
         Ok(())
     }
 
@@ -540,7 +559,7 @@ impl RegionLink {
         Ok(self
             .status
             .receive()
-            .map_err(|e| ProtoError::ipc("receive", &self.names[3], e))?
+            .map_err(|e| ProtoError::ipc("receive", &self.names.status, e))?
             .map(|s| *s.payload()))
     }
 
@@ -549,7 +568,7 @@ impl RegionLink {
         let Some(s) = self
             .samples
             .receive()
-            .map_err(|e| ProtoError::ipc("receive", &self.names[2], e))?
+            .map_err(|e| ProtoError::ipc("receive", &self.names.samples, e))?
         else {
             return Ok(None);
         };
@@ -557,7 +576,7 @@ impl RegionLink {
         if header.run != self.run {
             return Err(ProtoError::Protocol(format!(
                 "region `{}` sent samples with field `run` = {:#x}, not this run's {:#x} (on {}); not applied",
-                self.region, header.run, self.run, self.names[2]
+                self.region, header.run, self.run, self.names.samples
             )));
         }
         Ok(Some(SampleMessage {
