@@ -45,23 +45,39 @@ pub enum CouplerError {
     /// A solver failed during the run.
     #[error("region `{region}` failed: {reason}")]
     SolverFailed { region: String, reason: String },
+    /// A sampled speed far above the case's velocity scale: the coupled iteration diverges.
+    #[error("the coupled iteration diverges at iteration {iteration} (phase `{phase}`): region `{region}` sampled a speed of {speed:.3e} = {ratio:.1} × the case's velocity_scale {scale} at {point:?}, and no flow of the case can reach {limit} × it; lower schedule.relaxation (or schedule.interface_gain), turn schedule.acceleration off, widen the overlap, or check velocity_scale")]
+    Diverged {
+        region: String,
+        phase: String,
+        iteration: u64,
+        speed: f64,
+        ratio: f64,
+        scale: f64,
+        point: [f64; 2],
+        limit: f64,
+    },
     /// A particle region's health is outside the case's `[health]` bounds (docs/health.md).
-    #[error("region `{region}` is unhealthy at iteration {iteration}: {quantity} = {value:.4}, bound {bound}; the cause is usually too large a dt or a boundary the region cannot follow (lower region.{region}.dt or check its coupled sides), or widen [health] in the case")]
+    #[error("region `{region}` is unhealthy at iteration {iteration}: {quantity} = {value:.4}, bound {bound}; {cause}, or widen [health] in the case")]
     Unhealthy {
         region: String,
         quantity: String,
         value: f64,
         bound: String,
         iteration: u64,
+        /// The usual causes for this region, with the keys that change them.
+        cause: String,
     },
     /// A phase's health verdict of a particle region is `fail` and the case says
     /// `health.stop = true`.
-    #[error("region `{region}` is unhealthy over phase `{phase}` (ended at iteration {iteration}): {reason}; lower region.{region}.dt, check its coupled sides, or widen [health] in the case")]
+    #[error("region `{region}` is unhealthy over phase `{phase}` (ended at iteration {iteration}): {reason}; {cause}, or widen [health] in the case")]
     UnhealthyPhase {
         region: String,
         phase: String,
         reason: String,
         iteration: u64,
+        /// The usual causes for this region, with the keys that change them.
+        cause: String,
     },
     /// File output failed.
     #[error("cannot write {path}: {reason}")]

@@ -65,6 +65,10 @@ pub struct PhaseHealth {
     pub inserted: u64,
     /// Particles deleted during the phase.
     pub deleted: u64,
+    /// Insertions asked for during the phase that the region could not place.
+    pub failed_insertions: u64,
+    /// failed_insertions / (inserted + failed_insertions) of the phase.
+    pub insertion_failure_fraction: Option<f64>,
     /// Particles at the start (last exchange before the phase) and end of the phase.
     pub particles_start: Option<u64>,
     pub particles_end: Option<u64>,
@@ -96,6 +100,8 @@ pub struct Monitor {
     /// dt of each region (whether a block average is complete).
     dt: Vec<f64>,
     particle: Vec<bool>,
+    /// Per region: the usual causes of a breach there ([`cause`]).
+    causes: Vec<String>,
     /// Regions that have sent health at least once.
     reported: Vec<bool>,
     phase_names: Vec<String>,
@@ -105,6 +111,27 @@ pub struct Monitor {
     before: Vec<Option<Health>>,
     /// Per region: one entry per finished phase.
     done: Vec<Vec<PhaseHealth>>,
+}
+
+/// The usual causes of a breach in region `r`, naming the keys that change them: its time step,
+/// a boundary it cannot follow, and with a zero-overlap interface side an interface stress
+/// that overshoots (docs/stability.md).
+fn cause(r: &proto::case::Region) -> String {
+    let interface = proto::Side::ALL
+        .into_iter()
+        .any(|s| matches!(r.side(s), proto::case::Boundary::Interface { .. }));
+    let mut c = format!(
+        "the cause is usually too large a dt or a boundary the region cannot follow (lower \
+         region.{}.dt or check its coupled sides)",
+        r.name
+    );
+    if interface {
+        c.push_str(
+            ", or here an interface stress that overshoots (lower schedule.interface_gain: \
+             the loop is stable for β < 1 / Σ H/(ρν), README)",
+        );
+    }
+    c
 }
 
 fn rel(v: f64, mean: f64) -> f64 {
@@ -124,6 +151,7 @@ impl Monitor {
             names: case.regions.iter().map(|r| r.name.clone()).collect(),
             dt: case.regions.iter().map(|r| r.dt).collect(),
             particle: case.regions.iter().map(|r| r.particles.is_some()).collect(),
+            causes: case.regions.iter().map(cause).collect(),
             reported: vec![false; n],
             phase_names: case.phases.iter().map(|p| p.name.clone()).collect(),
             phase: None,
@@ -158,6 +186,7 @@ impl Monitor {
             value,
             bound,
             iteration,
+            cause: self.causes[r].clone(),
         }
     }
 
@@ -298,6 +327,7 @@ impl Monitor {
                 phase: name.into(),
                 reason,
                 iteration,
+                cause: self.causes[r].clone(),
             }),
             _ => Ok(()),
         }
@@ -322,6 +352,8 @@ impl Monitor {
             density_min: a.dmin,
             inserted: 0,
             deleted: 0,
+            failed_insertions: 0,
+            insertion_failure_fraction: None,
             particles_start: None,
             particles_end: None,
             particle_drift: None,
@@ -350,6 +382,12 @@ impl Monitor {
         let count = |h: &Health| (h.initial_particles + h.inserted).saturating_sub(h.deleted);
         ph.inserted = last.inserted.saturating_sub(start.inserted);
         ph.deleted = last.deleted.saturating_sub(start.deleted);
+        ph.failed_insertions = last
+            .failed_insertions
+            .saturating_sub(start.failed_insertions);
+        let asked = ph.inserted + ph.failed_insertions;
+        ph.insertion_failure_fraction =
+            (asked > 0).then(|| ph.failed_insertions as f64 / asked as f64);
         let (n0, n1) = (count(&start), count(&last));
         ph.particles_start = Some(n0);
         ph.particles_end = Some(n1);
@@ -385,6 +423,18 @@ impl Monitor {
         }
         if let Some(d) = a.dmin.filter(|&d| d * b.density_max < 1.0) {
             warn.push(format!("block density down to {d:.3} × mean"));
+        }
+        if let Some(f) = ph
+            .insertion_failure_fraction
+            .filter(|&f| f > b.insertion_failures)
+        {
+            fail.push(format!(
+                "{} of {} insertions not placed ({:.1}%, bound {}%): the imposed normal flux was not delivered",
+                ph.failed_insertions,
+                ph.inserted + ph.failed_insertions,
+                100.0 * f,
+                100.0 * b.insertion_failures
+            ));
         }
         if drift.abs() > b.particle_drift {
             fail.push(format!(
@@ -467,4 +517,64 @@ fn line(region: &str, p: &PhaseHealth) -> String {
         p.deleted,
         p.reason
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proto::payload::HEALTH_PRESENT;
+
+    /// A healthy report of a region of 600 particles at k_BT = 1 that has inserted and failed
+    /// `inserted` and `failed` particles since it was built.
+    fn report(inserted: u64, failed: u64) -> Health {
+        Health {
+            flags: HEALTH_PRESENT,
+            blocks: 10,
+            temperature: 1.0,
+            dof: 1800.0,
+            temperature_target: 1.0,
+            energy_drift: 0.0,
+            density_mean: 3.0,
+            density_max: 3.3,
+            density_min: 2.7,
+            density_steps: 2000,
+            inserted,
+            deleted: inserted,
+            initial_particles: 600,
+            nonfinite: 0,
+            failed_insertions: failed,
+        }
+    }
+
+    /// The insertion-failure bound (default 5% of the insertions asked for in the phase):
+    /// 4 failed of 1000 asked is ok, 100 of 1000 (the MD open side at 4 times the tested flux
+    /// fails on about half, docs/stability.md) is a failed verdict that names the count, and
+    /// the run is then not reported converged.
+    #[test]
+    fn failed_insertions_beyond_the_bound_fail_the_phase() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../cases/dpd-ns-couette-small.toml");
+        let case = proto::Case::load(&path).expect("case loads");
+        let r = case.region_index("dpd").expect("dpd region");
+        for (failed, verdict) in [(4, Verdict::Ok), (100, Verdict::Fail)] {
+            let mut m = Monitor::new(&case);
+            m.record(r, &report(0, 0), 0).expect("healthy");
+            m.start_phase(0);
+            m.record(r, &report(500, failed / 2), 1)
+                .expect("not a stop");
+            m.record(r, &report(1000 - failed, failed), 2)
+                .expect("not a stop");
+            m.end_phase("transient", 2).expect("health.stop is off");
+            let ph = &m.report()["dpd"][0];
+            assert_eq!(ph.failed_insertions, failed, "{ph:?}");
+            assert_eq!(ph.verdict, verdict, "{ph:?}");
+            assert_eq!(m.failed(), verdict == Verdict::Fail);
+            if verdict == Verdict::Fail {
+                assert!(
+                    ph.reason.contains("100 of 1000 insertions not placed"),
+                    "{ph:?}"
+                );
+            }
+        }
+    }
 }

@@ -32,6 +32,19 @@ fn plug_flow_through_left_and_right() {
     assert_eq!(rep.net_in[0] + rep.net_in[1], 0);
 }
 
+/// A high insertion flux (issue 15's stability suite): the plug flow at U = 2, four times
+/// the flux of the test above (n U A = 120 particles per time unit through each face; a
+/// particle crosses the box in 5 time units), with the same bounds beyond the inflow's
+/// relaxation layer r_c + U τ_v = 1.9: velocity U within 4 standard errors, density uniform
+/// within ±3%, N constant. Inside that layer the inflow is compressed (measured at U = 2:
+/// n 3.33 and u 1.21 at 0.25 from the side, n 3.11 and u 1.92 at 1.25; docs/stability.md).
+#[test]
+fn plug_flow_at_a_high_insertion_flux() {
+    let rep = open_box::assert_plug_flow_at::<DpdFluid>("dpd", false, 2.0);
+    assert_eq!(rep.failed_insertions, 0);
+    assert_eq!(rep.net_in[0] + rep.net_in[1], 0);
+}
+
 /// Plane stagnation flow u = (a x, -a y), a = 0.1, on all four coupled sides of [-4, 4]²;
 /// the field is divergence-free, so the mass-flux correction stays 0.
 #[test]

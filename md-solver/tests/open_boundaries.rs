@@ -33,6 +33,20 @@ fn md_plug_flow_through_left_and_right() {
     check_usher(&rep);
 }
 
+/// A high insertion flux (issue 15's stability suite): the plug flow at U = 2, four times the
+/// flux above. A known limitation, not met (docs/stability.md): the LJ inflow is compressed
+/// and USHER fails on about half of its attempts (measured: n 3.73 at the inflow side falling
+/// to 2.26 at the outflow, u 1.51 → 2.21, 14 013 failures in 27 049 attempts; at U = 1 already
+/// u 0.95 ± 0.01 at 1.75 from the side). The run's health reports the failed insertions
+/// (`health.insertion_failures`). Reproduce with `cargo test --release -p md-solver --test
+/// open_boundaries -- --ignored --nocapture`.
+#[test]
+#[ignore = "known limitation: MD open sides at U = 2 (docs/stability.md)"]
+fn md_plug_flow_at_a_high_insertion_flux() {
+    let rep = open_box::assert_plug_flow_at::<MdFluid>("md", false, 2.0);
+    check_usher(&rep);
+}
+
 /// Plane stagnation flow u = (a x, -a y), a = 0.1, on all four coupled sides of [-4, 4]².
 #[test]
 fn md_stagnation_flow_on_four_sides() {

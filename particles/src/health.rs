@@ -130,6 +130,7 @@ impl HealthMonitor {
             deleted: flux.deleted,
             initial_particles,
             nonfinite,
+            failed_insertions: flux.failed,
         }
     }
 

@@ -251,7 +251,7 @@ pub const HEALTH_DENSITY_TIME: f64 = 5.0;
 /// Health of a particle region at the end of an `Advance` or `Sample` (docs/health.md), in
 /// the region's own units. All zero (`flags` = 0) for a solver that does not report health.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("td_Health_v1")]
+#[type_name("td_Health_v2")]
 #[repr(C)]
 pub struct Health {
     /// Bit set of `HEALTH_*`.
@@ -284,11 +284,14 @@ pub struct Health {
     pub initial_particles: u64,
     /// Particles with a non-finite position or velocity now.
     pub nonfinite: u64,
+    /// Insertions the region was asked for but could not place (e.g. USHER found no site)
+    /// since it was built: flux of the imposed normal velocity that was not delivered.
+    pub failed_insertions: u64,
 }
 
 /// Solver → coupler status (fixed size).
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("td_Status_v3")]
+#[type_name("td_Status_v4")]
 #[repr(C)]
 pub struct Status {
     /// [`StatusKind`] as u32.

@@ -4,7 +4,12 @@
 //! (ARCHITECTURE.md §5).
 
 use super::{session_checkpoint, Session};
-use crate::error::Result;
+use crate::error::{CouplerError, Result};
+
+/// A sampled speed above this many velocity scales means the coupled iteration diverges: the
+/// flows of the cases are driven by walls, lids or body forces whose speeds the velocity scale
+/// states, and stay below a few of it.
+pub const DIVERGED_SPEED: f64 = 10.0;
 use crate::output::{self, RunReport, RunStatus};
 use crate::pipeline::schwarz;
 use crate::run_options::RunOptions;
@@ -315,8 +320,53 @@ impl Session<'_> {
         };
         self.timers.judgement.start();
         let (residual, noise) = self.change_since_last();
+        self.check_divergence(phase, iteration)?;
         self.timers.judgement.stop();
         Ok((residual, noise, compute))
+    }
+
+    /// Stop with [`CouplerError::Diverged`] when any sampled speed exceeds
+    /// [`DIVERGED_SPEED`] × the velocity scale: no boundary-driven flow of a case gets there,
+    /// so the Schwarz (or interface) iteration is amplifying its own error.
+    fn check_divergence(&self, phase: usize, iteration: u64) -> Result<()> {
+        let scale = self.case.velocity_scale.abs();
+        if scale == 0.0 {
+            return Ok(());
+        }
+        let mut worst: Option<(usize, usize, usize, f64)> = None;
+        for (r, sets) in self.t.latest.iter().enumerate() {
+            let vel = self.plan.regions[r].map.velocity;
+            for (k, msg) in sets.iter().enumerate() {
+                let Some(msg) = msg else { continue };
+                for (i, s) in msg.records.iter().enumerate() {
+                    let speed = s.u.hypot(s.v) / vel;
+                    if worst.is_none_or(|w| speed > w.3) {
+                        worst = Some((r, k, i, speed));
+                    }
+                }
+            }
+        }
+        match worst {
+            Some((r, k, i, speed)) if speed > DIVERGED_SPEED * scale => {
+                let point = self.plan.regions[r]
+                    .probe_sets
+                    .get(k)
+                    .and_then(|p| p.get(i))
+                    .copied()
+                    .unwrap_or([f64::NAN; 2]);
+                Err(CouplerError::Diverged {
+                    region: self.case.regions[r].name.clone(),
+                    phase: self.case.phases[phase].name.clone(),
+                    iteration,
+                    speed,
+                    ratio: speed / scale,
+                    scale,
+                    point,
+                    limit: DIVERGED_SPEED,
+                })
+            }
+            _ => Ok(()),
+        }
     }
 
     /// Largest change of any sampled value since the last call, and the largest standard error,

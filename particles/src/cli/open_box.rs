@@ -280,19 +280,29 @@ pub fn pending_bound(bins: usize, steps: u64) -> f64 {
     4.0 * (bins as f64 * steps as f64 / 4.0).sqrt()
 }
 
-/// Plug flow u = (U, 0), U = 0.5, through a Table 1 box [0, 10] x [0, 5] of `solver` (fluid
-/// `F`), in at the left, out at the right, y periodic: velocity U and density n (±3%, the
-/// uniformity goal of the open boundaries) at the probes clear of the insertion layers (with
-/// `density_in_layers` the density also inside them), N constant, insertions = deletions, the
-/// pending balance within [`pending_bound`], the inflow count n U A T (A = 5 x 4) within that
-/// bound plus 4 Poisson deviations plus the failed insertions (a failed insertion leaves its
-/// particle in place: the count falls short by at most that). Returns the report for the
-/// solver's own checks.
+/// [`assert_plug_flow_at`] at U = 0.5.
 pub fn assert_plug_flow<F: ParticleFluid>(
     solver: &'static str,
     density_in_layers: bool,
 ) -> OpenBoundaryReport {
-    let u0 = 0.5;
+    assert_plug_flow_at::<F>(solver, density_in_layers, 0.5)
+}
+
+/// Plug flow u = (U, 0) through a Table 1 box [0, 10] x [0, 5] of `solver` (fluid
+/// `F`), in at the left, out at the right, y periodic: velocity U and density n (±3%, the
+/// uniformity goal of the open boundaries) at the probes clear of the inflow's relaxation
+/// layer, r_c + U τ_v from each open side (the insertion layer of width r_c = 1 plus the
+/// distance a particle travels in one velocity autocorrelation time before the fluid has
+/// taken up its placement; with `density_in_layers` the density also inside it), N constant, insertions = deletions, the
+/// pending balance within [`pending_bound`], the inflow count n U A T (A = 5 x 4) within that
+/// bound plus 4 Poisson deviations plus the failed insertions (a failed insertion leaves its
+/// particle in place: the count falls short by at most that). Returns the report for the
+/// solver's own checks.
+pub fn assert_plug_flow_at<F: ParticleFluid>(
+    solver: &'static str,
+    density_in_layers: bool,
+    u0: f64,
+) -> OpenBoundaryReport {
     let cell = [1.0, 5.0];
     let sides = [Side::Coupled, Side::Coupled, Side::Periodic, Side::Periodic];
     let c = OpenBox::table1(solver, [0.0, 10.0], [0.0, 5.0], sides, cell, 3).case();
@@ -310,7 +320,8 @@ pub fn assert_plug_flow<F: ParticleFluid>(
             "x {x:.2}: u {:.4} ± {:.4}  v {:.4} ± {:.4}  n {:.4}",
             m.u[k], m.se_u[k], m.v[k], m.se_v[k], m.n[k]
         );
-        let clear = (1.0..=9.0).contains(&x);
+        let layer = 1.0 + u0 * TABLE1_TAU_V;
+        let clear = (layer..=10.0 - layer).contains(&x);
         if clear || density_in_layers {
             assert!(
                 (m.n[k] / density - 1.0).abs() < 0.03,

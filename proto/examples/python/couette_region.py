@@ -45,17 +45,17 @@ SampleHeader = wire("td_SampleHeader_v1", [
 SampleRecord = wire("td_SampleRecord_v1", [
     (n, f64) for n in ("x", "y", "u", "v", "var_u", "var_v", "count", "density")])
 # a continuum region sends no health: the record stays zero (flags = 0, verdict "unknown")
-Health = wire("td_Health_v1", [("flags", u32), ("blocks", u32)] + [
+Health = wire("td_Health_v2", [("flags", u32), ("blocks", u32)] + [
     (n, f64) for n in ("temperature", "dof", "temperature_target", "energy_drift",
                        "density_mean", "density_max", "density_min")] + [
     (n, u64) for n in ("density_steps", "inserted", "deleted", "initial_particles",
-                       "nonfinite")])
-Status = wire("td_Status_v3", [
+                       "nonfinite", "failed_insertions")])
+Status = wire("td_Status_v4", [
     ("kind", u32), ("text_len", u32), ("solver", u32), ("pad", u32), ("seq", u64),
     ("steps", u64), ("particles", u64), ("compute_s", f64), ("flux_correction", f64),
     ("text", ctypes.c_uint8 * 240), ("health", Health)])
 for t, size in [(Command, 40), (BcHeader, 48), (PointValue, 32), (SampleHeader, 48),
-                (SampleRecord, 64), (Health, 104), (Status, 400)]:
+                (SampleRecord, 64), (Health, 112), (Status, 408)]:
     assert ctypes.sizeof(t) == size and ctypes.alignment(t) == 8, t.type_name()
 
 ADVANCE, SAMPLE, FINISH, SHUTDOWN, CHECKPOINT, RESTORE = 1, 2, 3, 4, 5, 6

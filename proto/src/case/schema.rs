@@ -73,6 +73,10 @@ pub struct HealthBounds {
     /// Largest |N/N₀ − 1| of the particle number over a phase (insertion balance).
     #[serde(default = "default_particle_drift")]
     pub particle_drift: f64,
+    /// Largest fraction of a phase's insertions the region could not place (failed / asked):
+    /// the share of the imposed normal flux that was not delivered.
+    #[serde(default = "default_insertion_failures")]
+    pub insertion_failures: f64,
     /// A breach stops the run (an error naming region, quantity, value, bound, iteration)
     /// instead of only marking the result.
     #[serde(default)]
@@ -85,6 +89,7 @@ impl Default for HealthBounds {
             temperature_tolerance: default_temperature_tolerance(),
             density_max: default_density_max(),
             particle_drift: default_particle_drift(),
+            insertion_failures: default_insertion_failures(),
             stop: false,
         }
     }
@@ -98,6 +103,9 @@ fn default_density_max() -> f64 {
 }
 fn default_particle_drift() -> f64 {
     0.1
+}
+fn default_insertion_failures() -> f64 {
+    0.05
 }
 
 /// Characteristic length L and kinematic viscosity ν of a unit system (Eq. 13).

@@ -8,7 +8,8 @@
 //! another iteration), `bad-seq:N` (samples answering another command), `bad-count:N` (one
 //! sample short), `bad-set:N` (an unknown probe set), `bad-kind:N` (a status of unknown kind),
 //! `bad-done:N` (a `Done` answering another command). `nan-var:N` (through `proto::serve`:
-//! samples whose `var_u` is NaN from advance N on). `TD_FAULT_REGION` limits it to one
+//! samples whose `var_u` is NaN from advance N on), `grow:N` (sampled velocities 4 times larger
+//! with every advance from N on: a diverging region). `TD_FAULT_REGION` limits it to one
 //! region.
 
 use clap::Parser;
@@ -42,6 +43,9 @@ enum Fault {
     Malformed(Malformed, u64),
     /// Samples with a NaN variance from this advance on.
     NanVar(u64),
+    /// From this advance on, sampled velocities 4 times larger with every advance (a region
+    /// whose coupled iteration diverges).
+    Grow(u64),
 }
 
 /// Which field of which message the fault-solver gets wrong.
@@ -150,11 +154,15 @@ impl Solver for Mock {
             .probes
             .get(&set)
             .ok_or_else(|| MockError(format!("unknown probe set {set}")))?;
+        let gain = match self.fault {
+            Fault::Grow(n) if self.advances >= n => 4f64.powi((self.advances - n + 1) as i32),
+            _ => 1.0,
+        };
         out.extend(pts.iter().map(|p| SampleRecord {
             x: p[0],
             y: p[1],
-            u: self.mean[0],
-            v: self.mean[1],
+            u: gain * self.mean[0],
+            v: gain * self.mean[1],
             var_u: match self.fault {
                 Fault::NanVar(n) if self.advances >= n => f64::NAN,
                 _ => 0.0,
@@ -196,6 +204,7 @@ fn parse_fault(region: &str) -> Fault {
         "hang" => Fault::Hang(n),
         "slow" => Fault::Slow(n),
         "nan-var" => Fault::NanVar(n),
+        "grow" => Fault::Grow(n),
         _ => Fault::None,
     }
 }

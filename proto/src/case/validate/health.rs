@@ -27,5 +27,12 @@ pub(super) fn check(case: &Case) -> Result<()> {
             format!("must be a relative change with 0 < drift <= 1, got {n}"),
         ));
     }
+    let f = h.insertion_failures;
+    if !(f.is_finite() && (0.0..=1.0).contains(&f)) {
+        return Err(case.invalid(
+            "health.insertion_failures",
+            format!("must be a fraction of the insertions with 0 <= fraction <= 1, got {f}"),
+        ));
+    }
     Ok(())
 }
