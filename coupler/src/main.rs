@@ -38,6 +38,7 @@ mod slow_mode;
 mod statistics;
 mod steady;
 mod sweep;
+mod target_ev;
 mod tracker;
 mod warm_start;
 mod window_series;
@@ -246,7 +247,14 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
         } => {
             let overrides = parse_overrides(&regions)?;
             let c = proto::Case::load_with(&case, &set)?;
+            let (c, taus) = match target_ev::resolve(&c, &overrides)? {
+                Some((c, taus)) => (c, taus),
+                None => (c, Vec::new()),
+            };
             let plan = plan::Plan::new(&c, &overrides)?;
+            for t in &taus {
+                print!("{}", t.describe());
+            }
             reference_run::check(&c, &overrides)?;
             let warm = warm_start::check(&c)?;
             print!("{}", plan.describe(&c));

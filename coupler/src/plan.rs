@@ -321,6 +321,13 @@ impl Plan {
                 )));
             }
         }
+        if let Some(ph) = case.phases.iter().find(|p| p.tau_pending()) {
+            return Err(CouplerError::Usage(format!(
+                "phase `{}` sets its tau from target_ev, which `coupler check` and `coupler run` \
+                 resolve; this command takes only cases with every tau given",
+                ph.name
+            )));
+        }
         let mut regions = Vec::new();
         for (i, r) in case.regions.iter().enumerate() {
             let map = UnitMap::between(case.units, r.units_or(case.units));

@@ -19,6 +19,14 @@ fn default_out(case: &Case) -> PathBuf {
 /// Run a case to completion. Always cleans up processes and shared memory; on failure the
 /// run folder still gets a `summary.json` with `status = "failed"` and the reason.
 pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunOutcome> {
+    // τ of the phases with a target E_v, before anything else sees the case
+    let resolved = crate::target_ev::resolve(case, &opts.overrides)?;
+    if let Some((_, taus)) = &resolved {
+        for t in taus {
+            eprint!("{}", t.describe());
+        }
+    }
+    let case = resolved.as_ref().map_or(case, |(c, _)| c);
     Plan::new(case, &opts.overrides)?;
     crate::reference_run::check(case, &opts.overrides)?;
     if opts.resume.is_none() {

@@ -223,7 +223,14 @@ pub struct Phase {
     /// Name shown in the progress bar and summary.
     pub name: String,
     /// Time between exchanges τ (case time units); an integer multiple of every region's dt.
+    /// May be left out with `target_ev`, which then sets it.
+    #[serde(default)]
     pub tau: f64,
+    /// Target relative statistical error E_v of one exchange window's particle samples (Eqs.
+    /// 1–2): the coupler sets τ to the smallest common multiple of the regions' dt whose
+    /// windows reach it in every particle region that states its τ_v (replacing a given τ).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_ev: Option<f64>,
     /// Upper bound on Schwarz iterations in this phase.
     pub max_iterations: u64,
     /// Lower bound on iterations before steadiness is judged.
@@ -255,6 +262,11 @@ pub struct Phase {
 }
 
 impl Phase {
+    /// τ is left to the coupler: `target_ev` without a τ (it sets one before the run).
+    pub fn tau_pending(&self) -> bool {
+        self.target_ev.is_some() && self.tau == 0.0
+    }
+
     /// The boundary values of the phase: the `boundary_values` key, else
     /// [`BoundaryValues::Window`] (what a phase without averaging sends anyway).
     pub fn boundary_values(&self) -> BoundaryValues {

@@ -4,10 +4,22 @@ use super::rules::positive;
 use crate::case::{Case, Until};
 use crate::error::Result;
 
-/// τ of every phase, first: the regions' integer-multiple test divides by it.
+/// τ of every phase, first: the regions' integer-multiple test divides by it. A phase with
+/// `target_ev` may leave τ out (the coupler sets it: `Phase::tau_pending`).
 pub(super) fn tau_positive(case: &Case) -> Result<()> {
     for (pi, ph) in case.phases.iter().enumerate() {
-        positive(case, &format!("phase[{pi}] ({}).tau", ph.name), ph.tau)?;
+        let key = |k: &str| format!("phase[{pi}] ({}).{k}", ph.name);
+        if let Some(e) = ph.target_ev {
+            if !(e.is_finite() && e > 0.0 && e < 1.0) {
+                return Err(case.invalid(
+                    key("target_ev"),
+                    format!("must be a relative error with 0 < target_ev < 1 (the paper's is 0.05), got {e}"),
+                ));
+            }
+        }
+        if !ph.tau_pending() {
+            positive(case, &key("tau"), ph.tau)?;
+        }
     }
     Ok(())
 }
@@ -15,7 +27,6 @@ pub(super) fn tau_positive(case: &Case) -> Result<()> {
 pub(super) fn check(case: &Case) -> Result<()> {
     for (pi, ph) in case.phases.iter().enumerate() {
         let key = |k: &str| format!("phase[{pi}] ({}).{k}", ph.name);
-        positive(case, &key("tau"), ph.tau)?;
         positive(case, &key("tolerance"), ph.tolerance)?;
         if ph.max_iterations == 0 {
             return Err(case.invalid(key("max_iterations"), "must be at least 1"));

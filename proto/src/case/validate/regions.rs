@@ -59,7 +59,12 @@ pub(super) fn check(case: &Case) -> Result<()> {
             }
         }
         solver_keys::check(case, ri, r)?;
-        for (pi, ph) in case.phases.iter().enumerate() {
+        for (pi, ph) in case
+            .phases
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| !p.tau_pending())
+        {
             let steps = ph.tau / r.dt;
             if (steps - steps.round()).abs() > REL_EPS * steps.max(1.0) || steps.round() < 1.0 {
                 return Err(case.invalid(
