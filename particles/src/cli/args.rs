@@ -56,6 +56,9 @@ pub struct ViscosityArgs<C: SolverCli> {
     /// Blocks for the error estimate.
     #[arg(long, default_value_t = 8)]
     pub blocks: usize,
+    /// Distance from the force-reversal planes whose bins the parabola fits leave out.
+    #[arg(long, default_value_t = 1.0)]
+    pub skip: f64,
     #[command(flatten)]
     pub solver: C::ViscosityFlags,
 }

@@ -61,6 +61,7 @@ fn viscosity<C: SolverCli>(a: ViscosityArgs<C>) -> Result<(), CliError> {
         equil_steps: a.equil,
         steps: a.steps,
         blocks: a.blocks,
+        skip: a.skip,
         nu_guess: C::nu_guess(&fluid, &a.solver).unwrap_or(defaults.nu_guess),
         seed: c.seed,
         dt: c.dt,
@@ -68,26 +69,30 @@ fn viscosity<C: SolverCli>(a: ViscosityArgs<C>) -> Result<(), CliError> {
         ..defaults
     };
     let r = measure_viscosity(fluid, &vp).map_err(|e| CliError::run("viscosity", e))?;
-    if r.block_time < 2.0 * r.relax_time {
-        eprintln!(
-            "{}: warning: blocks of {:.1} time units are shorter than twice the flow \
-             relaxation time {:.1}: nu_err is underestimated (use more --steps or fewer --blocks)",
-            C::NAME,
-            r.block_time,
-            r.relax_time
-        );
+    for w in &r.warnings {
+        eprintln!("{}: warning: {w}", C::NAME);
     }
     if c.json {
         return print_json(&r);
     }
     println!(
-        "fluid {}: nu = {:.4} +- {:.4} (halves {:.4}, {:.4}); kBT = {:.4}; pressure = {:.3}; \
-         u_max = {:.3}; {} particles, {} steps, {:.1} s",
+        "fluid {}: nu = {:.4} +- {:.4} ({} blocks, lag-1 {:.2}{}; halves {:.4}, {:.4}; first/second \
+         half of the run {:.4}, {:.4}); kBT = {:.4}; pressure = {:.3}; u_max = {:.3}; {} particles, \
+         {} steps, {:.1} s",
         r.fluid,
         r.nu,
         r.nu_err,
+        r.nu_blocks.len(),
+        r.block_lag1,
+        if r.warnings.is_empty() {
+            ""
+        } else {
+            ", NOT TRUSTED: see the warnings"
+        },
         r.nu_halves[0],
         r.nu_halves[1],
+        r.nu_time_halves[0],
+        r.nu_time_halves[1],
         r.temperature,
         r.pressure,
         r.u_max,

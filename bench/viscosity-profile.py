@@ -1,0 +1,123 @@
+#!/usr/bin/env python3
+"""Re-analyse the block profiles of a reverse-Poiseuille viscosity run.
+
+Input: the JSON of `dpd-solver|md-solver viscosity --json` (its `block_u`), or a LAMMPS
+`fix ave/chunk` file of bin-averaged vx (bench/lammps/in.rp-*; pass --g, --ly, --block-time).
+For each fit window (bins within SKIP of the force-reversal planes left out) it prints nu
+from the whole-run profile after DROP time units, the batch-means standard error for
+several batch lengths (blocks independent, and inflated for the slowest mode's correlation
+as particles/src/viscosity.rs does), the autocorrelation of the block curvatures against
+e^{-t/tau}, tau = (L_y / 2 pi)^2 / nu, and the profile's residual to the parabola near the
+planes.
+
+Usage:
+    bench/viscosity-profile.py run.json [--drop 20] [--skips 0,0.5,1,1.5]
+    bench/viscosity-profile.py lammps.prof --g 0.2 --ly 12 --block-time 1.0
+"""
+
+import argparse
+import json
+import math
+import sys
+
+import numpy as np
+
+
+def read(args):
+    if args.file.endswith(".json"):
+        r = json.load(open(args.file))
+        return (np.array(r["profile_y"]), np.array(r["block_u"]), r["g"], r["box_len"][1],
+                r["block_time"])
+    ys, blocks, cur = None, [], []
+    for line in open(args.file):
+        if line.startswith("#"):
+            continue
+        f = line.split()
+        if len(f) == 3:
+            if cur:
+                blocks.append(cur)
+            cur = []
+            continue
+        cur.append((float(f[1]), float(f[3])))
+    if cur:
+        blocks.append(cur)
+    ys = np.array([c[0] for c in blocks[0]])
+    u = np.array([[c[1] for c in b] for b in blocks])
+    return ys, u, args.g, args.ly, args.block_time
+
+
+def kappa(y, u, ly, skip):
+    """Mean curvature (c2_upper - c2_lower) / 2 of the two halves' parabolas; u is (n, bins)."""
+    half = ly / 2
+    d = np.where(y < half, np.minimum(y, half - y), np.minimum(y - half, ly - y))
+    out = []
+    for lo in (True, False):
+        m = (d + 1e-9 >= skip) & ((y < half) == lo)
+        yy = y[m] - y[m].mean()
+        a = np.vstack([np.ones_like(yy), yy, yy * yy]).T
+        c = np.linalg.lstsq(a, u[:, m].T, rcond=None)[0]
+        out.append(c[2])
+    return 0.5 * (out[1] - out[0])
+
+
+def inflation(x):
+    e = 1 - math.exp(-x)
+    rho = e * e / (2 * x * (1 - e / x))
+    return 1 + 2 * rho / e, rho
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("file")
+    ap.add_argument("--g", type=float)
+    ap.add_argument("--ly", type=float)
+    ap.add_argument("--block-time", type=float)
+    ap.add_argument("--drop", type=float, default=0.0, help="time units dropped at the start")
+    ap.add_argument("--skips", default="0,0.5,1,1.5")
+    args = ap.parse_args()
+    y, u, g, ly, bt = read(args)
+    nd = int(round(args.drop / bt))
+    u = u[nd:]
+    n = len(u)
+    print(f"{args.file}: {n} blocks of {bt} time units after dropping {nd}; g = {g}, L_y = {ly}")
+    for skip in [float(s) for s in args.skips.split(",")]:
+        k = kappa(y, u, ly, skip)
+        kall = kappa(y, u.mean(axis=0, keepdims=True), ly, skip)[0]
+        nu = g / (2 * kall)
+        tau = (ly / (2 * math.pi)) ** 2 / nu
+        print(f"\nskip {skip}: nu = {nu:.4f}; tau = {tau:.2f}; halves in time "
+              f"{g / (2 * k[: n // 2].mean()):.4f} {g / (2 * k[n // 2:].mean()):.4f}")
+        kc = k - k.mean()
+        ac = [np.dot(kc[: n - l], kc[l:]) / np.dot(kc, kc) for l in range(0, min(n, int(3 * tau / bt) + 2))]
+        print("  autocorrelation of block kappa at lag t: " + " ".join(
+            f"{l * bt:.1f}:{a:+.2f}(e^-t/tau {math.exp(-l * bt / tau):.2f})" for l, a in enumerate(ac)
+            if l % max(1, int(round(tau / bt / 3))) == 0))
+        for m in [1, 2, 4, 8, 16, 32, 64]:
+            nb = n // m
+            if nb < 4:
+                break
+            kb = k[: nb * m].reshape(nb, m).mean(axis=1)
+            se = kb.std(ddof=1) / math.sqrt(nb)
+            x = m * bt / tau
+            f, rho = inflation(x)
+            r1 = np.dot(kb[:-1] - kb.mean(), kb[1:] - kb.mean()) / np.dot(kb - kb.mean(), kb - kb.mean())
+            print(f"  batches of {m * bt:6.1f} ({x:5.2f} tau) x {nb:4d}: se(nu) = "
+                  f"{nu * se / kall:.4f} naive, {nu * se / kall * math.sqrt(f):.4f} inflated "
+                  f"(x{math.sqrt(f):.2f}); lag-1 {r1:+.2f} (model {rho:.2f})")
+        # residual of the whole-run profile to the window parabola, per bin
+        half = ly / 2
+        um = u.mean(axis=0)
+        res = []
+        for lo in (True, False):
+            sel = (y < half) == lo
+            d = np.where(y < half, np.minimum(y, half - y), np.minimum(y - half, ly - y))
+            m = (d + 1e-9 >= skip) & sel
+            c = np.polyfit(y[m], um[m], 2)
+            res.append((um - np.polyval(c, y))[sel])
+        r = 0.5 * (res[0] - res[1])
+        print("  residual to the fitted parabola (mean of halves, sign of the lower): " +
+              " ".join(f"{v:+.4f}" for v in r))
+
+
+if __name__ == "__main__":
+    main()
