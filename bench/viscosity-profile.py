@@ -10,9 +10,14 @@ as particles/src/viscosity.rs does), the autocorrelation of the block curvatures
 e^{-t/tau}, tau = (L_y / 2 pi)^2 / nu, and the profile's residual to the parabola near the
 planes.
 
+With --seeds (several JSON runs of one setup, different seeds): per run nu +- se at each
+skip (the runs' own blocks), then the mean, the seed-to-seed standard deviation and the rms
+of the runs' se (these two should agree) and the standard error of the mean.
+
 Usage:
     bench/viscosity-profile.py run.json [--drop 20] [--skips 0,0.5,1,1.5]
     bench/viscosity-profile.py lammps.prof --g 0.2 --ly 12 --block-time 1.0
+    bench/viscosity-profile.py --seeds s1.json s2.json s3.json s4.json [--skips 0.5,1]
 """
 
 import argparse
@@ -66,7 +71,36 @@ def inflation(x):
     return 1 + 2 * rho / e, rho
 
 
+def seeds(files, skips):
+    for skip in skips:
+        nus, ses = [], []
+        for f in files:
+            try:
+                r = json.load(open(f))
+            except (OSError, ValueError) as e:
+                print(f"  {f}: skipped ({e})")
+                continue
+            y, u, g, ly = np.array(r["profile_y"]), np.array(r["block_u"]), r["g"], r["box_len"][1]
+            k = kappa(y, u, ly, skip)
+            nu = g / (2 * k.mean())
+            se = nu * k.std(ddof=1) / math.sqrt(len(k)) / k.mean()
+            nus.append(nu)
+            ses.append(se)
+            print(f"  skip {skip} {f}: nu = {nu:.4f} +- {se:.4f} (T {r['temperature']:.4f}, "
+                  f"{r['wall_s']:.0f} s)")
+        nus, ses = np.array(nus), np.array(ses)
+        print(f"skip {skip}: mean {nus.mean():.4f} +- {nus.std(ddof=1) / math.sqrt(len(nus)):.4f}"
+              f" (scatter); seed-to-seed sd {nus.std(ddof=1):.4f}, rms se {math.sqrt((ses ** 2).mean()):.4f}")
+
+
 def main():
+    if len(sys.argv) > 1 and sys.argv[1] == "--seeds":
+        ap = argparse.ArgumentParser()
+        ap.add_argument("--seeds", nargs="+")
+        ap.add_argument("--skips", default="0.5,1")
+        a = ap.parse_args()
+        seeds(a.seeds, [float(x) for x in a.skips.split(",")])
+        return
     ap = argparse.ArgumentParser()
     ap.add_argument("file")
     ap.add_argument("--g", type=float)

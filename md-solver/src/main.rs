@@ -5,6 +5,7 @@
 use clap::Args;
 use md_solver::MdFluid;
 use particles::cli::SolverCli;
+use particles::viscosity::ViscosityParams;
 use std::process::ExitCode;
 
 /// The MD-only fluid overrides.
@@ -61,6 +62,10 @@ impl SolverCli for MdSolver {
             0.58
         };
         Some(flags.nu_guess.unwrap_or(preset))
+    }
+
+    fn viscosity_defaults(fluid: &MdFluid) -> ViscosityParams {
+        fluid.viscosity_defaults()
     }
 }
 

@@ -4,8 +4,43 @@
 use crate::lennard_jones::{LjForce, MdFluid};
 use crate::region::{MdRegion, MdRegionSpec};
 use particles::cli::{ParticleFluid, Preset, SharedParams, SystemSetup};
+use particles::viscosity::ViscosityParams;
 use particles::{RegionError, System};
 use proto::case::FluidParams;
+
+impl MdFluid {
+    /// Defaults of `md-solver viscosity` (docs/calibration.md); the fits leave out one cutoff
+    /// either side of the force-reversal planes. Table 1 (nu ~0.56, r_c = 1): its k = 1
+    /// thermostat is weak and the flow heats the fluid as g^2 (2% at g = 0.1), so g stays at
+    /// 0.1 and the run is long (16 blocks of 37.5 time units). Table 2 (nu ~2.4, r_c = 2.94):
+    /// L_y = 24 for room to fit between the cut-out layers, relaxation time
+    /// (L_y / 2 pi)^2 / nu = 6.1, g = 0.5 for a maximum shear rate g L_y / (4 nu) ~1.2.
+    pub fn viscosity_defaults(&self) -> ViscosityParams {
+        let d = ViscosityParams {
+            skip: self.rc,
+            ..ViscosityParams::default()
+        };
+        if self.name.starts_with("table2") {
+            ViscosityParams {
+                box_len: [12.0, 24.0, 8.0],
+                g: 0.5,
+                equil_steps: 4000,
+                steps: 64000,
+                blocks: 16,
+                nu_guess: 2.4,
+                ..d
+            }
+        } else {
+            ViscosityParams {
+                g: 0.1,
+                steps: 120000,
+                blocks: 16,
+                nu_guess: 0.57,
+                ..d
+            }
+        }
+    }
+}
 
 impl ParticleFluid for MdFluid {
     const KIND: &'static str = "an MD";

@@ -29,17 +29,22 @@ pub struct ViscosityParams {
     pub threads: usize,
 }
 
+/// The DPD presets' calibration (nu ~0.55-0.58, docs/calibration.md): g = 0.3 (maximum shear
+/// rate g L_y / (4 nu) ~1.6; nu is the same at g = 0.2-0.6 within 0.3%, k_BT rises 1.7%),
+/// 16 blocks of 20 time units (~3 relaxation times (L_y / 2 pi)^2 / nu = 6.3) after 25 of
+/// equilibration, the bins within one cutoff (r_c = 1) of the force-reversal planes left
+/// out.
 impl Default for ViscosityParams {
     fn default() -> Self {
         Self {
             box_len: [10.0, 12.0, 6.0],
-            g: 0.1,
-            equil_steps: 4000,
-            steps: 24000,
-            blocks: 8,
+            g: 0.3,
+            equil_steps: 5000,
+            steps: 64000,
+            blocks: 16,
             bin: 0.5,
             skip: 1.0,
-            nu_guess: 0.55,
+            nu_guess: 0.57,
             seed: 1,
             dt: 0.005,
             threads: 0,

@@ -41,24 +41,26 @@ pub struct DescribeArgs<C: SolverCli> {
 pub struct ViscosityArgs<C: SolverCli> {
     #[command(flatten)]
     pub common: CommonArgs<C>,
-    /// Box edges Lx,Ly,Lz (Ly is split into the two flow halves).
-    #[arg(long = "box", value_parser = parse_box, default_value = "10,12,6")]
-    pub box_len: [f64; 3],
-    /// Body force magnitude g.
-    #[arg(long, default_value_t = 0.1)]
-    pub g: f64,
-    /// Equilibration steps.
-    #[arg(long, default_value_t = 4000)]
-    pub equil: usize,
-    /// Production steps.
-    #[arg(long, default_value_t = 24000)]
-    pub steps: usize,
-    /// Blocks for the error estimate.
-    #[arg(long, default_value_t = 8)]
-    pub blocks: usize,
-    /// Distance from the force-reversal planes whose bins the parabola fits leave out.
-    #[arg(long, default_value_t = 1.0)]
-    pub skip: f64,
+    /// Box edges Lx,Ly,Lz (Ly is split into the two flow halves) [default: the fluid's,
+    /// see docs/calibration.md].
+    #[arg(long = "box", value_parser = parse_box)]
+    pub box_len: Option<[f64; 3]>,
+    /// Body force magnitude g [default: the fluid's].
+    #[arg(long)]
+    pub g: Option<f64>,
+    /// Equilibration steps [default: the fluid's].
+    #[arg(long)]
+    pub equil: Option<usize>,
+    /// Production steps [default: the fluid's].
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Blocks for the error estimate [default: the fluid's].
+    #[arg(long)]
+    pub blocks: Option<usize>,
+    /// Distance from the force-reversal planes whose bins the parabola fits leave out
+    /// [default: the fluid's].
+    #[arg(long)]
+    pub skip: Option<f64>,
     #[command(flatten)]
     pub solver: C::ViscosityFlags,
 }

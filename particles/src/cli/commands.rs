@@ -47,26 +47,27 @@ fn print_json<T: Serialize>(v: &T) -> Result<(), CliError> {
 fn viscosity<C: SolverCli>(a: ViscosityArgs<C>) -> Result<(), CliError> {
     let c = &a.common;
     let fluid = c.fluid()?;
-    if a.blocks < 2 {
+    let d = C::viscosity_defaults(&fluid);
+    let blocks = a.blocks.unwrap_or(d.blocks);
+    if blocks < 2 {
         return Err(CliError::OutOfRange {
             flag: "--blocks",
             expected: ">= 2",
-            value: a.blocks.to_string(),
+            value: blocks.to_string(),
         });
     }
-    let defaults = ViscosityParams::default();
     let vp = ViscosityParams {
-        box_len: a.box_len,
-        g: a.g,
-        equil_steps: a.equil,
-        steps: a.steps,
-        blocks: a.blocks,
-        skip: a.skip,
-        nu_guess: C::nu_guess(&fluid, &a.solver).unwrap_or(defaults.nu_guess),
+        box_len: a.box_len.unwrap_or(d.box_len),
+        g: a.g.unwrap_or(d.g),
+        equil_steps: a.equil.unwrap_or(d.equil_steps),
+        steps: a.steps.unwrap_or(d.steps),
+        blocks,
+        skip: a.skip.unwrap_or(d.skip),
+        nu_guess: C::nu_guess(&fluid, &a.solver).unwrap_or(d.nu_guess),
         seed: c.seed,
         dt: c.dt,
         threads: c.threads,
-        ..defaults
+        ..d
     };
     let r = measure_viscosity(fluid, &vp).map_err(|e| CliError::run("viscosity", e))?;
     for w in &r.warnings {

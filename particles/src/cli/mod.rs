@@ -26,6 +26,8 @@ pub use commands::run;
 pub use error::CliError;
 pub use fluid::{ParticleFluid, Preset, SharedParams, SystemSetup};
 
+use crate::fluid_region::RegionFluid;
+use crate::viscosity::ViscosityParams;
 use clap::{CommandFactory, FromArgMatches, Parser};
 use std::process::ExitCode;
 
@@ -54,6 +56,15 @@ pub trait SolverCli {
     fn nu_guess(fluid: &Self::Fluid, flags: &Self::ViscosityFlags) -> Option<f64> {
         let _ = (fluid, flags);
         None
+    }
+    /// Defaults of `viscosity` for a fluid (box, g, steps, blocks, skip, nu_guess): the
+    /// engine's [`ViscosityParams::default`] with the fit leaving out one cutoff of the fluid
+    /// either side of the force-reversal planes, unless the solver sets its own.
+    fn viscosity_defaults(fluid: &Self::Fluid) -> ViscosityParams {
+        ViscosityParams {
+            skip: fluid.cutoff(),
+            ..ViscosityParams::default()
+        }
     }
 }
 
