@@ -32,8 +32,9 @@ use particles::{AdaptiveShear, BodyForce, Face};
 
 /// Kinematic viscosity of the Table 1 fluid at dt = 0.005 and its standard error, measured
 /// by reverse Poiseuille at the channel's wall shear rate (2.09): `dpd-solver viscosity --fluid
-/// table1 --g 0.4 --steps 120000 --blocks 10 --seed 7 --threads 1` (0.5743 +- 0.0007; an
-/// earlier run at g = 0.4 gave 0.5742 +- 0.0016, the default g = 0.1 run 0.5744 +- 0.0035).
+/// table1 --g 0.4 --steps 120000 --blocks 10 --seed 7 --threads 1 --skip 0 --equil 4000`
+/// (0.5743 +- 0.0007; an earlier run at g = 0.4 gave 0.5742 +- 0.0016, the then default
+/// g = 0.1 run 0.5744 +- 0.0035).
 const NU_TABLE1: f64 = 0.5743;
 const NU_TABLE1_ERR: f64 = 0.0007;
 
