@@ -10,11 +10,9 @@ use proto::case::FluidParams;
 
 impl MdFluid {
     /// Defaults of `md-solver viscosity` (docs/calibration.md); the fits leave out one cutoff
-    /// either side of the force-reversal planes. Table 1 (nu ~0.56, r_c = 1): its k = 1
-    /// thermostat is weak and the flow heats the fluid as g^2 (2% at g = 0.1), so g stays at
-    /// 0.1 and the run is long (16 blocks of 37.5 time units). Table 2 (nu ~2.4, r_c = 2.94):
-    /// L_y = 24 for room to fit between the cut-out layers, relaxation time
-    /// (L_y / 2 pi)^2 / nu = 6.1, g = 0.5 for a maximum shear rate g L_y / (4 nu) ~1.2.
+    /// either side of the force-reversal planes. Table 1: g = 0.1 (the flow heats the fluid
+    /// as g^2), 16 blocks of 37.5 time units. Table 2 (r_c = 2.94): L_y = 24, g = 0.5, 16
+    /// blocks of 20 time units.
     pub fn viscosity_defaults(&self) -> ViscosityParams {
         let d = ViscosityParams {
             skip: self.rc,

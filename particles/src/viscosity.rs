@@ -29,11 +29,8 @@ pub struct ViscosityParams {
     pub threads: usize,
 }
 
-/// The DPD presets' calibration (nu ~0.55-0.58, docs/calibration.md): g = 0.3 (maximum shear
-/// rate g L_y / (4 nu) ~1.6; nu is the same at g = 0.2-0.6 within 0.3%, k_BT rises 1.7%),
-/// 16 blocks of 20 time units (~3 relaxation times (L_y / 2 pi)^2 / nu = 6.3) after 25 of
-/// equilibration, the bins within one cutoff (r_c = 1) of the force-reversal planes left
-/// out.
+/// The DPD presets' calibration (docs/calibration.md): g = 0.3, 16 blocks of 20 time units
+/// after 25, the bins within one cutoff (r_c = 1) of the force-reversal planes left out.
 impl Default for ViscosityParams {
     fn default() -> Self {
         Self {
@@ -83,8 +80,8 @@ pub struct ViscosityResult {
     pub u_max: f64,
     /// Length of one averaging block (time units).
     pub block_time: f64,
-    /// Decay time (L_y / 2 pi)^2 / nu of the slowest flow mode, the correlation time of the
-    /// curvature.
+    /// Decay time (L_y / 2 pi)^2 / nu of the slowest flow mode; blocks longer than this are
+    /// independent.
     pub relax_time: f64,
     /// Why the error bar (or the value) should not be trusted; empty if none.
     pub warnings: Vec<String>,
@@ -157,10 +154,9 @@ pub const MIN_BLOCKS: usize = 8;
 
 /// Why the batch-means error bar of `blocks` blocks of `block_time` with lag-1 correlation
 /// `lag1` (and the value, after `equil_time` of equilibration) should not be trusted, for a
-/// slowest flow mode decaying in `relax_time`; empty if none. The block curvature decorrelates
-/// within about 0.5 relax_time (docs/calibration.md), so blocks of one relax_time are
-/// independent; lag-1 above 2 / sqrt(blocks) (a 2.3 sigma excursion for independent blocks)
-/// says they are not.
+/// slowest flow mode decaying in `relax_time`; empty if none. Checks: at least
+/// [`MIN_BLOCKS`] blocks, blocks at least one `relax_time` long, equilibration at least three,
+/// lag-1 at most 2 / sqrt(blocks) (a 2.3 sigma excursion for independent blocks).
 pub fn block_warnings(
     blocks: usize,
     block_time: f64,
