@@ -304,13 +304,19 @@ pub fn measure_on<F: PairForce>(
         vp.g / (2.0 * kh(&kappas[..nb2])),
         vp.g / (2.0 * kh(&kappas[nb2..])),
     ];
-    let warnings = block_warnings(
+    let mut warnings = block_warnings(
         blocks,
         block_time,
         block_lag1,
         vp.equil_steps as f64 * vp.dt,
         relax_time,
     );
+    if !(nu.is_finite() && nu > 0.0) {
+        warnings.push(format!(
+            "nu = {nu} is not a positive number: the fits had fewer than 3 bins or no flow \
+             (check --box, --skip and --g)"
+        ));
+    }
     let mut pec = total.other2;
     let mut cnt = 0.0;
     for b in 0..nb {

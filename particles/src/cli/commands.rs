@@ -69,6 +69,15 @@ fn viscosity<C: SolverCli>(a: ViscosityArgs<C>) -> Result<(), CliError> {
         threads: c.threads,
         ..d
     };
+    // the fit needs three bins (of 0.5) in each half between the cut-out layers
+    if !(vp.skip >= 0.0 && vp.box_len[1] / 2.0 - 2.0 * vp.skip >= 3.0 * vp.bin) {
+        return Err(CliError::OutOfRange {
+            flag: "--skip",
+            expected: ">= 0 and <= (L_y / 2 - 1.5) / 2 (three bins of 0.5 left in each half; \
+                       or a larger --box L_y)",
+            value: vp.skip.to_string(),
+        });
+    }
     let r = measure_viscosity(fluid, &vp).map_err(|e| CliError::run("viscosity", e))?;
     for w in &r.warnings {
         eprintln!("{}: warning: {w}", C::NAME);
