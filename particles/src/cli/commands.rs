@@ -47,47 +47,62 @@ fn print_json<T: Serialize>(v: &T) -> Result<(), CliError> {
 fn viscosity<C: SolverCli>(a: ViscosityArgs<C>) -> Result<(), CliError> {
     let c = &a.common;
     let fluid = c.fluid()?;
-    if a.blocks < 2 {
+    let d = C::viscosity_defaults(&fluid);
+    let blocks = a.blocks.unwrap_or(d.blocks);
+    if blocks < 2 {
         return Err(CliError::OutOfRange {
             flag: "--blocks",
             expected: ">= 2",
-            value: a.blocks.to_string(),
+            value: blocks.to_string(),
         });
     }
-    let defaults = ViscosityParams::default();
     let vp = ViscosityParams {
-        box_len: a.box_len,
-        g: a.g,
-        equil_steps: a.equil,
-        steps: a.steps,
-        blocks: a.blocks,
-        nu_guess: C::nu_guess(&fluid, &a.solver).unwrap_or(defaults.nu_guess),
+        box_len: a.box_len.unwrap_or(d.box_len),
+        g: a.g.unwrap_or(d.g),
+        equil_steps: a.equil.unwrap_or(d.equil_steps),
+        steps: a.steps.unwrap_or(d.steps),
+        blocks,
+        skip: a.skip.unwrap_or(d.skip),
+        nu_guess: C::nu_guess(&fluid, &a.solver).unwrap_or(d.nu_guess),
         seed: c.seed,
         dt: c.dt,
         threads: c.threads,
-        ..defaults
+        ..d
     };
+    // the fit needs three bins (of 0.5) in each half between the cut-out layers
+    if !(vp.skip >= 0.0 && vp.box_len[1] / 2.0 - 2.0 * vp.skip >= 3.0 * vp.bin) {
+        return Err(CliError::OutOfRange {
+            flag: "--skip",
+            expected: ">= 0 and <= (L_y / 2 - 1.5) / 2 (three bins of 0.5 left in each half; \
+                       or a larger --box L_y)",
+            value: vp.skip.to_string(),
+        });
+    }
     let r = measure_viscosity(fluid, &vp).map_err(|e| CliError::run("viscosity", e))?;
-    if r.block_time < 2.0 * r.relax_time {
-        eprintln!(
-            "{}: warning: blocks of {:.1} time units are shorter than twice the flow \
-             relaxation time {:.1}: nu_err is underestimated (use more --steps or fewer --blocks)",
-            C::NAME,
-            r.block_time,
-            r.relax_time
-        );
+    for w in &r.warnings {
+        eprintln!("{}: warning: {w}", C::NAME);
     }
     if c.json {
         return print_json(&r);
     }
     println!(
-        "fluid {}: nu = {:.4} +- {:.4} (halves {:.4}, {:.4}); kBT = {:.4}; pressure = {:.3}; \
-         u_max = {:.3}; {} particles, {} steps, {:.1} s",
+        "fluid {}: nu = {:.4} +- {:.4} ({} blocks, lag-1 {:.2}{}; halves {:.4}, {:.4}; first/second \
+         half of the run {:.4}, {:.4}); kBT = {:.4}; pressure = {:.3}; u_max = {:.3}; {} particles, \
+         {} steps, {:.1} s",
         r.fluid,
         r.nu,
         r.nu_err,
+        r.nu_blocks.len(),
+        r.block_lag1,
+        if r.warnings.is_empty() {
+            ""
+        } else {
+            ", NOT TRUSTED: see the warnings"
+        },
         r.nu_halves[0],
         r.nu_halves[1],
+        r.nu_time_halves[0],
+        r.nu_time_halves[1],
         r.temperature,
         r.pressure,
         r.u_max,
