@@ -29,9 +29,11 @@ fn viscosity_of_table1_and_table2_fluids() {
         assert!(r.warnings.is_empty(), "{}: {:?}", r.fluid, r.warnings);
         // the flow heats the fluid a little: viscous heating nu <gdot^2> per particle against
         // the DPD thermostat's relaxation rate 2 zeta (zeta = gamma n 4pi/3 int r^2 w_D ~ 5.6
-        // here) gives dT ~ nu <gdot^2> / (3 zeta) ~ 0.58 * 0.36 / 17 ~ 1.2% at g = 0.2, plus the
+        // here) gives dT ~ nu <gdot^2> / (3 zeta) ~ 0.58 * 0.36 / 17 ~ 1.2% at g = 0.2, ~2.7% at the
+        // g = 0.3 used here (heating grows as g^2), plus the
         // within-bin spread of the mean flow (~0.25%). Equilibrium T is tested to 1% in
-        // thermostat.rs; here it must stay within twice the expected heating.
+        // thermostat.rs; here the bound 3% is only ~1.1x the expected heating at g = 0.3 (it was
+        // twice it at g = 0.2): a margin to revisit (docs/calibration.md).
         assert!(
             (r.temperature - 1.0).abs() < 0.03,
             "{}: kBT {}",
