@@ -206,22 +206,15 @@ fn build_solvers_under_cargo() -> Result<(), CouplerError> {
         .and_then(|p| p.parent().map(|d| d.ends_with("release")))
         .unwrap_or(false);
     let mut c = std::process::Command::new(cargo);
-    c.args([
-        "build",
-        "--quiet",
-        "-p",
-        "ns-solver",
-        "-p",
-        "dpd-solver",
-        "-p",
-        "md-solver",
-    ])
-    .current_dir(PathBuf::from(manifest).join(".."));
+    // The whole workspace, so that the features of shared crates are the ones
+    // `cargo build --workspace` and `cargo test --workspace` use: no rebuild.
+    c.args(["build", "--quiet", "--workspace", "--bins"])
+        .current_dir(PathBuf::from(manifest).join(".."));
     if release {
         c.arg("--release");
     }
     eprintln!(
-        "building the solver binaries (cargo build{} -p ns-solver -p dpd-solver -p md-solver)",
+        "building the solver binaries (cargo build{} --workspace --bins)",
         if release { " --release" } else { "" }
     );
     let st = c
