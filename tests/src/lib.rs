@@ -58,6 +58,26 @@ pub fn coupler() -> Command {
     c
 }
 
+/// `coupler run CASE --out OUT --quiet` with the regions `stand_ins` run by the protocol
+/// stand-in `fault-solver`, which `TD_FAULT=fault` makes misbehave in region `region` (the
+/// faults are listed in tests/src/bin/fault-solver.rs).
+pub fn fault_run(
+    case: &Path,
+    out: &Path,
+    stand_ins: &[&str],
+    fault: &str,
+    region: &str,
+) -> Command {
+    let f = bin("fault-solver");
+    let mut c = coupler();
+    c.arg("run").arg(case).arg("--out").arg(out).arg("--quiet");
+    for r in stand_ins {
+        c.args(["--region", &format!("{r}.binary={}", f.display())]);
+    }
+    c.env("TD_FAULT", fault).env("TD_FAULT_REGION", region);
+    c
+}
+
 /// Run `coupler run CASE --out OUT --quiet [extra]`.
 pub fn coupler_run(case: &Path, out: &Path, extra: &[&str]) -> Output {
     let mut c = coupler();

@@ -4,9 +4,11 @@
 //!   case files alone: for `cavity-re50` (Table 1 MD, v̄ = 0.576, V = 8.33) M_v = 48.2 and
 //!   M_v^c = 8680 with E_v ≈ 22% at τ = 450 steps; for `cavity-immiscible` (Table 2 MD in its own
 //!   units, v̄ = 1.22 by Eq. 13, V = 33.2) M_v = 24.28 and M_v^c = 3237 (3238 unrounded).
-//! - `cavity-re50-small` (L = 20, Re = 50, depth 3): MD under the lid with an open bottom side
+//! - `cavity-re50-small` (L = 20, Re = 50, depth 4): MD under the lid with an open bottom side
 //!   (USHER), DPD with open top and bottom sides, NS below, against the fine NS reference at
 //!   Re = 50 scaled to L and V (see the test's comments for the tolerances).
+//! - `cavity-immiscible-small` (Table 2 fluids in their own units, every length of
+//!   `cavity-immiscible` halved, Re = 50, depth 4): the same checks through Eq. (13)'s maps.
 
 use std::process::Command;
 use tests::*;
@@ -111,6 +113,27 @@ fn cavity_re50_small_matches_the_fine_reference() {
     );
     assert!(o.status.success(), "{}", show(&o));
     let s = summary(&out);
+    assert_cavity(
+        &s,
+        &Limits {
+            total_se: 0.12,
+            corner_density: 2.0,
+        },
+    );
+}
+
+/// Bounds of [`assert_cavity`] that differ between the cases.
+struct Limits {
+    /// ceiling of a cut's `total_se_rel` (fraction of V): above it the run did not settle
+    total_se: f64,
+    /// the paper's lid-corner density limit (× the bulk): 2.0 for Table 1, 2.5 for Table 2
+    corner_density: f64,
+}
+
+/// The checks both test-sized cavities share: each cut's L∞ and L2 against the reference, the
+/// density along VV′, the lid-corner density, the warm start, and both particle regions' open
+/// sides (see `cavity_re50_small_matches_the_fine_reference` for the tolerances).
+fn assert_cavity(s: &serde_json::Value, limits: &Limits) {
     assert_eq!(s["status"], "converged", "{s:#}");
     for cut in ["vv_u", "vv_v", "dd_u", "dd_v"] {
         let e = &s["errors"][cut];
@@ -118,7 +141,7 @@ fn cavity_re50_small_matches_the_fine_reference() {
         let l2 = e["l2_rel"].as_f64().expect("l2_rel");
         let se = e["total_se_rel"].as_f64().expect("total_se_rel");
         assert!(
-            se > 0.0 && se < 0.12,
+            se > 0.0 && se < limits.total_se,
             "{cut}: implausible total_se_rel {se}: {e:#}"
         );
         let bound = 0.03 + PROFILE_K * se;
@@ -140,7 +163,10 @@ fn cavity_re50_small_matches_the_fine_reference() {
         "lid-corner density {dmax:.3} × median at {}",
         m["density_max_at"]
     );
-    assert!(dmax < 2.0, "lid-corner density {dmax} × bulk: {m}");
+    assert!(
+        dmax < limits.corner_density,
+        "lid-corner density {dmax} × bulk: {m}"
+    );
     assert!(
         s["errors"]["dd_u"]["singular"]["compared"]
             .as_u64()
@@ -172,5 +198,27 @@ fn cavity_re50_small_matches_the_fine_reference() {
     assert!(
         attempts > 100 && (failures as f64) < 0.1 * attempts as f64,
         "{p}"
+    );
+}
+
+/// `cavity-immiscible-small` (Table 2 fluids, every region in its own units, Re = 50 in each
+/// by Eq. 13) against the same fine NS reference at Re = 50, scaled to L = 5 and V = 2: the
+/// boundary values cross three unit systems on every exchange, so a wrong map of lengths (by L)
+/// or velocities (by ν/L) shows as errors of order V. Warm start, 60 transient exchanges, 10
+/// windows of τ = 15 (case file). The same bounds as `cavity_re50_small_matches_the_fine_reference`
+/// (3% of V plus 4 standard errors as the run measures them), the lid-corner density below the
+/// paper's 2.5 × the bulk for the Table 2 fluids.
+#[test]
+fn cavity_immiscible_small_matches_the_fine_reference() {
+    let out = out_dir("cavity-immiscible");
+    let o = coupler_run(&case("cavity-immiscible-small.toml"), &out, &[]);
+    assert!(o.status.success(), "{}", show(&o));
+    let s = summary(&out);
+    assert_cavity(
+        &s,
+        &Limits {
+            total_se: 0.12,
+            corner_density: 2.5,
+        },
     );
 }

@@ -9,7 +9,7 @@
 //! bytes, and the summary's results (errors, statistical errors, phases, iterations, steps).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
 use tests::*;
 
@@ -309,19 +309,16 @@ fn torn_checkpoint_is_never_read() {
 #[test]
 fn solver_without_checkpoint_support_is_reported() {
     let out = out_dir("ckpt-unsupported");
-    let f = bin("fault-solver");
-    let mut c = Command::new(bin("coupler"));
-    c.env_remove("CARGO")
-        .arg("run")
-        .arg(case(NS_CASE))
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .args(["--checkpoint-every", "5"]);
-    for r in ["top", "middle", "bottom"] {
-        c.arg("--region").arg(format!("{r}.binary={}", f.display()));
-    }
-    let o = c.env("TD_FAULT", "none").output().expect("spawn");
+    let o = fault_run(
+        &case(NS_CASE),
+        &out,
+        &["top", "middle", "bottom"],
+        "none",
+        "middle",
+    )
+    .args(["--checkpoint-every", "5"])
+    .output()
+    .expect("spawn");
     assert_eq!(o.status.code(), Some(1), "{}", show(&o));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("cannot checkpoint"), "{err}");

@@ -15,31 +15,15 @@ use tests::*;
 /// wake period (0.1 s) and process teardown; the issue asks for detection within 5 s.
 const DETECT: Duration = Duration::from_secs(5);
 
-fn fault_args() -> Vec<String> {
-    let f = bin("fault-solver");
-    ["top", "middle", "bottom"]
-        .iter()
-        .flat_map(|r| {
-            [
-                "--region".to_string(),
-                format!("{r}.binary={}", f.display()),
-            ]
-        })
-        .collect()
-}
-
 fn coupler(out: &Path, fault: &str, region: &str) -> Command {
-    let mut c = tests::coupler();
-    c.arg("run")
-        .arg(case("ns-ns-couette.toml"))
-        .arg("--out")
-        .arg(out)
-        .arg("--quiet")
-        .args(fault_args())
-        .env("TD_FAULT", fault)
-        .env("TD_FAULT_REGION", region)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+    let mut c = fault_run(
+        &case("ns-ns-couette.toml"),
+        out,
+        &["top", "middle", "bottom"],
+        fault,
+        region,
+    );
+    c.stdout(Stdio::piped()).stderr(Stdio::piped());
     c
 }
 

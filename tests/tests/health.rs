@@ -172,22 +172,16 @@ fn a_result_outside_the_bounds_is_never_converged() {
 /// that sent it, the point, the probe set and the iteration, before it is used.
 #[test]
 fn a_bad_sample_value_names_its_sender() {
-    let f = bin("fault-solver");
-    let mut c = coupler();
-    c.arg("run")
-        .arg(case("ns-ns-couette.toml"))
-        .arg("--out")
-        .arg(out_dir("health-nan-var"))
-        .arg("--quiet")
-        .args(["--set", TIMEOUT]);
-    for r in ["top", "middle", "bottom"] {
-        c.args(["--region", &format!("{r}.binary={}", f.display())]);
-    }
-    let o = c
-        .env("TD_FAULT", "nan-var:2")
-        .env("TD_FAULT_REGION", "middle")
-        .output()
-        .expect("coupler runs");
+    let o = fault_run(
+        &case("ns-ns-couette.toml"),
+        &out_dir("health-nan-var"),
+        &["top", "middle", "bottom"],
+        "nan-var:2",
+        "middle",
+    )
+    .args(["--set", TIMEOUT])
+    .output()
+    .expect("coupler runs");
     let text = show(&o);
     assert_eq!(o.status.code(), Some(1), "{text}");
     assert!(

@@ -102,21 +102,17 @@ fn an_unstable_interface_gain_is_stopped_not_reported() {
 /// phase and the iteration, and never report a result.
 #[test]
 fn a_diverging_iteration_is_stopped_naming_the_region() {
-    let f = bin("fault-solver");
     let out = out_dir("stability-diverged");
-    let mut c = coupler();
-    c.arg("run")
-        .arg(case("ns-ns-couette.toml"))
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .args(["--set", TIMEOUT])
-        .args(["--region", &format!("middle.binary={}", f.display())]);
-    let o = c
-        .env("TD_FAULT", "grow:3")
-        .env("TD_FAULT_REGION", "middle")
-        .output()
-        .expect("coupler runs");
+    let o = fault_run(
+        &case("ns-ns-couette.toml"),
+        &out,
+        &["middle"],
+        "grow:3",
+        "middle",
+    )
+    .args(["--set", TIMEOUT])
+    .output()
+    .expect("coupler runs");
     let text = show(&o);
     assert_eq!(o.status.code(), Some(1), "{text}");
     assert!(
