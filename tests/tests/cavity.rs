@@ -86,14 +86,16 @@ fn check_gives_the_papers_sampling_estimates() {
 ///   ends its transient after 60 exchanges instead of the case's 400 from rest: side by side on
 ///   the portable kernel the warm 60 + 20 exchanges took 200 s against 374 s from rest, with
 ///   the same errors within their standard errors and a smaller `total_se_rel` (7.9–8.1% against
-///   8.9–9.1%; docs/speed-vs-error.md). The slow Schwarz mode's deviation, σ_s ≈ 8% of V as the
+///   8.9–9.1%; docs/speed-vs-error.md). It averages the case's 10 windows, the knee of its
+///   error against the number of windows (the sweep there: max L2 1.92%, max `total_se_rel`
+///   8.55% at 10; 1.90% and 8.13% at 20). The slow Schwarz mode's deviation, σ_s ≈ 8% of V as the
 ///   run measures it before averaging, dominates `total_se_rel` (above the channels' 5% ceiling
 ///   `MAX_TOTAL_SE`), and the errors it leaves (L∞ 2–11% of V, largest in the MD region under
 ///   the lid and next to the singular corner) are of that size. The bound here therefore
 ///   allows `total_se_rel` up to 12%; the full `cavity-re50` (docs/results.md) is where the 3%
 ///   goal is measured.
 /// - the number density along VV′ uniform within the issue's ±3% plus 3 of its standard errors
-///   (test-sized: depth 4 and 20 windows), the lid-corner density below 2.0 × the bulk (the
+///   (test-sized: depth 4 and 10 windows), the lid-corner density below 2.0 × the bulk (the
 ///   paper's limit for the Table 1 fluids);
 /// - both particle regions' open sides: particles inserted and deleted, N unchanged, the
 ///   mass-flux correction applied every exchange; USHER places the MD insertions, and fails on
