@@ -150,7 +150,11 @@ impl Monitor {
             bounds: case.health,
             names: case.regions.iter().map(|r| r.name.clone()).collect(),
             dt: case.regions.iter().map(|r| r.dt).collect(),
-            particle: case.regions.iter().map(|r| r.particles.is_some()).collect(),
+            particle: case
+                .regions
+                .iter()
+                .map(|r| r.solver.is_particle())
+                .collect(),
             causes: case.regions.iter().map(cause).collect(),
             reported: vec![false; n],
             phase_names: case.phases.iter().map(|p| p.name.clone()).collect(),

@@ -33,7 +33,7 @@
 //! applied over the second half of the previous phase, the better estimate of its steady value.
 
 use crate::plan::{InterfacePlan, Plan};
-use crate::statistics::{correlation_factor, standard_error};
+use crate::statistics::standard_error;
 use proto::case::Case;
 use proto::channel::SampleMessage;
 use proto::payload::SampleRecord;
@@ -187,8 +187,8 @@ fn jumps(
 ) -> (Vec<f64>, [Vec<f64>; 2]) {
     let t = it.tangential;
     let (fa, fb) = (
-        correlation_factor(case, it.a),
-        correlation_factor(case, it.b),
+        plan.correlation_factor(case, it.a),
+        plan.correlation_factor(case, it.b),
     );
     let (va, vb) = (
         plan.regions[it.a].map.velocity,
@@ -245,10 +245,10 @@ impl Interfaces {
                     let ext = if along == 0 { reg.x } else { reg.y };
                     // the particle adapter samples an interface point in a cell of the region's
                     // `sample_cell` extent along the side, clipped to the box
-                    let c = reg
-                        .particles
-                        .as_ref()
-                        .map(|p| p.sample_cell[along] / plan.regions[r].map.length)
+                    let c = plan.regions[r]
+                        .info
+                        .sample_cell
+                        .map(|c| c[along] / plan.regions[r].map.length)
                         .unwrap_or(0.0);
                     it.points
                         .iter()
@@ -271,10 +271,10 @@ impl Interfaces {
                     .iter()
                     .map(|&r| {
                         let len = (ext[1] - ext[0]) * plan.regions[r].map.length;
-                        case.regions[r]
-                            .particles
-                            .as_ref()
-                            .map(|p| ((len / p.bin_width).round() as usize).max(1))
+                        plan.regions[r]
+                            .info
+                            .bin_width
+                            .map(|w| ((len / w).round() as usize).max(1))
                             .unwrap_or(1)
                     })
                     .min()

@@ -35,6 +35,7 @@ mod run_single;
 mod sampling_error;
 mod session;
 mod slow_mode;
+mod solvers;
 mod statistics;
 mod steady;
 mod sweep;
@@ -240,21 +241,22 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
         } => {
             let overrides = parse_overrides(&regions)?;
             let c = proto::Case::load_with(&case, &set)?;
-            let (c, taus) = match target_ev::resolve(&c, &overrides)? {
+            let solvers = solvers::Solvers::fetch(&c, &overrides)?;
+            let (c, taus) = match target_ev::resolve(&c, &solvers)? {
                 Some((c, taus)) => (c, taus),
                 None => (c, Vec::new()),
             };
-            let plan = plan::Plan::new(&c, &overrides)?;
+            let plan = plan::Plan::new(&c, &solvers)?;
             for t in &taus {
                 print!("{}", t.describe());
             }
             reference_run::check(&c, &overrides)?;
-            let warm = warm_start::check(&c)?;
+            let warm = warm_start::check(&c, &solvers)?;
             print!("{}", plan.describe(&c));
             print!("{}", warm.unwrap_or_default());
             print!(
                 "{}",
-                sampling_error::describe(&sampling_error::for_case(&c, &plan)?)
+                sampling_error::describe(&sampling_error::for_case(&c, &plan))
             );
             if predict {
                 build_solvers_under_cargo()?;

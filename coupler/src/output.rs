@@ -43,8 +43,8 @@ pub struct RegionReport {
 }
 
 impl RegionReport {
-    /// Empty report for a region.
-    pub fn new(r: &Region, binary: &Path) -> Self {
+    /// Empty report for a region whose solver advances `cells` grid cells per step (0: none).
+    pub fn new(r: &Region, binary: &Path, cells: u64) -> Self {
         RegionReport {
             solver: r.solver.as_str().into(),
             binary: binary
@@ -61,7 +61,7 @@ impl RegionReport {
             cell_steps_per_s: 0.0,
             flux_correction: 0.0,
             open_boundaries: None,
-            cells: r.ns.as_ref().map(|n| (n.nx * n.ny) as u64).unwrap_or(0),
+            cells,
         }
     }
     fn finish(&mut self) {

@@ -3,9 +3,11 @@
 
 use crate::error::{CouplerError, Result};
 use crate::reference::{self, CutStations};
-use proto::case::{Boundary, Case, SolverKind};
+use crate::solvers::Solvers;
+use proto::case::{Boundary, Case};
+use proto::solver::RegionInfo;
 use proto::units::UnitMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Values that one region's side receives from another region's interior.
 #[derive(Debug, Clone)]
@@ -165,6 +167,8 @@ pub struct RegionPlan {
     pub map: UnitMap,
     /// Executable.
     pub binary: PathBuf,
+    /// What the solver said of its region (`validate`).
+    pub info: RegionInfo,
     /// Steps per exchange in each phase: τ/dt (as in the paper, τ is the same number in every
     /// region's own time units).
     pub steps: Vec<u64>,
@@ -185,142 +189,27 @@ pub struct Plan {
     pub maps: Vec<MapPlan>,
 }
 
-/// Default number of exchange points along a side (or inner edge): one per NS face and centre
-/// (2n+1 for n cells along it), so that the receiving grid's own positions are sample points;
-/// 33 for particle receivers.
-fn default_points(case: &Case, receiver: usize, side: usize) -> usize {
+/// Default number of exchange points along a side (or inner edge): one per face and centre of
+/// the receiver's grid (2n+1 for n cells along it, the `grid` its solver describes), so that
+/// the receiving grid's own positions are sample points; 33 for receivers without a grid.
+fn default_points(case: &Case, info: &RegionInfo, receiver: usize, side: usize) -> usize {
     let r = &case.regions[receiver];
-    let Some(ns) = &r.ns else { return 33 };
+    let Some([nx, ny]) = info.grid else {
+        return 33;
+    };
     let (p0, p1) = r.boundary_segment(side);
     // sides 0, 1 and inner edges 4, 5 are vertical
     let cells = if side % 4 < 2 {
-        (p1[1] - p0[1]) / (r.y[1] - r.y[0]) * ns.ny as f64
+        (p1[1] - p0[1]) / (r.y[1] - r.y[0]) * ny as f64
     } else {
-        (p1[0] - p0[0]) / (r.x[1] - r.x[0]) * ns.nx as f64
+        (p1[0] - p0[0]) / (r.x[1] - r.x[0]) * nx as f64
     };
     2 * (cells.round() as usize).max(1) + 1
 }
 
-/// Find the executable for a region: an override, the case's `binary`, or the default name
-/// next to the coupler executable, then on PATH.
-pub fn resolve_binary(
-    case: &Case,
-    region: usize,
-    overrides: &[(String, PathBuf)],
-) -> Result<PathBuf> {
-    let r = &case.regions[region];
-    if let Some((_, p)) = overrides.iter().find(|(n, _)| *n == r.name) {
-        return check_exe(&r.name, p.clone());
-    }
-    if let Some(b) = &r.binary {
-        let p = Path::new(b);
-        if p.components().count() > 1 {
-            return check_exe(&r.name, case.resolve(b));
-        }
-        return which(&r.name, b);
-    }
-    match r.solver.default_binary() {
-        Some(b) => which(&r.name, b),
-        None => Err(CouplerError::Binary {
-            region: r.name.clone(),
-            binary: r.solver.to_string(),
-            reason: "is a third-party solver: give its executable with `binary = \"PATH\"` in the region or --region NAME.binary=PATH".into(),
-        }),
-    }
-}
-
-/// Ask region `region`'s binary to check its own keys: `BINARY validate --case F --region R
-/// [--set KEY=VALUE]...` (docs/protocol.md), exit 0 valid, 2 with the errors on stderr.
-pub fn validate_region(case: &Case, region: usize, binary: &Path) -> Result<()> {
-    let name = &case.regions[region].name;
-    let mut cmd = std::process::Command::new(binary);
-    cmd.arg("validate")
-        .arg("--case")
-        .arg(&case.source_path)
-        .arg("--region")
-        .arg(name);
-    for o in &case.overrides {
-        cmd.arg("--set").arg(o);
-    }
-    let out = cmd.output().map_err(|e| CouplerError::Binary {
-        region: name.clone(),
-        binary: binary.display().to_string(),
-        reason: format!("cannot run `validate`: {e}"),
-    })?;
-    if out.status.success() {
-        return Ok(());
-    }
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let errors: Vec<&str> = stderr
-        .lines()
-        .map(|l| l.trim().trim_start_matches("error: "))
-        .filter(|l| !l.is_empty())
-        .collect();
-    Err(CouplerError::RegionRejected {
-        region: name.clone(),
-        binary: binary.display().to_string(),
-        status: out.status.to_string(),
-        errors: errors.join("; "),
-    })
-}
-
-fn check_exe(region: &str, p: PathBuf) -> Result<PathBuf> {
-    if p.is_file() {
-        Ok(p)
-    } else {
-        Err(CouplerError::Binary {
-            region: region.into(),
-            binary: p.display().to_string(),
-            reason: if p.is_dir() {
-                "is a directory, not an executable".into()
-            } else {
-                "no such file".into()
-            },
-        })
-    }
-}
-
-fn which(region: &str, name: &str) -> Result<PathBuf> {
-    if let Ok(me) = std::env::current_exe() {
-        if let Some(dir) = me.parent() {
-            for d in [Some(dir), dir.parent()].into_iter().flatten() {
-                let p = d.join(name);
-                if p.is_file() {
-                    return Ok(p);
-                }
-            }
-        }
-    }
-    if let Some(path) = std::env::var_os("PATH") {
-        for d in std::env::split_paths(&path) {
-            let p = d.join(name);
-            if p.is_file() {
-                return Ok(p);
-            }
-        }
-    }
-    Err(CouplerError::Binary {
-        region: region.into(),
-        binary: name.into(),
-        reason: "not found next to the coupler or on PATH: build it (cargo build --release --workspace) or pass --region NAME.binary=PATH".into(),
-    })
-}
-
 impl Plan {
-    /// Build the plan of a validated case.
-    pub fn new(case: &Case, overrides: &[(String, PathBuf)]) -> Result<Plan> {
-        for (name, _) in overrides {
-            if case.region(name).is_none() {
-                return Err(CouplerError::Usage(format!(
-                    "--region {name}.binary=...: the case has no region `{name}` (regions: {})",
-                    case.regions
-                        .iter()
-                        .map(|r| r.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )));
-            }
-        }
+    /// Build the plan of a validated case with its regions' `solvers`.
+    pub fn new(case: &Case, solvers: &Solvers) -> Result<Plan> {
         if let Some(ph) = case.phases.iter().find(|p| p.tau_pending()) {
             return Err(CouplerError::Usage(format!(
                 "phase `{}` sets its tau from target_ev, which `coupler check` and `coupler run` \
@@ -339,19 +228,18 @@ impl Plan {
             regions.push(RegionPlan {
                 probe_sets: Vec::new(),
                 map,
-                binary: resolve_binary(case, i, overrides)?,
+                binary: solvers.binaries[i].clone(),
+                info: solvers.info[i].clone(),
                 steps,
             });
-        }
-        for (i, rp) in regions.iter().enumerate() {
-            validate_region(case, i, &rp.binary)?;
         }
         let mut exchanges = Vec::new();
         for (ri, r) in case.regions.iter().enumerate() {
             for side in r.boundary_indices() {
                 if let Boundary::Coupled { source, points } = r.boundary(side) {
                     let si = case.region_index(source).expect("validated");
-                    let n = points.unwrap_or_else(|| default_points(case, ri, side));
+                    let n =
+                        points.unwrap_or_else(|| default_points(case, &regions[ri].info, ri, side));
                     let (p0, p1) = r.boundary_segment(side);
                     let pts: Vec<[f64; 2]> = (0..n)
                         .map(|k| {
@@ -489,13 +377,7 @@ impl Plan {
         );
         for (i, r) in case.regions.iter().enumerate() {
             let p = &self.regions[i];
-            let size = match (r.solver.known(), &r.ns, &r.particles) {
-                (Some(SolverKind::Ns), Some(ns), _) => {
-                    format!("{}×{} cells, ν = {}", ns.nx, ns.ny, r.nu.unwrap_or(0.0))
-                }
-                (_, _, Some(pp)) => format!("fluid {}, depth {}", pp.fluid, pp.depth),
-                _ => String::new(),
-            };
+            let size = &p.info.summary;
             let _ = writeln!(
                 s,
                 "region {:<10} {:<4} x∈[{}, {}] y∈[{}, {}] dt {}  {}  binary {}",
@@ -537,7 +419,7 @@ impl Plan {
                 .regions
                 .iter()
                 .zip(&self.regions)
-                .map(|(r, p)| work_units(r) * p.steps[pi] as f64)
+                .map(|(_, p)| p.info.work_per_step.unwrap_or(0.0) * p.steps[pi] as f64)
                 .sum();
             let _ = writeln!(
                 s,
@@ -585,11 +467,12 @@ impl Plan {
     }
 }
 
-/// Work per step of a region: NS cells, or an estimate of the particle count (density 3).
-pub fn work_units(r: &proto::case::Region) -> f64 {
-    match (&r.ns, &r.particles) {
-        (Some(ns), _) => (ns.nx * ns.ny) as f64,
-        (_, Some(p)) => 3.0 * (r.x[1] - r.x[0]) * (r.y[1] - r.y[0]) * p.depth,
-        _ => 0.0,
+impl Plan {
+    /// Correlation factor 2τ_v/δt of Eq. (2) of region `r` (1 when its solver states no τ_v).
+    pub fn correlation_factor(&self, case: &Case, r: usize) -> f64 {
+        crate::statistics::correlation_factor(
+            self.regions[r].info.autocorrelation_time,
+            case.regions[r].dt,
+        )
     }
 }

@@ -338,7 +338,8 @@ mod tests {
             &[],
         )
         .expect("couette-small loads");
-        let plan = Plan::new(&case, &[]).expect("plan");
+        let solvers = crate::solvers::Solvers::fetch(&case, &[]).expect("the solvers answer");
+        let plan = Plan::new(&case, &solvers).expect("plan");
         let probe = Probe {
             iterations: 3,
             startup_s: 2.0,

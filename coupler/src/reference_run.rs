@@ -55,7 +55,9 @@ pub fn check(case: &Case, overrides: &[(String, PathBuf)]) -> Result<()> {
             .filter(|(n, _)| rc.region(n).is_some())
             .cloned()
             .collect();
-        Plan::new(&rc, &own).map_err(|e| bad(format!("the referenced case cannot run: {e}")))?;
+        crate::solvers::Solvers::fetch(&rc, &own)
+            .and_then(|s| Plan::new(&rc, &s))
+            .map_err(|e| bad(format!("the referenced case cannot run: {e}")))?;
     }
     Ok(())
 }

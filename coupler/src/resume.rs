@@ -56,7 +56,7 @@ pub fn prepare(run_dir: &Path, set: &[String]) -> Result<(Case, RunOptions)> {
         .iter()
         .map(|b| (b.region.clone(), b.path.clone()))
         .collect();
-    let plan = Plan::new(&new, &overrides)?;
+    let plan = Plan::new(&new, &crate::solvers::Solvers::fetch(&new, &overrides)?)?;
     for (b, p) in m.binaries.iter().zip(&plan.regions) {
         let now = file_hash(&p.binary).map_err(|e| refuse(e.to_string()))?;
         if now != b.hash {

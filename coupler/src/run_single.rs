@@ -70,6 +70,9 @@ pub fn run(case: &Case, plan: &Plan, out: &Path, opts: &RunOptions) -> Result<Ru
 /// folder `out`, claimed here.
 pub fn run_in(case: &Case, out: &Path, opts: &RunOptions) -> Result<RunOutcome> {
     let _folder = crate::run_folder::RunFolder::claim(out, opts.existing)?;
-    let plan = Plan::new(case, &opts.overrides)?;
+    let plan = Plan::new(
+        case,
+        &crate::solvers::Solvers::fetch(case, &opts.overrides)?,
+    )?;
     run(case, &plan, out, opts)
 }

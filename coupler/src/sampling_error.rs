@@ -4,11 +4,10 @@
 //! N steps then has E_v = 0.05 √(M_v^c(5%) / N). Everything in the region's own units, with
 //! v̄ the case's `velocity_scale` mapped by Eq. (13) and ρ = m n.
 
-use crate::error::{CouplerError, Result};
 use crate::plan::Plan;
 use proto::case::Case;
-use std::path::Path;
-use std::process::Command;
+use proto::solver::RegionInfo;
+use proto::units::UnitMap;
 
 /// The error level Eqs. (1)–(2) are quoted at (5%, as the paper).
 pub const E_V_TARGET: f64 = 0.05;
@@ -76,45 +75,37 @@ impl SamplingError {
     }
 }
 
-/// Ask a particle solver binary for its fluid's state.
-pub fn fluid_state(region: &str, binary: &Path, fluid: &str) -> Result<FluidState> {
-    let fail = |reason: String| CouplerError::Binary {
-        region: region.to_string(),
-        binary: binary.display().to_string(),
-        reason,
+/// Eqs. (1)–(2) of a particle region from what its solver said of it: `None` without a
+/// fluid state, a τ_v or a sampling cell.
+pub fn of_region(case: &Case, r: usize, info: &RegionInfo, map: UnitMap) -> Option<SamplingError> {
+    let region = &case.regions[r];
+    let (Some(state), Some(tau_v), Some(cell), Some(depth)) = (
+        &info.fluid,
+        info.autocorrelation_time,
+        info.sample_cell,
+        info.depth,
+    ) else {
+        return None;
     };
-    let out = Command::new(binary)
-        .args(["describe", "--fluid", fluid, "--json"])
-        .output()
-        .map_err(|e| fail(format!("cannot run `describe --fluid {fluid}`: {e}")))?;
-    if !out.status.success() {
-        return Err(fail(format!(
-            "`describe --fluid {fluid}` failed ({}): {}; a particle solver must answer it for \
-             the a priori sampling error (Eqs. 1–2)",
-            out.status,
-            String::from_utf8_lossy(&out.stderr).trim()
-        )));
-    }
-    serde_json::from_slice(&out.stdout).map_err(|e| {
-        fail(format!(
-            "`describe --fluid {fluid} --json` did not print {{fluid, density, kbt, mass}}: {e}"
-        ))
-    })
+    let v_bar = case.velocity_scale * map.velocity;
+    let volume = cell[0] * cell[1] * depth;
+    Some(SamplingError::new(
+        &region.name,
+        state,
+        v_bar,
+        volume,
+        tau_v,
+        region.dt,
+    ))
 }
 
 /// Eqs. (1)–(2) for every particle region of the case that states its τ_v.
-pub fn for_case(case: &Case, plan: &Plan) -> Result<Vec<SamplingError>> {
+pub fn for_case(case: &Case, plan: &Plan) -> Vec<SamplingError> {
     let mut out = Vec::new();
-    for (i, r) in case.regions.iter().enumerate() {
-        let Some(pp) = &r.particles else { continue };
-        let Some(tau_v) = pp.autocorrelation_time else {
+    for (i, rp) in plan.regions.iter().enumerate() {
+        let Some(mut e) = of_region(case, i, &rp.info, rp.map) else {
             continue;
         };
-        let rp = &plan.regions[i];
-        let state = fluid_state(&r.name, &rp.binary, &pp.fluid)?;
-        let v_bar = case.velocity_scale * rp.map.velocity;
-        let volume = pp.sample_cell[0] * pp.sample_cell[1] * pp.depth;
-        let mut e = SamplingError::new(&r.name, &state, v_bar, volume, tau_v, r.dt);
         e.e_v_per_phase = case
             .phases
             .iter()
@@ -123,7 +114,7 @@ pub fn for_case(case: &Case, plan: &Plan) -> Result<Vec<SamplingError>> {
             .collect();
         out.push(e);
     }
-    Ok(out)
+    out
 }
 
 /// The lines `coupler check` prints for [`for_case`].
@@ -166,7 +157,7 @@ mod tests {
     #[test]
     fn reproduces_the_papers_estimates() {
         let t1 = FluidState {
-            fluid: "table1".into(),
+            fluid: "Table 1 MD".into(),
             density: 3.0,
             kbt: 1.0,
             mass: 1.0,
@@ -176,7 +167,7 @@ mod tests {
         assert!((e.m_v_c - 8680.0).abs() < 20.0, "M_v^c = {}", e.m_v_c);
         assert!((e.e_v(450) - 0.22).abs() < 0.005, "E_v = {}", e.e_v(450));
         let t2 = FluidState {
-            fluid: "table2".into(),
+            fluid: "Table 2 MD".into(),
             density: 0.6,
             kbt: 1.8,
             mass: 1.0,

@@ -88,7 +88,10 @@ impl<'a> Session<'a> {
                 .regions
                 .iter()
                 .enumerate()
-                .map(|(i, r)| RegionReport::new(r, &plan.regions[i].binary))
+                .map(|(i, r)| {
+                    let p = &plan.regions[i];
+                    RegionReport::new(r, &p.binary, p.info.cells())
+                })
                 .collect(),
             timeout: Duration::from_secs_f64(case.schedule.timeout_s),
             stats: crate::tracker::Tracker::new(plan),

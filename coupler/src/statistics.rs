@@ -11,7 +11,6 @@
 //! The measured counterpart is the scatter of the same boundary value from one exchange window
 //! to the next while the flow is steady (windows that are not accumulated).
 
-use proto::case::Case;
 use proto::payload::SampleRecord;
 
 /// Block-drift test of one boundary's window history (oldest first): with m₁, m₂ the means of
@@ -162,11 +161,11 @@ pub fn averaged_error(series: &[SampleRecord]) -> Option<AveragedError> {
     })
 }
 
-/// Correlation factor 2τ_v/δt of Eq. (2) for a particle region (1 when τ_v is not given).
-pub fn correlation_factor(case: &Case, region: usize) -> f64 {
-    let r = &case.regions[region];
-    match r.particles.as_ref().and_then(|p| p.autocorrelation_time) {
-        Some(tv) => (2.0 * tv / r.dt).max(1.0),
+/// Correlation factor 2τ_v/δt of Eq. (2) for a particle region of time step `dt` (1 when τ_v
+/// is not given).
+pub fn correlation_factor(tau_v: Option<f64>, dt: f64) -> f64 {
+    match tau_v {
+        Some(tv) => (2.0 * tv / dt).max(1.0),
         None => 1.0,
     }
 }

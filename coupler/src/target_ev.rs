@@ -4,11 +4,10 @@
 //! multiple of every region's dt that is at least the largest τ_r.
 
 use crate::error::{CouplerError, Result};
-use crate::plan::resolve_binary;
-use crate::sampling_error::{fluid_state, SamplingError, E_V_TARGET};
+use crate::sampling_error::{of_region, E_V_TARGET};
+use crate::solvers::Solvers;
 use proto::case::Case;
 use proto::units::UnitMap;
-use std::path::PathBuf;
 
 /// Most multiples of the smallest dt tried when looking for a common multiple of all of them.
 const MAX_MULTIPLES: u64 = 10_000_000;
@@ -41,27 +40,17 @@ impl Resolved {
 /// The case with the τ of every `target_ev` phase set (as a `phase.NAME.tau` override, so that
 /// the solvers, which load the case themselves, see the same τ), and how each was set; `None`
 /// when no phase has a target.
-pub fn resolve(
-    case: &Case,
-    overrides: &[(String, PathBuf)],
-) -> Result<Option<(Case, Vec<Resolved>)>> {
+pub fn resolve(case: &Case, solvers: &Solvers) -> Result<Option<(Case, Vec<Resolved>)>> {
     if case.phases.iter().all(|p| p.target_ev.is_none()) {
         return Ok(None);
     }
     // M_v^c(5%) × dt of every particle region that states its τ_v: its time per window at 5%
     let mut needs = Vec::new();
-    for (i, r) in case.regions.iter().enumerate() {
-        let Some(pp) = &r.particles else { continue };
-        let Some(tau_v) = pp.autocorrelation_time else {
-            continue;
-        };
-        let binary = resolve_binary(case, i, overrides)?;
-        let state = fluid_state(&r.name, &binary, &pp.fluid)?;
+    for (i, (r, info)) in case.regions.iter().zip(&solvers.info).enumerate() {
         let map = UnitMap::between(case.units, r.units_or(case.units));
-        let v_bar = case.velocity_scale * map.velocity;
-        let volume = pp.sample_cell[0] * pp.sample_cell[1] * pp.depth;
-        let e = SamplingError::new(&r.name, &state, v_bar, volume, tau_v, r.dt);
-        needs.push((r.name.clone(), e.m_v_c, r.dt));
+        if let Some(e) = of_region(case, i, info, map) {
+            needs.push((r.name.clone(), e.m_v_c, r.dt));
+        }
     }
     let mut sets = case.overrides.clone();
     let mut done = Vec::new();

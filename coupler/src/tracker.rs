@@ -4,7 +4,7 @@
 
 use crate::plan::Plan;
 use crate::slow_mode::{relaxation_windows, slow_mode_sd, strongest_mode, LONG_HISTORY};
-use crate::statistics::{block_drift, correlation_factor, standard_error, successive_variance};
+use crate::statistics::{block_drift, standard_error, successive_variance};
 use proto::case::Case;
 use proto::channel::SampleMessage;
 use proto::payload::SampleRecord;
@@ -173,7 +173,7 @@ impl Tracker {
             let (Some(win), Some(last)) = (&self.last_window[e], &self.last[e]) else {
                 continue;
             };
-            let f = correlation_factor(case, x.source);
+            let f = plan.correlation_factor(case, x.source);
             let vel = plan.regions[x.source].map.velocity;
             let mean_abs = |recs: &[SampleRecord]| {
                 recs.iter().map(|r| r.u.abs().max(r.v.abs())).sum::<f64>()
@@ -210,10 +210,7 @@ impl Tracker {
                 x.label(case),
                 BoundaryError {
                     source: case.regions[x.source].name.clone(),
-                    tau_v: case.regions[x.source]
-                        .particles
-                        .as_ref()
-                        .and_then(|p| p.autocorrelation_time),
+                    tau_v: plan.regions[x.source].info.autocorrelation_time,
                     correlation_factor: f,
                     mean_speed: vbar / vel,
                     se_expected: se_mean(win) / vel,

@@ -10,8 +10,10 @@
 use crate::error::{CouplerError, Result};
 use crate::output::WarmStartReport;
 use crate::run_options::RunOptions;
+use crate::solvers::Solvers;
 use proto::case::{Boundary, Case, SolverKind, CASE_VERSION};
 use proto::initial_field::VelocityField;
+use proto::solver::RegionInfo;
 use proto::Side;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -50,11 +52,11 @@ fn invalid(case: &Case, reason: impl Into<String>) -> CouplerError {
 
 /// Whether a warm start can be made for `case` (when it asks for one), before anything runs;
 /// the line `coupler check` prints about it.
-pub fn check(case: &Case) -> Result<Option<String>> {
+pub fn check(case: &Case, solvers: &Solvers) -> Result<Option<String>> {
     if !case.schedule.warm_start {
         return Ok(None);
     }
-    let u = Union::of(case)?;
+    let u = Union::of(case, &solvers.info)?;
     Ok(Some(format!(
         "warm start: NS over [{}, {}]×[{}, {}] on {}×{} cells, ν = {}, dt = {:.4}, steady within {TOLERANCE:e} U per τ = {:.4} (at most {MAX_ITERATIONS} windows)\n",
         u.x[0], u.x[1], u.y[0], u.y[1], u.nx, u.ny, u.nu, u.dt, u.tau
@@ -62,11 +64,16 @@ pub fn check(case: &Case) -> Result<Option<String>> {
 }
 
 /// Run the warm start of `case` into `out/warm-start` when the case asks for one.
-pub fn prepare(case: &Case, out: &Path, opts: &RunOptions) -> Result<Option<WarmStart>> {
+pub fn prepare(
+    case: &Case,
+    solvers: &Solvers,
+    out: &Path,
+    opts: &RunOptions,
+) -> Result<Option<WarmStart>> {
     if !case.schedule.warm_start {
         return Ok(None);
     }
-    let union = Union::of(case)?;
+    let union = Union::of(case, &solvers.info)?;
     let dir = out.join("warm-start");
     std::fs::create_dir_all(&dir).map_err(|e| CouplerError::Output {
         path: dir.clone(),
@@ -161,7 +168,9 @@ struct Union {
 }
 
 impl Union {
-    fn of(case: &Case) -> Result<Union> {
+    /// The union of `case`'s regions, with ν and the finest grid spacing of its NS regions
+    /// as their solvers describe them (`info`, in region order).
+    fn of(case: &Case, info: &[RegionInfo]) -> Result<Union> {
         let rs = &case.regions;
         let lo = |f: fn(&proto::case::Region) -> f64| rs.iter().map(f).fold(f64::MAX, f64::min);
         let hi = |f: fn(&proto::case::Region) -> f64| rs.iter().map(f).fold(f64::MIN, f64::max);
@@ -231,24 +240,27 @@ impl Union {
                 ),
             ));
         }
-        let ns: Vec<&proto::case::Region> =
-            rs.iter().filter(|r| r.solver == SolverKind::Ns).collect();
-        let first = ns.first().ok_or_else(|| {
+        let ns: Vec<(&proto::case::Region, &RegionInfo)> = rs
+            .iter()
+            .zip(info)
+            .filter(|(r, _)| r.solver == SolverKind::Ns)
+            .collect();
+        let &(first, first_info) = ns.first().ok_or_else(|| {
             invalid(
                 case,
                 "a warm start takes its viscosity from an ns region, and the case has none",
             )
         })?;
         let ru = first.units.unwrap_or(case.units);
-        let nu = first.nu.unwrap_or(0.0) * case.units.nu / ru.nu;
+        let nu = first_info.nu.unwrap_or(0.0) * case.units.nu / ru.nu;
         // the finest NS spacing along each axis, in case units
-        let fine = |f: &dyn Fn(&proto::case::Region, &proto::case::NsParams) -> f64| {
+        let fine = |f: &dyn Fn(&proto::case::Region, [usize; 2]) -> f64| {
             ns.iter()
-                .filter_map(|r| Some(f(r, r.ns.as_ref()?)))
+                .filter_map(|(r, i)| Some(f(r, i.grid?)))
                 .fold(f64::MAX, f64::min)
         };
-        let hx = fine(&|r, p| (r.x[1] - r.x[0]) / p.nx as f64);
-        let hy = fine(&|r, p| (r.y[1] - r.y[0]) / p.ny as f64);
+        let hx = fine(&|r, [nx, _]| (r.x[1] - r.x[0]) / nx as f64);
+        let hy = fine(&|r, [_, ny]| (r.y[1] - r.y[0]) / ny as f64);
         let cells = |w: f64, h: f64| ((w / h).round() as usize).clamp(4, MAX_CELLS);
         let (nx, ny) = (cells(x[1] - x[0], hx), cells(y[1] - y[0], hy));
         let hmin = ((x[1] - x[0]) / nx as f64).min((y[1] - y[0]) / ny as f64);
@@ -439,9 +451,25 @@ mod tests {
         Case::load(&p).expect("cases/cavity-re50.toml loads")
     }
 
+    /// What the solvers of the cavity say of their regions: the NS region's grid and ν as
+    /// `ns-solver validate` reports them (100 × 60 cells, ν = 0.576 of the case file).
+    fn info(c: &Case) -> Vec<RegionInfo> {
+        c.regions
+            .iter()
+            .map(|r| match r.solver.known() {
+                Some(SolverKind::Ns) => RegionInfo {
+                    nu: Some(0.576),
+                    grid: Some([100, 60]),
+                    ..RegionInfo::default()
+                },
+                _ => RegionInfo::default(),
+            })
+            .collect()
+    }
+
     #[test]
     fn the_cavity_union_is_the_whole_cavity_with_its_lid() {
-        let u = Union::of(&cavity()).expect("a rectangle");
+        let u = Union::of(&cavity(), &info(&cavity())).expect("a rectangle");
         assert_eq!((u.x, u.y), ([0.0, 50.0], [0.0, 50.0]));
         assert_eq!((u.nx, u.ny), (100, 100), "the NS region's spacing 0.5");
         assert_eq!(
@@ -467,7 +495,7 @@ mod tests {
     fn a_hole_in_the_union_is_refused_with_what_to_do() {
         let mut c = cavity();
         c.regions[0].x = [0.0, 25.0]; // MD: [25, 50]×[45, 50] is left uncovered
-        let e = Union::of(&c).err().expect("refused").to_string();
+        let e = Union::of(&c, &info(&c)).err().expect("refused").to_string();
         assert!(e.contains("do not cover their bounding box"), "{e}");
         assert!(e.contains("schedule.warm_start = false"), "{e}");
     }
@@ -478,7 +506,7 @@ mod tests {
         c.regions[0].left = Boundary::Wall {
             velocity: [0.0, 0.1],
         };
-        let e = Union::of(&c).err().expect("refused").to_string();
+        let e = Union::of(&c, &info(&c)).err().expect("refused").to_string();
         assert!(
             e.contains("left side of the union") && e.contains("`md`"),
             "{e}"
@@ -487,7 +515,7 @@ mod tests {
 
     #[test]
     fn the_field_file_holds_the_centres_and_the_walls() {
-        let u = Union::of(&cavity()).expect("a rectangle");
+        let u = Union::of(&cavity(), &info(&cavity())).expect("a rectangle");
         let map = crate::output::MapResult {
             name: "field".into(),
             nx: 2,

@@ -5,9 +5,26 @@ use crate::error::NsError;
 use crate::solver::{NsConfig, NsSolver};
 use proto::case::{Boundary, INNER_BASE};
 use proto::payload::{PointValue, SampleRecord};
+use proto::solver::RegionInfo;
 use proto::{Solver, SolverContext};
 use std::collections::HashMap;
 use std::path::Path;
+
+/// What the coupler needs of an NS region (`ns-solver validate`, docs/protocol.md §1): its
+/// grid, its ν (region units), its cells per step and the line `coupler check` shows.
+pub fn region_info(r: &proto::case::Region) -> RegionInfo {
+    let nu = r.nu.unwrap_or(0.0);
+    match &r.ns {
+        Some(ns) => RegionInfo {
+            summary: format!("{}×{} cells, ν = {}", ns.nx, ns.ny, nu),
+            nu: Some(nu),
+            grid: Some([ns.nx, ns.ny]),
+            work_per_step: Some((ns.nx * ns.ny) as f64),
+            ..RegionInfo::default()
+        },
+        None => RegionInfo::default(),
+    }
+}
 
 /// An NS region: the solver, its probe sets and its name.
 pub struct NsRegion {

@@ -26,7 +26,9 @@ struct Cli {
 fn main() -> ExitCode {
     if proto::solver::is_validate_command() {
         // the grid and ν of an ns region are still checked by the case's own rules
-        return proto::solver::validate_main("ns-solver", |_, _| Ok(()));
+        return proto::solver::validate_main("ns-solver", |case, i| {
+            Ok(ns_solver::coupled::region_info(&case.regions[i]))
+        });
     }
     let cli = Cli::parse();
     proto::serve(&cli.args, NsRegion::new)

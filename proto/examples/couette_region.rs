@@ -93,7 +93,7 @@ impl Solver for Couette {
 fn main() -> ExitCode {
     if proto::solver::is_validate_command() {
         // the example has no keys of its own: the case's generic rules are all there is
-        return proto::solver::validate_main("couette_region", |_, _| Ok(()));
+        return proto::solver::validate_main("couette_region", |_, _| Ok(Default::default()));
     }
     let cli = Cli::parse();
     proto::serve(&cli.args, Couette::new)

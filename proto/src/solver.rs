@@ -20,6 +20,58 @@ pub struct FluidState {
     pub mass: f64,
 }
 
+/// What a solver tells the coupler about its region before the run: the answer of `SOLVER
+/// validate` on stdout, one JSON object (docs/protocol.md §1). Every entry is optional; a
+/// solver that prints nothing is a continuum the coupler knows nothing more of. Region units.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct RegionInfo {
+    /// One line for `coupler check`, e.g. `64×64 cells, ν = 0.1` or `fluid PRESET, depth 10`.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub summary: String,
+    /// Kinematic viscosity ν of a continuum region (the warm start's ν).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nu: Option<f64>,
+    /// Cells [nx, ny] of a grid over the region's extent: a coupled side of n cells receives
+    /// 2n + 1 points by default, and the warm start takes the finest spacing.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid: Option<[usize; 2]>,
+    /// The particle fluid's state of Eq. (1); present exactly for a particle region (its
+    /// values carry sampling variances and its health is judged).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fluid: Option<FluidState>,
+    /// Size (along x, along y) of the cells velocities are averaged over around a probe point.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample_cell: Option<[f64; 2]>,
+    /// Depth of the box in z: the sampling cell's volume is sample_cell[0] × sample_cell[1] ×
+    /// depth.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth: Option<f64>,
+    /// Velocity autocorrelation time τ_v of Eq. (2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub autocorrelation_time: Option<f64>,
+    /// Width of the bins a face is split into (one adaptive force per bin).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bin_width: Option<f64>,
+    /// Cells or particles advanced per time step (the cost estimate of `coupler check`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub work_per_step: Option<f64>,
+    /// Estimated memory of the solver process, bytes (the coupler checks the regions' sum).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub memory_bytes: Option<f64>,
+}
+
+impl RegionInfo {
+    /// Grid cells nx × ny (0 without a grid).
+    pub fn cells(&self) -> u64 {
+        self.grid.map_or(0, |[nx, ny]| (nx * ny) as u64)
+    }
+    /// Whether the region samples particles.
+    pub fn is_particle(&self) -> bool {
+        self.fluid.is_some()
+    }
+}
+
 /// Everything a solver needs to build itself for a coupled run.
 pub struct SolverContext<'a> {
     /// The whole case (read-only).
@@ -150,10 +202,11 @@ pub fn is_validate_command() -> bool {
 /// The whole `validate` command of a solver binary `name`: parse `validate --case F --region
 /// R [--set KEY=VALUE]...`, load the case (its generic rules), then `check` the region's
 /// solver-owned keys (errors made with [`Case::invalid`], naming file, key and reason).
-/// Exit 0 valid; 2 with `error: ...` lines on stderr.
+/// Exit 0 valid, with the region's [`RegionInfo`] as JSON on stdout; 2 with `error: ...`
+/// lines on stderr.
 pub fn validate_main(
     name: &str,
-    check: impl FnOnce(&Case, usize) -> crate::Result<()>,
+    check: impl FnOnce(&Case, usize) -> crate::Result<RegionInfo>,
 ) -> std::process::ExitCode {
     use clap::{CommandFactory, FromArgMatches};
     let mut cmd = ValidateArgs::command().bin_name(format!("{name} validate"));
@@ -181,8 +234,13 @@ pub fn validate_main(
         );
         return usage;
     };
-    match check(&case, index) {
-        Ok(()) => std::process::ExitCode::SUCCESS,
+    match check(&case, index).and_then(|info| {
+        serde_json::to_string(&info).map_err(|e| crate::ProtoError::Usage(e.to_string()))
+    }) {
+        Ok(json) => {
+            println!("{json}");
+            std::process::ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("error: {e}");
             usage

@@ -56,11 +56,8 @@ impl Session<'_> {
         Ok(Sampled {
             u: u / map.velocity,
             v: v / map.velocity,
-            se: crate::statistics::standard_error(
-                s,
-                crate::statistics::correlation_factor(self.case, r),
-            )
-            .map(|e| e[0].max(e[1]) / map.velocity),
+            se: crate::statistics::standard_error(s, self.plan.correlation_factor(self.case, r))
+                .map(|e| e[0].max(e[1]) / map.velocity),
             density: (s.count > 0.0).then(|| s.density * map.length.powi(3)),
             averaged: crate::statistics::averaged_error(&self.series.point(r, set as usize, idx))
                 .map(|a| crate::statistics::AveragedError {

@@ -381,7 +381,7 @@ impl Session<'_> {
                 let Some(msg) = msg else { continue };
                 let now: Vec<[f64; 2]> =
                     msg.records.iter().map(|s| [s.u / vel, s.v / vel]).collect();
-                let f = crate::statistics::correlation_factor(self.case, r);
+                let f = self.plan.correlation_factor(self.case, r);
                 for s in &msg.records {
                     if let Some(se) = crate::statistics::standard_error(s, f) {
                         noise = noise.max(se[0].max(se[1]) / vel / u_scale);

@@ -3,10 +3,12 @@
 
 use super::ParticleFluid;
 use proto::case::Case;
+use proto::solver::{FluidState, RegionInfo};
 
 /// The region's `particles` section as this solver's fluid: its `fluid` one of the solver's
-/// presets, its `params` entries the solver's own.
-pub fn check<F: ParticleFluid>(case: &Case, index: usize) -> proto::Result<()> {
+/// presets, its `params` entries the solver's own. Returns what the coupler needs of the
+/// region: the preset's state (Eq. 1) and the sampling sizes.
+pub fn check<F: ParticleFluid>(case: &Case, index: usize) -> proto::Result<RegionInfo> {
     let r = &case.regions[index];
     let key = |k: &str| format!("region[{index}] ({}).{k}", r.name);
     let Some(p) = &r.particles else {
@@ -15,7 +17,7 @@ pub fn check<F: ParticleFluid>(case: &Case, index: usize) -> proto::Result<()> {
             "a particle region needs [region.particles] with at least `fluid`",
         ));
     };
-    if F::preset(&p.fluid).is_none() {
+    let Some(mut preset) = F::preset(&p.fluid) else {
         return Err(case.invalid(
             key("particles.fluid"),
             format!(
@@ -24,9 +26,26 @@ pub fn check<F: ParticleFluid>(case: &Case, index: usize) -> proto::Result<()> {
                 F::preset_names(" or ")
             ),
         ));
-    }
+    };
     if let Some(fp) = &p.params {
         F::check_case_params(fp).map_err(|reason| case.invalid(key("particles.params"), reason))?;
     }
-    Ok(())
+    let name = preset.name().to_string();
+    let s = preset.shared_mut();
+    Ok(RegionInfo {
+        summary: format!("fluid {}, depth {}", p.fluid, p.depth),
+        fluid: Some(FluidState {
+            fluid: name,
+            density: *s.density,
+            kbt: *s.kbt,
+            mass: 1.0,
+        }),
+        sample_cell: Some(p.sample_cell),
+        depth: Some(p.depth),
+        autocorrelation_time: p.autocorrelation_time,
+        bin_width: Some(p.bin_width),
+        // the presets' number density is at most 3
+        work_per_step: Some(3.0 * (r.x[1] - r.x[0]) * (r.y[1] - r.y[0]) * p.depth),
+        ..RegionInfo::default()
+    })
 }

@@ -211,7 +211,7 @@ fn parse_fault(region: &str) -> Fault {
 
 fn main() -> ExitCode {
     if proto::solver::is_validate_command() {
-        return proto::solver::validate_main("fault-solver", |_, _| Ok(()));
+        return proto::solver::validate_main("fault-solver", |_, _| Ok(Default::default()));
     }
     let cli = Cli::parse();
     let fault = parse_fault(&cli.args.region);
