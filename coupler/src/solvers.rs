@@ -40,6 +40,21 @@ impl Solvers {
             .enumerate()
             .map(|(i, b)| validate_region(case, i, b))
             .collect::<Result<Vec<_>>>()?;
+        // the regions run at once: together within the machine's memory
+        let total: f64 = info.iter().filter_map(|i| i.memory_bytes).sum();
+        if let Some(mem) = proto::case::sizes::machine_memory() {
+            if total > mem {
+                use proto::case::sizes::gib;
+                return Err(CouplerError::Proto(case.invalid(
+                    "region",
+                    format!(
+                        "the regions together need about {} of memory, more than this machine's {}: make them smaller",
+                        gib(total),
+                        gib(mem)
+                    ),
+                )));
+            }
+        }
         Ok(Solvers { binaries, info })
     }
 }

@@ -1,11 +1,11 @@
 //! DPD fluid parameters, its presets and overrides (the [`ParticleFluid`] impl the shared
 //! commands and the coupled region use), and the DPD pair force, Eqs. (8)–(11).
 
+use particles::case_keys::FluidParams;
 use particles::cli::{ParticleFluid, Preset, SharedParams};
 use particles::fluid_region::{check_fluctuation_dissipation, check_ranges};
 use particles::force::{BatchOut, PairBatch, BATCH};
 use particles::{PairForce, PairNoise, PairOut, RegionFluid};
-use proto::case::FluidParams;
 use serde::{Deserialize, Serialize};
 
 /// Parameters of a DPD fluid (unit mass).

@@ -3,10 +3,10 @@
 
 use crate::lennard_jones::{LjForce, MdFluid};
 use crate::region::{MdRegion, MdRegionSpec};
+use particles::case_keys::FluidParams;
 use particles::cli::{ParticleFluid, Preset, SharedParams, SystemSetup};
 use particles::viscosity::ViscosityParams;
 use particles::{RegionError, System};
-use proto::case::FluidParams;
 
 impl MdFluid {
     /// Defaults of `md-solver viscosity` (docs/calibration.md); the fits leave out one cutoff

@@ -5,26 +5,9 @@ use crate::error::NsError;
 use crate::solver::{NsConfig, NsSolver};
 use proto::case::{Boundary, INNER_BASE};
 use proto::payload::{PointValue, SampleRecord};
-use proto::solver::RegionInfo;
 use proto::{Solver, SolverContext};
 use std::collections::HashMap;
 use std::path::Path;
-
-/// What the coupler needs of an NS region (`ns-solver validate`, docs/protocol.md §1): its
-/// grid, its ν (region units), its cells per step and the line `coupler check` shows.
-pub fn region_info(r: &proto::case::Region) -> RegionInfo {
-    let nu = r.nu.unwrap_or(0.0);
-    match &r.ns {
-        Some(ns) => RegionInfo {
-            summary: format!("{}×{} cells, ν = {}", ns.nx, ns.ny, nu),
-            nu: Some(nu),
-            grid: Some([ns.nx, ns.ny]),
-            work_per_step: Some((ns.nx * ns.ny) as f64),
-            ..RegionInfo::default()
-        },
-        None => RegionInfo::default(),
-    }
-}
 
 /// An NS region: the solver, its probe sets and its name.
 pub struct NsRegion {
@@ -39,11 +22,14 @@ impl NsRegion {
     pub fn new(ctx: &SolverContext) -> Result<Self, NsError> {
         let r = ctx.region;
         let m = ctx.units;
-        let ns = r.ns.as_ref().ok_or_else(|| NsError::InvalidConfig {
-            field: "ns",
-            value: "missing".into(),
-            reason: format!("region {} has no [region.ns] section", r.name),
+        let keys = crate::case_keys::ns_keys(ctx.case, ctx.region_index).map_err(|e| {
+            NsError::InvalidConfig {
+                field: "ns",
+                value: r.name.clone(),
+                reason: e.to_string(),
+            }
         })?;
+        let ns = &keys.ns;
         let kinds = Side::ALL.map(|s| match r.side(s) {
             Boundary::Periodic => SideKind::Periodic,
             Boundary::Wall { .. } => SideKind::Wall,
@@ -58,7 +44,7 @@ impl NsRegion {
             ny: ns.ny,
             x: [r.x[0] * m.length, r.x[1] * m.length],
             y: [r.y[0] * m.length, r.y[1] * m.length],
-            nu: r.nu.unwrap_or(0.0),
+            nu: keys.nu,
             dt: r.dt,
             body_force: [r.body_force[0] * acc, r.body_force[1] * acc],
             sides: kinds,
@@ -73,7 +59,7 @@ impl NsRegion {
                 )?;
             }
         }
-        if let Some(x) = &ns.exclude {
+        if let Some(x) = r.exclude() {
             let kind = match x.boundary {
                 Boundary::Coupled { .. } => SideKind::Coupled,
                 _ => SideKind::Wall,

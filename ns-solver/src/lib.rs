@@ -42,6 +42,7 @@
 
 pub mod advection;
 pub mod boundary;
+pub mod case_keys;
 pub mod coupled;
 pub mod error;
 pub mod grid;

@@ -25,9 +25,9 @@ struct Cli {
 
 fn main() -> ExitCode {
     if proto::solver::is_validate_command() {
-        // the grid and ν of an ns region are still checked by the case's own rules
+        // its grid and ν: docs/protocol.md §1
         return proto::solver::validate_main("ns-solver", |case, i| {
-            Ok(ns_solver::coupled::region_info(&case.regions[i]))
+            ns_solver::case_keys::ns_keys(case, i).map(|k| ns_solver::case_keys::region_info(&k))
         });
     }
     let cli = Cli::parse();

@@ -11,11 +11,12 @@
 
 use crate::adaptive_shear::AdaptiveShearParams;
 use crate::boundary::{Face, FaceSpec};
+use crate::case_keys::ParticleParams;
 use crate::force::PairForce;
 use crate::health::HealthMonitor;
 use crate::open_boundary::{correct_mass_flux, OpenBoundaryReport};
 use crate::system::System;
-use proto::case::{Boundary, ParticleParams, Region, SolverKind};
+use proto::case::{Boundary, SolverKind};
 use proto::payload::{Health, PointValue, SampleRecord};
 use proto::{Side, Solver, SolverContext};
 use std::collections::HashMap;
@@ -34,7 +35,7 @@ pub enum CoupledError {
 /// Box size (region units) and face specs of a particle region from its case section.
 pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), CoupledError> {
     let r = ctx.region;
-    let p = params(r)?;
+    let p = params(ctx)?;
     let l = ctx.units.length;
     let v = ctx.units.velocity;
     let box_len = [(r.x[1] - r.x[0]) * l, (r.y[1] - r.y[0]) * l, p.depth];
@@ -105,10 +106,11 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
     Ok((box_len, faces))
 }
 
-fn params(r: &Region) -> Result<&ParticleParams, CoupledError> {
-    r.particles.as_ref().ok_or_else(|| CoupledError::Setup {
-        region: r.name.clone(),
-        reason: "no [region.particles] section".into(),
+/// The region's `[region.particles]` ([`crate::case_keys::particle_params`]).
+pub fn params(ctx: &SolverContext) -> Result<ParticleParams, CoupledError> {
+    crate::case_keys::particle_params(ctx.case, ctx.region_index).map_err(|e| CoupledError::Setup {
+        region: ctx.region.name.clone(),
+        reason: e.to_string(),
     })
 }
 
@@ -146,7 +148,7 @@ impl<F: PairForce> CoupledParticles<F> {
         kind: SolverKind,
     ) -> Result<Self, CoupledError> {
         let r = ctx.region;
-        let p = params(r)?;
+        let p = params(ctx)?;
         let l = ctx.units.length;
         Ok(CoupledParticles {
             name: r.name.clone(),

@@ -10,6 +10,7 @@ pub mod adaptive_shear;
 pub mod bench;
 pub mod body_force;
 pub mod boundary;
+pub mod case_keys;
 pub mod cell_list;
 pub mod cli;
 pub mod coupled;

@@ -7,10 +7,11 @@
 //! (and `couette_region validate --case CASE --region NAME [--set KEY=VALUE]...`),
 //! named in a case by `binary = "..."` with `solver = "ns"` (the continuum it stands for) or
 //! under a name of its own (`solver = "couette-example"`, a third-party solver), or by
-//! `coupler run CASE --region NAME.binary=PATH`.
+//! `coupler run CASE --region NAME.binary=PATH`. Its own key, `couette = { label = "TEXT" }`
+//! (optional; other keys it ignores), names it in its describe line.
 
 use clap::Parser;
-use proto::case::{Boundary, SolverKind};
+use proto::case::{Boundary, Case, SolverKind};
 use proto::payload::{PointValue, SampleRecord};
 use proto::{Solver, SolverArgs, SolverContext};
 use std::collections::BTreeMap;
@@ -29,6 +30,20 @@ struct Couette {
     dt: f64,
     time: f64,
     probes: BTreeMap<u32, Vec<[f64; 2]>>,
+    label: String,
+}
+
+/// The example's own key `couette.label`, checked as a solver checks its keys.
+fn label(case: &Case, i: usize) -> proto::Result<String> {
+    let r = &case.regions[i];
+    match r.solver_keys.get("couette").map(|t| t.get("label")) {
+        None => Ok(String::new()),
+        Some(Some(toml::Value::String(l))) => Ok(l.clone()),
+        Some(_) => Err(case.invalid(
+            format!("region[{i}] ({}).couette.label", r.name),
+            "give the label as a string: couette = { label = \"TEXT\" }",
+        )),
+    }
 }
 
 impl Couette {
@@ -44,6 +59,7 @@ impl Couette {
             dt: r.dt,
             time: 0.0,
             probes: BTreeMap::new(),
+            label: label(ctx.case, ctx.region_index).map_err(|e| e.to_string())?,
         })
     }
 }
@@ -51,7 +67,7 @@ impl Couette {
 impl Solver for Couette {
     type Error = String;
     fn describe(&self) -> String {
-        "couette_region (analytic plane Couette)".into()
+        format!("couette_region (analytic plane Couette{})", self.label)
     }
     fn kind(&self) -> SolverKind {
         SolverKind::Ns
@@ -92,8 +108,13 @@ impl Solver for Couette {
 
 fn main() -> ExitCode {
     if proto::solver::is_validate_command() {
-        // the example has no keys of its own: the case's generic rules are all there is
-        return proto::solver::validate_main("couette_region", |_, _| Ok(Default::default()));
+        return proto::solver::validate_main("couette_region", |case, i| {
+            let summary = format!("analytic Couette {}", label(case, i)?);
+            Ok(proto::solver::RegionInfo {
+                summary,
+                ..Default::default()
+            })
+        });
     }
     let cli = Cli::parse();
     proto::serve(&cli.args, Couette::new)

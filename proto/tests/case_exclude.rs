@@ -83,18 +83,22 @@ fn l_shaped_region_has_two_inner_edges() {
     assert_eq!(l.distance_to_coupled([10.0, 10.0]), 30f64.hypot(30.0));
 }
 
+/// The rectangle lies inside its region (on the region's grid lines: `ns-solver validate`,
+/// ns-solver/src/case_keys.rs), and stays among the solver's keys as written.
 #[test]
-fn excluded_rectangle_must_lie_on_grid_lines() {
-    let (key, reason) = invalid(&CORNER.replace("x = [40.0, 50.0]", "x = [42.0, 50.0]"));
+fn excluded_rectangle_must_lie_inside_its_region() {
+    let (key, reason) = invalid(&CORNER.replace("x = [40.0, 50.0]", "x = [40.0, 55.0]"));
     assert!(key.ends_with("ns.exclude.x"), "{key}");
-    assert!(reason.contains("grid line"), "{reason}");
-    let (key, reason) = invalid(&CORNER.replace("x = [40.0, 50.0]", "x = [45.0, 50.0]"));
-    assert!(
-        key.ends_with("ns.exclude.x") && reason.contains("two cells"),
-        "{key}: {reason}"
-    );
-    let (_, reason) = invalid(&CORNER.replace("x = [40.0, 50.0]", "x = [40.0, 55.0]"));
     assert!(reason.contains("outside"), "{reason}");
+    let c = load(CORNER).expect("valid");
+    let ns = c.regions[0]
+        .solver_keys
+        .get("ns")
+        .expect("the grid's table");
+    assert!(
+        ns.get("exclude").is_some() && ns.get("nx").is_some(),
+        "{ns}"
+    );
 }
 
 #[test]

@@ -70,16 +70,33 @@ fn good_case_loads() {
     assert_eq!(c.schedule.relaxation, 1.0);
 }
 
+/// An unknown key outside the regions is refused at load with its name and line.
 #[test]
 fn unknown_key_is_rejected_with_its_name_and_line() {
-    let text = GOOD.replace("nu = 0.01\nleft", "nu = 0.01\nviscosity = 3\nleft");
+    let text = GOOD.replace("max_iterations = 10", "max_iterations = 10\nsteps = 3");
     match load(&text) {
         Err(ProtoError::CaseParse { message, .. }) => {
-            assert!(message.contains("viscosity"), "{message}");
+            assert!(message.contains("unknown field `steps`"), "{message}");
             assert!(message.contains("line"), "{message}");
         }
         other => panic!("expected a parse error, got {:?}", other.map(|c| c.name)),
     }
+}
+
+/// A region's keys beyond those of every region are its solver's: handed over as written
+/// (numbers, tables, a key no solver of this workspace knows), for the solver to parse and
+/// check (`SOLVER validate`).
+#[test]
+fn a_regions_own_keys_are_its_solvers() {
+    let text = GOOD.replacen("nu = 0.01\nleft", "nu = 0.01\nviscosity = 3\nleft", 1);
+    let c = load(&text).expect("the generic keys are valid");
+    let keys = &c.regions[0].solver_keys;
+    let mut names: Vec<&str> = keys.keys().map(String::as_str).collect();
+    names.sort_unstable();
+    assert_eq!(names, ["ns", "nu", "viscosity"]);
+    assert_eq!(keys["nu"].as_float(), Some(0.01));
+    assert_eq!(keys["ns"].get("nx").and_then(|v| v.as_integer()), Some(8));
+    assert_eq!(keys["viscosity"].as_integer(), Some(3));
 }
 
 #[test]
@@ -146,14 +163,6 @@ fn order_lists_every_region_once() {
 }
 
 #[test]
-fn ns_region_needs_grid_and_viscosity() {
-    let (key, _) = invalid(&GOOD.replacen("ns = { nx = 8, ny = 8 }", "", 1));
-    assert_eq!(key, "region[0] (a).ns");
-    let (key, _) = invalid(&GOOD.replacen("nu = 0.01\n", "", 1));
-    assert_eq!(key, "region[0] (a).nu");
-}
-
-#[test]
 fn reference_file_must_exist() {
     let text = format!("{GOOD}reference = {{ kind = \"file\", path = \"nope.csv\", coordinate = \"y\", column = \"u\", component = \"u\" }}\n");
     let (key, reason) = invalid(&text);
@@ -205,27 +214,6 @@ fn overrides_set_keys_and_are_validated() {
         _ => panic!("override not validated"),
     }
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-#[test]
-fn shear_weight_power_is_range_checked() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/dpd-ns-couette-small.toml");
-    let text = std::fs::read_to_string(&path).expect("case file");
-    let good = text.replace("shear = { ", "shear = { weight_power = 3, ");
-    assert_ne!(good, text, "the case has an adaptive-shear table");
-    let case = Case::from_toml(&good, &path).expect("weight_power = 3 is valid");
-    let p = case.regions[0].particles.as_ref().expect("particles");
-    assert_eq!(p.shear.as_ref().map(|s| s.weight_power), Some(3));
-    for bad in ["0", "9"] {
-        let t = text.replace("shear = { ", &format!("shear = {{ weight_power = {bad}, "));
-        match Case::from_toml(&t, &path) {
-            Err(ProtoError::CaseInvalid { key, reason, .. }) => {
-                assert!(key.ends_with("particles.shear.weight_power"), "{key}");
-                assert!(reason.contains("1 to 8"), "{reason}");
-            }
-            other => panic!("weight_power = {bad} accepted: {:?}", other.map(|c| c.name)),
-        }
-    }
 }
 
 #[test]

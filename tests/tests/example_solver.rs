@@ -315,3 +315,59 @@ fn python_solver_refuses_a_bad_case() {
         );
     }
 }
+
+/// A third-party solver carries keys of its own in the case and checks them itself: the
+/// example under its own name with `couette = { label = "..." }` passes `coupler check`, which
+/// shows the example's description of its region; a label that is not a string is refused by
+/// the example's `validate`, and `coupler check` prints its error with the file and the full key.
+#[test]
+fn example_solver_checks_its_own_key() {
+    let ex = example();
+    let text = std::fs::read_to_string(case("ns-ns-couette.toml")).expect("read ns-ns-couette");
+    let (head, rest) = text
+        .split_once("name = \"middle\"\nsolver = \"ns\"\n")
+        .expect("the middle region of ns-ns-couette");
+    let (middle, tail) = rest
+        .split_once("ns = { nx = 4, ny = 32 }\n")
+        .expect("the middle region's grid");
+    let dir = out_dir("example-own-key").with_extension("cases");
+    std::fs::create_dir_all(&dir).expect("create case dir");
+    let check = |file: &str, label: &str| {
+        let path = dir.join(file);
+        let own = format!(
+            "binary = {:?}\ncouette = {{ label = {label} }}\n",
+            ex.display().to_string()
+        );
+        std::fs::write(
+            &path,
+            format!("{head}name = \"middle\"\nsolver = \"couette-example\"\n{own}{middle}{tail}"),
+        )
+        .expect("write case");
+        (
+            coupler()
+                .arg("check")
+                .arg(&path)
+                .output()
+                .expect("coupler check"),
+            path,
+        )
+    };
+    let (o, _) = check("labelled.toml", "\"layer M\"");
+    assert!(o.status.success(), "{}", show(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("analytic Couette layer M"),
+        "{}",
+        show(&o)
+    );
+    let (o, path) = check("bad-label.toml", "3");
+    assert_eq!(o.status.code(), Some(2), "{}", show(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!(
+            "{}: key `region[1] (middle).couette.label`",
+            path.display()
+        )) && err.contains("as a string"),
+        "{}",
+        show(&o)
+    );
+}

@@ -16,11 +16,8 @@ pub fn build<F: ParticleFluid>(
         region: r.name.clone(),
         reason,
     };
-    let p = r
-        .particles
-        .as_ref()
-        .ok_or_else(|| setup("no [region.particles] section".into()))?;
-    let fluid = F::from_case(p).map_err(setup)?;
+    let p = crate::coupled::params(ctx)?;
+    let fluid = F::from_case(&p).map_err(setup)?;
     let (box_len, faces) = box_and_faces(ctx)?;
     let spec = SystemSetup {
         box_len,

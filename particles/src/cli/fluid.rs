@@ -3,10 +3,10 @@
 //! built).
 
 use crate::boundary::FaceSpec;
+use crate::case_keys::{FluidParams, ParticleParams};
 use crate::fluid_region::{self, FluidRegion, RegionError, RegionFluid, RegionSpec};
 use crate::pressure_force::PressureTable;
 use crate::system::System;
-use proto::case::{FluidParams, ParticleParams};
 use std::path::{Path, PathBuf};
 
 /// The parameters every particle fluid has (unit mass), borrowed for the shared overrides.

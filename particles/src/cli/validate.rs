@@ -11,12 +11,7 @@ use proto::solver::{FluidState, RegionInfo};
 pub fn check<F: ParticleFluid>(case: &Case, index: usize) -> proto::Result<RegionInfo> {
     let r = &case.regions[index];
     let key = |k: &str| format!("region[{index}] ({}).{k}", r.name);
-    let Some(p) = &r.particles else {
-        return Err(case.invalid(
-            key("particles"),
-            "a particle region needs [region.particles] with at least `fluid`",
-        ));
-    };
+    let p = crate::case_keys::particle_params(case, index)?;
     let Some(mut preset) = F::preset(&p.fluid) else {
         return Err(case.invalid(
             key("particles.fluid"),
@@ -46,6 +41,7 @@ pub fn check<F: ParticleFluid>(case: &Case, index: usize) -> proto::Result<Regio
         bin_width: Some(p.bin_width),
         // the presets' number density is at most 3
         work_per_step: Some(3.0 * (r.x[1] - r.x[0]) * (r.y[1] - r.y[0]) * p.depth),
+        memory_bytes: Some(crate::case_keys::memory(case, index, &p).0),
         ..RegionInfo::default()
     })
 }

@@ -69,6 +69,7 @@ impl Case {
         };
         case.source_path = path.to_path_buf();
         case.overrides = overrides.to_vec();
+        case.read_geometry()?;
         validate::validate(&case)?;
         Ok(case)
     }
@@ -80,9 +81,28 @@ impl Case {
             message: format!("{e}").trim_end().to_string(),
         })?;
         case.source_path = path.to_path_buf();
+        case.read_geometry()?;
         validate::validate(&case)?;
         output_keys::validate(&case)?;
         Ok(case)
+    }
+
+    /// Read the geometry that lives among the solver keys: each region's excluded rectangle
+    /// (`ns.exclude`).
+    fn read_geometry(&mut self) -> Result<()> {
+        for i in 0..self.regions.len() {
+            let r = &self.regions[i];
+            let Some(x) = r.solver_keys.get("ns").and_then(|ns| ns.get("exclude")) else {
+                continue;
+            };
+            let key = format!("region[{i}] ({}).ns.exclude", r.name);
+            let x: Exclude = x
+                .clone()
+                .try_into()
+                .map_err(|e| self.invalid(key, e.to_string().trim_end().replace('\n', " ")))?;
+            self.regions[i].excluded = Some(x);
+        }
+        Ok(())
     }
 
     /// The directory relative paths in the case are resolved against.

@@ -303,8 +303,15 @@ fn default_window() -> u64 {
 }
 
 /// One subdomain, a rectangle [x0,x1]×[y0,y1] in case coordinates.
+///
+/// The keys of every region, which this crate reads and checks: `name`, `solver`, `binary`,
+/// `dt`, `x`, `y`, `left`, `right`, `bottom`, `top`, `body_force`, `units`, `initial`, and the
+/// excluded rectangle `ns.exclude` (geometry the coupler routes boundaries by; case format 1
+/// writes it in the grid's table). Every other key is the solver's own
+/// ([`Region::solver_keys`]): `nu` and `ns` of the `ns` model, `particles` of `dpd` and `md`,
+/// whatever a third-party solver takes. The solver parses and checks those itself (`SOLVER
+/// validate`, docs/protocol.md §1), so an unknown key is refused by the region's solver.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct Region {
     /// Unique name; also the channel scope `td/<run>/<name>/...`.
     pub name: String,
@@ -333,21 +340,19 @@ pub struct Region {
     /// Body force per unit mass (acceleration), case units.
     #[serde(default, deserialize_with = "pair")]
     pub body_force: [f64; 2],
-    /// Kinematic viscosity of a continuum region (required for `ns`).
-    #[serde(default)]
-    pub nu: Option<f64>,
     /// Own unit system (Eq. 13); absent = the case's units.
     #[serde(default)]
     pub units: Option<Units>,
-    /// Navier–Stokes discretisation.
-    #[serde(default)]
-    pub ns: Option<NsParams>,
-    /// Particle-region parameters (DPD and MD).
-    #[serde(default)]
-    pub particles: Option<ParticleParams>,
     /// Velocity field the region starts from instead of rest ([`crate::initial_field`]).
     #[serde(default)]
     pub initial: Option<InitialFile>,
+    /// The solver's own keys, as written (every key of the region not listed above).
+    #[serde(flatten)]
+    pub solver_keys: toml::Table,
+    /// The excluded rectangle, read from `ns.exclude` of the solver keys when the case is
+    /// loaded (it stays there for the solver too).
+    #[serde(skip)]
+    pub excluded: Option<Exclude>,
 }
 
 /// `initial = { file = "field.csv" }`: the CSV of [`crate::initial_field`], relative to the
@@ -400,9 +405,9 @@ impl Region {
             && p[1] <= self.y[1] + e
             && !excluded
     }
-    /// The excluded rectangle of an NS region.
+    /// The excluded rectangle of the region (`ns.exclude`).
     pub fn exclude(&self) -> Option<&Exclude> {
-        self.ns.as_ref().and_then(|n| n.exclude.as_ref())
+        self.excluded.as_ref()
     }
     /// The boundaries of the region: the four sides (0 left, 1 right, 2 bottom, 3 top), then
     /// [`INNER_BASE`] + e for each edge e of the excluded rectangle that lies inside the region.
@@ -524,20 +529,6 @@ pub enum Boundary {
     },
 }
 
-/// Navier–Stokes grid.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NsParams {
-    /// Cells in x.
-    pub nx: usize,
-    /// Cells in y.
-    pub ny: usize,
-    /// A rectangle cut out of the region (e.g. the L-shaped cavity next to a particle region
-    /// in its corner).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub exclude: Option<Exclude>,
-}
-
 /// A rectangle cut out of an NS region, on the region's grid lines. Its edges that lie inside
 /// the region are the region's inner boundary, boundary indices [`INNER_BASE`] + 0..4 for the
 /// rectangle's left, right, bottom and top edges; edges on the region's sides are part of
@@ -562,103 +553,6 @@ fn wall_at_rest() -> Boundary {
 
 /// Boundary index of the excluded rectangle's left edge; right, bottom and top follow.
 pub const INNER_BASE: usize = 4;
-
-/// Particle-region parameters (DPD and MD).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ParticleParams {
-    /// Fluid preset of the paper: `table1` or `table2` (Tables 1 and 2).
-    pub fluid: String,
-    /// Box depth in z (periodic), region units.
-    #[serde(default = "default_depth")]
-    pub depth: f64,
-    /// Random seed.
-    #[serde(default)]
-    pub seed: u64,
-    /// Worker threads (0 = all cores).
-    #[serde(default)]
-    pub threads: usize,
-    /// Width of the bins a coupled or wall face is split into (each bin has its own target
-    /// velocity and adaptive force), region units.
-    #[serde(default = "one")]
-    pub bin_width: f64,
-    /// Size (along x, along y) of the cells velocities are averaged over around each probe
-    /// point (the full depth in z), region units. The paper's Couette uses 10 × 0.5.
-    #[serde(default = "default_cell", deserialize_with = "pair")]
-    pub sample_cell: [f64; 2],
-    /// Apply the boundary pressure force (7) on walls and coupled faces.
-    #[serde(default = "yes")]
-    pub pressure_force: bool,
-    /// Adaptive shear force (5) settings.
-    #[serde(default)]
-    pub shear: Option<ShearParams>,
-    /// Velocity autocorrelation time τ_v of the fluid (for the statistical error of Eq. 2).
-    #[serde(default)]
-    pub autocorrelation_time: Option<f64>,
-    /// Changes to the preset's parameters (σ follows from σ² = 2γk_BT).
-    #[serde(default)]
-    pub params: Option<FluidParams>,
-}
-
-/// Parameter changes on top of a fluid preset.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FluidParams {
-    /// Dissipative coefficient γ (DPD and the MD thermostat).
-    #[serde(default)]
-    pub gamma: Option<f64>,
-    /// Lennard-Jones ε (MD only).
-    #[serde(default)]
-    pub epsilon: Option<f64>,
-    /// Lennard-Jones σ_MD (MD only).
-    #[serde(default)]
-    pub sigma_lj: Option<f64>,
-    /// Conservative coefficient a (DPD only).
-    #[serde(default)]
-    pub a: Option<f64>,
-    /// Weight exponent k (DPD only).
-    #[serde(default)]
-    pub k: Option<f64>,
-}
-
-/// Adaptive shear force (Eq. 5) settings: C_{k+1} = C_k + α_k Δv_t every m steps.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ShearParams {
-    /// Relaxation α (paper: 1).
-    #[serde(default = "one")]
-    pub alpha: f64,
-    /// Steps averaged per update.
-    #[serde(default = "default_m")]
-    pub m: usize,
-    /// Decaying gain α_k = max(α / (1 + k/k0), α_min) with k0 = this; absent: constant α.
-    #[serde(default)]
-    pub gain_decay: Option<f64>,
-    /// Floor of the decaying gain.
-    #[serde(default)]
-    pub alpha_min: f64,
-    /// Exponent p of the force weight w(h) = (1 - h/r_c)^p (paper: 4; 3 keeps the forcing layer
-    /// of the Table 1 DPD fluid with the bulk, see docs/results.md).
-    #[serde(default = "default_weight_power")]
-    pub weight_power: i32,
-}
-
-fn default_m() -> usize {
-    100
-}
-fn default_weight_power() -> i32 {
-    4
-}
-fn yes() -> bool {
-    true
-}
-fn default_cell() -> [f64; 2] {
-    [1.0, 1.0]
-}
-
-fn default_depth() -> f64 {
-    10.0
-}
 
 /// A straight line along which the result is reported.
 #[derive(Debug, Clone, Serialize, Deserialize)]

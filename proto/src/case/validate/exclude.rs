@@ -1,8 +1,8 @@
-//! Load-time validation of the excluded rectangle of an NS region (`ns.exclude`) and of the
-//! coupled boundaries that meet it.
+//! Load-time validation of the excluded rectangle of a region (`ns.exclude`) and of the
+//! coupled boundaries that meet it (its edges on grid lines: `ns-solver validate`).
 
 use super::geometry::interior_covers;
-use crate::case::{Boundary, Case, SolverKind, INNER_BASE};
+use crate::case::{Boundary, Case, INNER_BASE};
 use crate::error::Result;
 use crate::side::Side;
 
@@ -12,12 +12,9 @@ pub(super) fn validate(case: &Case) -> Result<()> {
     for (ri, r) in case.regions.iter().enumerate() {
         let Some(x) = r.exclude() else { continue };
         let key = |k: &str| format!("region[{ri}] ({}).ns.exclude.{k}", r.name);
-        if r.solver.known() != Some(SolverKind::Ns) {
-            return Err(case.invalid(key("x"), "only ns regions take an excluded rectangle"));
-        }
-        let ns = r.ns.as_ref().expect("exclude lives in ns");
         let eps = REL_EPS * (r.x[1] - r.x[0]).max(r.y[1] - r.y[0]).max(1.0);
-        for (k, e, ext, n) in [("x", x.x, r.x, ns.nx), ("y", x.y, r.y, ns.ny)] {
+        // on the grid lines of the region: the NS solver's check (`ns-solver validate`)
+        for (k, e, ext) in [("x", x.x, r.x), ("y", x.y, r.y)] {
             if !(e[0].is_finite() && e[1].is_finite() && e[1] > e[0]) {
                 return Err(case.invalid(
                     key(k),
@@ -28,26 +25,6 @@ pub(super) fn validate(case: &Case) -> Result<()> {
                 return Err(case.invalid(
                     key(k),
                     format!("{e:?} reaches outside the region's {k} = {ext:?}"),
-                ));
-            }
-            let h = (ext[1] - ext[0]) / n as f64;
-            let cells = |c: f64| (c - ext[0]) / h;
-            for c in e {
-                if (cells(c) - cells(c).round()).abs() > 1e-6 {
-                    return Err(case.invalid(
-                        key(k),
-                        format!(
-                            "{k} = {c} is not on a grid line of the region ({k} = {} + k·{h}); \
-                             move it or change n{k}",
-                            ext[0]
-                        ),
-                    ));
-                }
-            }
-            if (cells(e[1]) - cells(e[0])).round() < 2.0 {
-                return Err(case.invalid(
-                    key(k),
-                    format!("{e:?} is less than two cells wide (h = {h}); widen it or refine"),
                 ));
             }
         }

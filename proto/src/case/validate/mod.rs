@@ -11,7 +11,6 @@ mod regions;
 mod rules;
 mod schedule;
 mod sides;
-mod solver_keys;
 
 use super::Case;
 use crate::error::Result;
@@ -26,7 +25,6 @@ pub(super) fn validate(case: &Case) -> Result<()> {
     sides::periodic_extents(case)?;
     schedule::check(case)?;
     phases::check(case)?;
-    super::sizes::check(case)?;
     cuts::check(case)?;
     Ok(())
 }

@@ -1,8 +1,8 @@
 //! Each `[[region]]`'s generic keys: name, dt, initial, extent, body force, units, periodic
-//! pairs, and that every phase's τ is a whole number of its steps.
+//! pairs, and that every phase's τ is a whole number of its steps. The solver's own keys are
+//! the solver's to check (`SOLVER validate`).
 
 use super::rules::{positive, REL_EPS};
-use super::solver_keys;
 use crate::case::{Boundary, Case, Region, SolverKind};
 use crate::error::Result;
 use crate::side::Side;
@@ -58,7 +58,6 @@ pub(super) fn check(case: &Case) -> Result<()> {
                 ));
             }
         }
-        solver_keys::check(case, ri, r)?;
         for (pi, ph) in case
             .phases
             .iter()
