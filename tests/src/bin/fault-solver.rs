@@ -209,9 +209,25 @@ fn parse_fault(region: &str) -> Fault {
     }
 }
 
+/// What the stand-in says of its region (docs/protocol.md §1): the grid of an `ns` table when
+/// the region has one, as `ns-solver` would, so that the coupler plans the same exchange
+/// points for the stand-in as for the solver it replaces; nothing else.
+fn stand_in_info(case: &Case, i: usize) -> proto::solver::RegionInfo {
+    let ns = case.regions[i].solver_keys.get("ns");
+    let cells = |k: &str| {
+        ns.and_then(|t| t.get(k))
+            .and_then(|v| v.as_integer())
+            .and_then(|n| usize::try_from(n).ok())
+    };
+    proto::solver::RegionInfo {
+        grid: cells("nx").zip(cells("ny")).map(|(nx, ny)| [nx, ny]),
+        ..Default::default()
+    }
+}
+
 fn main() -> ExitCode {
     if proto::solver::is_validate_command() {
-        return proto::solver::validate_main("fault-solver", |_, _| Ok(Default::default()));
+        return proto::solver::validate_main("fault-solver", |case, i| Ok(stand_in_info(case, i)));
     }
     let cli = Cli::parse();
     let fault = parse_fault(&cli.args.region);
