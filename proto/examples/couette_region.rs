@@ -67,7 +67,9 @@ impl Couette {
 impl Solver for Couette {
     type Error = String;
     fn describe(&self) -> String {
-        format!("couette_region (analytic plane Couette{})", self.label)
+        format!("couette_region (analytic plane Couette) {}", self.label)
+            .trim_end()
+            .into()
     }
     fn kind(&self) -> SolverKind {
         SolverKind::Ns
