@@ -10,9 +10,6 @@ use serde::{Deserialize, Serialize};
 /// bytes), tags and cell index, and its share of the half Verlet list (up to ~60 neighbours of
 /// 4 bytes at the presets' densities); rounded up.
 const BYTES_PER_PARTICLE: f64 = 512.0;
-/// Largest number density (particles per unit volume, region units) of the fluid presets
-/// (Tables 1 and 2: n = 3).
-pub const MAX_DENSITY: f64 = 3.0;
 
 /// `[region.particles]`: the particle region's parameters.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -138,7 +135,8 @@ fn parse<T: serde::de::DeserializeOwned>(
 }
 
 /// Region `index`'s `[region.particles]`, parsed and checked: every key of the section
-/// known, every number in range, and the region within the machine's memory and cores.
+/// known, every number in range, and the region within the machine's bins and cores (its
+/// memory, which needs the fluid's density: [`check_memory`]).
 pub fn particle_params(case: &Case, index: usize) -> proto::Result<ParticleParams> {
     let r = &case.regions[index];
     let key = |k: &str| format!("region[{index}] ({}).{k}", r.name);
@@ -229,11 +227,23 @@ pub fn particle_params(case: &Case, index: usize) -> proto::Result<ParticleParam
             ),
         ));
     }
-    let (bytes, what) = memory(case, index, &p);
+    Ok(p)
+}
+
+/// The region's estimated memory at number `density` within the machine's: the bytes, or the
+/// error naming `particles.depth`.
+pub fn check_memory(
+    case: &Case,
+    index: usize,
+    p: &ParticleParams,
+    density: f64,
+) -> proto::Result<f64> {
+    let (bytes, what) = memory(case, index, p, density);
     if let Some(mem) = machine_memory() {
         if bytes.is_nan() || bytes > mem {
+            let r = &case.regions[index];
             return Err(case.invalid(
-                key("particles.depth"),
+                format!("region[{index}] ({}).particles.depth", r.name),
                 format!(
                     "{what} need about {} of memory, more than this machine's {}: make the region smaller",
                     proto::case::sizes::gib(bytes),
@@ -242,18 +252,18 @@ pub fn particle_params(case: &Case, index: usize) -> proto::Result<ParticleParam
             ));
         }
     }
-    Ok(p)
+    Ok(bytes)
 }
 
-/// Estimated memory of the region's process, bytes, and what it counts.
-pub fn memory(case: &Case, index: usize, p: &ParticleParams) -> (f64, String) {
+/// Estimated memory of the region's process at number `density`, bytes, and what it counts.
+pub fn memory(case: &Case, index: usize, p: &ParticleParams, density: f64) -> (f64, String) {
     let r = &case.regions[index];
     let l = proto::units::UnitMap::between(case.units, r.units_or(case.units)).length;
     let volume = (r.x[1] - r.x[0]) * l * (r.y[1] - r.y[0]) * l * p.depth;
-    let n = MAX_DENSITY * volume;
+    let n = density * volume;
     (
         n * BYTES_PER_PARTICLE,
-        format!("about {n:.3e} particles (volume {volume:.3e} at density {MAX_DENSITY})"),
+        format!("about {n:.3e} particles (volume {volume:.3e} at density {density})"),
     )
 }
 

@@ -27,6 +27,7 @@ pub fn check<F: ParticleFluid>(case: &Case, index: usize) -> proto::Result<Regio
     }
     let name = preset.name().to_string();
     let s = preset.shared_mut();
+    let memory = crate::case_keys::check_memory(case, index, &p, *s.density)?;
     Ok(RegionInfo {
         summary: format!("fluid {}, depth {}", p.fluid, p.depth),
         fluid: Some(FluidState {
@@ -39,9 +40,9 @@ pub fn check<F: ParticleFluid>(case: &Case, index: usize) -> proto::Result<Regio
         depth: Some(p.depth),
         autocorrelation_time: p.autocorrelation_time,
         bin_width: Some(p.bin_width),
-        // the presets' number density is at most 3
-        work_per_step: Some(3.0 * (r.x[1] - r.x[0]) * (r.y[1] - r.y[0]) * p.depth),
-        memory_bytes: Some(crate::case_keys::memory(case, index, &p).0),
+        // particles: the fluid's number density over the box (case units, as written)
+        work_per_step: Some(*s.density * (r.x[1] - r.x[0]) * (r.y[1] - r.y[0]) * p.depth),
+        memory_bytes: Some(memory),
         ..RegionInfo::default()
     })
 }
