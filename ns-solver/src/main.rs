@@ -25,8 +25,10 @@ struct Cli {
 
 fn main() -> ExitCode {
     if proto::solver::is_validate_command() {
-        // the grid and ν of an ns region are still checked by the case's own rules
-        return proto::solver::validate_main("ns-solver", |_, _| Ok(()));
+        // its grid and ν: docs/protocol.md §1
+        return proto::solver::validate_main("ns-solver", |case, i| {
+            ns_solver::case_keys::ns_keys(case, i).map(|k| ns_solver::case_keys::region_info(&k))
+        });
     }
     let cli = Cli::parse();
     proto::serve(&cli.args, NsRegion::new)
