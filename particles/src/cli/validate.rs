@@ -25,6 +25,24 @@ pub fn check<F: ParticleFluid>(case: &Case, index: usize) -> proto::Result<Regio
     if let Some(fp) = &p.params {
         F::check_case_params(fp).map_err(|reason| case.invalid(key("particles.params"), reason))?;
     }
+    // z is periodic: the minimum-image pair search needs the depth to hold 2 r_c
+    let mut fluid = preset.clone();
+    if let Some(fp) = &p.params {
+        fluid.apply_case_params(fp);
+    }
+    let rc = fluid.cutoff();
+    if p.depth < 2.0 * rc {
+        return Err(case.invalid(
+            key("particles.depth"),
+            format!(
+                "depth {} is shorter than 2 r_c = {} of fluid `{}` (z is periodic): use at least {}",
+                p.depth,
+                2.0 * rc,
+                p.fluid,
+                2.0 * rc
+            ),
+        ));
+    }
     let name = preset.name().to_string();
     let s = preset.shared_mut();
     let memory = crate::case_keys::check_memory(case, index, &p, *s.density)?;
