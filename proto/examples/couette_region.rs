@@ -1,14 +1,8 @@
-//! An analytic Couette region, the smallest solver of the protocol (docs/protocol.md): the
-//! steady plane Couette flow u(y) = u_b + (u_t − u_b)(y − y0)/(y1 − y0), v = 0, between the
-//! mean tangential velocities u_b, u_t of its bottom and top sides (walls or coupled values).
-//! It takes no time steps of its own; every sample is that profile (region units).
-//!
-//! `couette_region --case CASE --region NAME --run-id ID [--out DIR] [--set KEY=VALUE]...`
-//! (and `couette_region validate --case CASE --region NAME [--set KEY=VALUE]...`),
-//! named in a case by `binary = "..."` with `solver = "ns"` (the continuum it stands for) or
-//! under a name of its own (`solver = "couette-example"`, a third-party solver), or by
-//! `coupler run CASE --region NAME.binary=PATH`. Its own key, `couette = { label = "TEXT" }`
-//! (optional; other keys it ignores), names it in its describe line.
+//! An analytic Couette region, the smallest solver of the protocol (docs/protocol.md): the steady
+//! profile u(y) = u_b + (u_t − u_b)(y − y0)/(y1 − y0), v = 0, between the mean tangential
+//! velocities u_b, u_t of its bottom and top sides; no time steps of its own (region units).
+//! `couette_region --case F --region R --run-id ID` or `couette_region validate --case F --region
+//! R`; its own key `couette = { label = "TEXT" }` (optional) names it in its describe line.
 
 use clap::Parser;
 use proto::case::{Boundary, Case, SolverKind};
@@ -67,9 +61,8 @@ impl Couette {
 impl Solver for Couette {
     type Error = String;
     fn describe(&self) -> String {
-        format!("couette_region (analytic plane Couette) {}", self.label)
-            .trim_end()
-            .into()
+        let d = format!("couette_region (analytic plane Couette) {}", self.label);
+        d.trim_end().into()
     }
     fn kind(&self) -> SolverKind {
         SolverKind::Ns
