@@ -92,6 +92,19 @@ fn example_solver_between_ns_layers() {
     assert!(e < 1e-6, "linf_rel {e}");
 }
 
+/// `ns-ns-couette.toml` split around its middle NS region: the text before `name = "middle"`,
+/// the region's keys between `solver = "ns"` and its `ns` grid, and the text after the grid.
+fn middle_region_parts() -> (String, String, String) {
+    let text = std::fs::read_to_string(case("ns-ns-couette.toml")).expect("read ns-ns-couette");
+    let (head, rest) = text
+        .split_once("name = \"middle\"\nsolver = \"ns\"\n")
+        .expect("the middle region of ns-ns-couette");
+    let (middle, tail) = rest
+        .split_once("ns = { nx = 4, ny = 32 }\n")
+        .expect("the middle region's grid");
+    (head.to_string(), middle.to_string(), tail.to_string())
+}
+
 /// The example under its own solver name, as a third-party solver is named: the middle layer
 /// of `ns-ns-couette` says `solver = "couette-example"` and `binary = PATH` (no `ns` grid: the
 /// example has none), in a case written beside the run. The coupler launches that binary and
@@ -102,13 +115,7 @@ fn example_solver_between_ns_layers() {
 fn example_solver_under_its_own_name() {
     let ex = example();
     let out = out_dir("example-named");
-    let text = std::fs::read_to_string(case("ns-ns-couette.toml")).expect("read ns-ns-couette");
-    let (head, rest) = text
-        .split_once("name = \"middle\"\nsolver = \"ns\"\n")
-        .expect("the middle region of ns-ns-couette");
-    let (middle, tail) = rest
-        .split_once("ns = { nx = 4, ny = 32 }\n")
-        .expect("the middle region's grid");
+    let (head, middle, tail) = middle_region_parts();
     let named = |binary: &str| {
         format!("{head}name = \"middle\"\nsolver = \"couette-example\"\n{binary}{middle}{tail}")
     };
@@ -323,13 +330,7 @@ fn python_solver_refuses_a_bad_case() {
 #[test]
 fn example_solver_checks_its_own_key() {
     let ex = example();
-    let text = std::fs::read_to_string(case("ns-ns-couette.toml")).expect("read ns-ns-couette");
-    let (head, rest) = text
-        .split_once("name = \"middle\"\nsolver = \"ns\"\n")
-        .expect("the middle region of ns-ns-couette");
-    let (middle, tail) = rest
-        .split_once("ns = { nx = 4, ny = 32 }\n")
-        .expect("the middle region's grid");
+    let (head, middle, tail) = middle_region_parts();
     let dir = out_dir("example-own-key").with_extension("cases");
     std::fs::create_dir_all(&dir).expect("create case dir");
     let check = |file: &str, label: &str| {
