@@ -143,18 +143,15 @@ fn rel(v: f64, mean: f64) -> f64 {
 }
 
 impl Monitor {
-    /// A monitor for the regions of `case`.
-    pub fn new(case: &Case) -> Self {
+    /// A monitor for the regions of `case`; `particle`: per region, whether it samples
+    /// particles ([`crate::plan::Plan::is_particle`]), the regions whose health is judged.
+    pub fn new(case: &Case, particle: Vec<bool>) -> Self {
         let n = case.regions.len();
         Monitor {
             bounds: case.health,
             names: case.regions.iter().map(|r| r.name.clone()).collect(),
             dt: case.regions.iter().map(|r| r.dt).collect(),
-            particle: case
-                .regions
-                .iter()
-                .map(|r| r.solver.is_particle())
-                .collect(),
+            particle,
             causes: case.regions.iter().map(cause).collect(),
             reported: vec![false; n],
             phase_names: case.phases.iter().map(|p| p.name.clone()).collect(),
@@ -561,7 +558,13 @@ mod tests {
         let case = proto::Case::load(&path).expect("case loads");
         let r = case.region_index("dpd").expect("dpd region");
         for (failed, verdict) in [(4, Verdict::Ok), (100, Verdict::Fail)] {
-            let mut m = Monitor::new(&case);
+            let mut m = Monitor::new(
+                &case,
+                case.regions
+                    .iter()
+                    .map(|r| r.solver.is_particle())
+                    .collect(),
+            );
             m.record(r, &report(0, 0), 0).expect("healthy");
             m.start_phase(0);
             m.record(r, &report(500, failed / 2), 1)

@@ -32,6 +32,7 @@
 //! start of every phase τ is therefore restarted from the step-weighted mean of the stress
 //! applied over the second half of the previous phase, the better estimate of its steady value.
 
+use crate::interface_settling::{settling, Settling};
 use crate::plan::{InterfacePlan, Plan};
 use crate::statistics::standard_error;
 use proto::case::Case;
@@ -75,6 +76,9 @@ pub struct InterfaceReport {
     pub window_jump: Option<f64>,
     /// Its standard error.
     pub window_jump_se: Option<f64>,
+    /// Whether the window jumps of the last phase have settled
+    /// ([`crate::interface_settling`]); None with too few windows.
+    pub settling: Option<Settling>,
     /// Every window.
     pub history: InterfaceHistory,
 }
@@ -429,10 +433,18 @@ impl Interfaces {
             let t = it.tangential;
             let n = it.points.len().max(1) as f64;
             let mut rows = self.history[k].clone();
-            // the final window was never seen by `update`
+            // the windows of the last phase: those `update` saw since it began, and the final
+            // one, never seen by `update`
+            let mut current = self.phase_stress[k].len();
             if let Some((row, _, _)) = self.window(case, plan, k, latest) {
                 rows.push(row);
+                current += 1;
             }
+            let last_phase = &rows[rows.len() - current.min(rows.len())..];
+            let settled = settling(
+                &last_phase.iter().map(|r| r.jump).collect::<Vec<_>>(),
+                &last_phase.iter().map(|r| r.jump_se).collect::<Vec<_>>(),
+            );
             // the averaged span: the trailing windows accumulated into one average
             let first = rows.iter().rposition(|r| !r.continued).unwrap_or(0);
             let span = &rows[first.min(rows.len())..];
@@ -466,6 +478,7 @@ impl Interfaces {
                     max_point_jump: point_max,
                     window_jump: last.map(|r| r.jump),
                     window_jump_se: last.map(|r| r.jump_se),
+                    settling: settled,
                     history: InterfaceHistory {
                         steps: rows.iter().map(|r| r.steps).collect(),
                         stress: rows.iter().map(|r| r.stress).collect(),

@@ -17,6 +17,7 @@ mod error;
 mod flux;
 mod health;
 mod interface;
+mod interface_settling;
 mod interrupt;
 mod iqn_ils;
 mod launch;

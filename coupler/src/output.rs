@@ -485,6 +485,9 @@ pub enum RunStatus {
     MaxIterations,
     /// Outside the `[health]` bounds (a verdict `fail`): never converged.
     Unhealthy,
+    /// A zero-overlap interface's velocity jump still scatters from window to window beyond
+    /// what a settled interface loop gives (`interfaces` → `settling`): never converged.
+    InterfaceUnsettled,
     /// Stopped by SIGINT/SIGTERM.
     Interrupted,
     /// Stopped by an error (`summary.json` → `error`).
@@ -493,10 +496,11 @@ pub enum RunStatus {
 
 impl RunStatus {
     /// Every status, for parsing.
-    pub const ALL: [RunStatus; 5] = [
+    pub const ALL: [RunStatus; 6] = [
         RunStatus::Converged,
         RunStatus::MaxIterations,
         RunStatus::Unhealthy,
+        RunStatus::InterfaceUnsettled,
         RunStatus::Interrupted,
         RunStatus::Failed,
     ];
@@ -507,6 +511,7 @@ impl RunStatus {
             RunStatus::Converged => "converged",
             RunStatus::MaxIterations => "max_iterations",
             RunStatus::Unhealthy => "unhealthy",
+            RunStatus::InterfaceUnsettled => "interface_unsettled",
             RunStatus::Interrupted => "interrupted",
             RunStatus::Failed => "failed",
         }

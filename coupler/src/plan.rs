@@ -208,6 +208,12 @@ fn default_points(case: &Case, info: &RegionInfo, receiver: usize, side: usize) 
 }
 
 impl Plan {
+    /// Whether region `r` samples particles, as its solver says (`validate`: a fluid state):
+    /// its values carry sampling variances and its health is judged.
+    pub fn is_particle(&self, r: usize) -> bool {
+        self.regions[r].info.is_particle()
+    }
+
     /// Build the plan of a validated case with its regions' `solvers`.
     pub fn new(case: &Case, solvers: &Solvers) -> Result<Plan> {
         if let Some(ph) = case.phases.iter().find(|p| p.tau_pending()) {
@@ -268,6 +274,22 @@ impl Plan {
                     let pi = case.region_index(partner).expect("validated");
                     if pi < ri {
                         continue; // listed from the other side
+                    }
+                    // a third-party solver passes the case check; its own answer decides
+                    for q in [ri, pi] {
+                        if !solvers.info[q].is_particle() {
+                            return Err(CouplerError::Proto(case.invalid(
+                                format!(
+                                    "region[{ri}] ({}).{}.partner",
+                                    r.name,
+                                    proto::case::SIDES[side]
+                                ),
+                                format!(
+                                    "zero-overlap interfaces join two particle regions, and the solver of region `{}` reports no particle fluid (`validate`, docs/protocol.md §1)",
+                                    case.regions[q].name
+                                ),
+                            )));
+                        }
                     }
                     let n = points.unwrap_or(33);
                     let (p0, p1) = r.side_segment(side);

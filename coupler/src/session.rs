@@ -97,7 +97,12 @@ impl<'a> Session<'a> {
             stats: crate::tracker::Tracker::new(plan),
             series: crate::window_series::WindowSeries::new(plan),
             interfaces: crate::interface::Interfaces::new(case, plan),
-            health: crate::health::Monitor::new(case),
+            health: crate::health::Monitor::new(
+                case,
+                (0..plan.regions.len())
+                    .map(|r| plan.is_particle(r))
+                    .collect(),
+            ),
             accel: crate::acceleration::Aitken::default(),
             iqn: crate::iqn_ils::IqnIls::default(),
             iqn_next: vec![None; plan.exchanges.len()],

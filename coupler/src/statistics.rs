@@ -57,6 +57,29 @@ pub fn mean(xs: &[f64]) -> f64 {
     xs.iter().sum::<f64>() / xs.len() as f64
 }
 
+/// Lag-1 autocorrelation of `xs` about their mean: ρ₁ = Σ (x_k − x̄)(x_{k+1} − x̄) / Σ (x_k − x̄)².
+/// None with fewer than 3 values or no variation.
+pub fn lag1_correlation(xs: &[f64]) -> Option<f64> {
+    if xs.len() < 3 {
+        return None;
+    }
+    let m = mean(xs);
+    let ss: f64 = xs.iter().map(|x| (x - m).powi(2)).sum();
+    if ss <= 0.0 {
+        return None;
+    }
+    let c: f64 = xs.windows(2).map(|w| (w[0] - m) * (w[1] - m)).sum();
+    Some(c / ss)
+}
+
+/// Upper quantile of the χ² distribution with `n` degrees of freedom (n > 0, not necessarily
+/// whole) at the standard normal quantile `z` (3.09 for p = 0.999), by Wilson and Hilferty
+/// (1931): χ²_{n,p} ≈ n (1 − 2/(9n) + z √(2/(9n)))³.
+pub fn chi2_quantile(n: f64, z: f64) -> f64 {
+    let a = 2.0 / (9.0 * n);
+    n * (1.0 - a + z * a.sqrt()).powi(3)
+}
+
 /// Successive-difference (von Neumann) variance of `xs`: σ² = Σ (x_{k+1} − x_k)² / (2 (n − 1)).
 /// A slow drift or a slowly wandering component cancels to first order, so this is the
 /// variance of the fast (sample-to-sample) part alone. None with fewer than 2 values.
@@ -186,6 +209,35 @@ pub fn standard_error(rec: &SampleRecord, factor: f64) -> Option<[f64; 2]> {
 pub(crate) mod tests {
     use super::*;
     use std::collections::VecDeque;
+
+    #[test]
+    fn chi2_quantiles_match_the_tables() {
+        // χ²_{n,0.999} from the tables (Abramowitz & Stegun 26.8); Wilson–Hilferty is within
+        // 1.5% from n = 4 and 0.6% from n = 10
+        for (n, table, tol) in [
+            (4.0, 18.467, 0.015),
+            (10.0, 29.588, 0.006),
+            (20.0, 45.315, 0.006),
+        ] {
+            let q = chi2_quantile(n, 3.09);
+            assert!(
+                (q / table - 1.0).abs() < tol,
+                "n = {n}: {q} against {table}"
+            );
+        }
+    }
+
+    #[test]
+    fn lag1_correlation_of_white_and_alternating_series() {
+        let white: Vec<f64> = (0..4000).map(noise).collect();
+        // white: ρ₁ ~ N(0, 1/n), 4 σ = 0.063
+        assert!(lag1_correlation(&white).expect("values").abs() < 0.063);
+        let alt: Vec<f64> = (0..100)
+            .map(|k| if k % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        assert!((lag1_correlation(&alt).expect("values") + 1.0).abs() < 0.02);
+        assert!(lag1_correlation(&[1.0, 1.0, 1.0]).is_none());
+    }
 
     /// Deterministic noise with zero mean and unit variance (a hash of the index).
     pub(crate) fn noise(k: u64) -> f64 {

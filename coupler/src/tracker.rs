@@ -79,13 +79,12 @@ impl Tracker {
     /// `accumulated`: the samples average over several windows (final averaging).
     pub fn record(
         &mut self,
-        case: &Case,
         plan: &Plan,
         latest: &[Vec<Option<SampleMessage>>],
         accumulated: bool,
     ) {
         for (e, x) in plan.exchanges.iter().enumerate() {
-            if !case.regions[x.source].solver.is_particle() {
+            if !plan.is_particle(x.source) {
                 continue;
             }
             let Some(msg) = &latest[x.source][x.source_set as usize] else {

@@ -3,7 +3,6 @@
 
 use crate::plan::Plan;
 use crate::statistics::window_values;
-use proto::case::Case;
 use proto::channel::SampleMessage;
 use proto::payload::SampleRecord;
 
@@ -52,9 +51,9 @@ impl WindowSeries {
     /// each iteration of an averaging phase with `boundary_values = "window"`: the continuum
     /// regions then follow each window's boundary values, and their average over the windows
     /// is the profile that belongs to the particle regions' running averages).
-    pub fn record_continuum(&mut self, case: &Case, latest: &[Vec<Option<SampleMessage>>]) {
+    pub fn record_continuum(&mut self, plan: &Plan, latest: &[Vec<Option<SampleMessage>>]) {
         for (r, sets) in latest.iter().enumerate() {
-            if case.regions[r].solver.is_particle() {
+            if plan.is_particle(r) {
                 continue;
             }
             for (set, msg) in sets.iter().enumerate() {
@@ -93,12 +92,12 @@ impl WindowSeries {
     /// average this window together with the earlier ones of the phase.
     pub fn record(
         &mut self,
-        case: &Case,
+        plan: &Plan,
         latest: &[Vec<Option<SampleMessage>>],
         accumulated: bool,
     ) {
         for (r, sets) in latest.iter().enumerate() {
-            if !case.regions[r].solver.is_particle() {
+            if !plan.is_particle(r) {
                 continue;
             }
             for (set, msg) in sets.iter().enumerate() {

@@ -64,6 +64,37 @@ fn dt_0_02_is_not_reported_converged() {
     assert!(f(&h["temperature_error"]) > 0.5, "{h}");
 }
 
+/// A particle solver under a name the workspace does not know (`md-solver` as the third-party
+/// solver `lj-md`, given by its binary) is judged as a particle region because its `validate`
+/// answer reports a fluid state, not by its name: with a temperature bound of ±0.1%, far inside
+/// the MD region's measured +3.3% (transient) and +5.8% (average) of viscous heating at this
+/// shear (docs/health.md), both phases' verdicts fail and the run is `unhealthy`, exit 4.
+#[test]
+fn a_third_party_particle_solver_is_health_checked() {
+    let md = format!(
+        "region.md.binary={:?}",
+        bin("md-solver").display().to_string()
+    );
+    let (o, out) = run(
+        "couette-small.toml",
+        "health-third-party",
+        &[
+            "health={temperature_tolerance = 0.001}",
+            "region.md.solver=\"lj-md\"",
+            &md,
+        ],
+        &[],
+    );
+    let text = show(&o);
+    assert_eq!(o.status.code(), Some(4), "{text}");
+    let s = summary(&out);
+    assert_eq!(s["status"], "unhealthy", "{text}");
+    for phase in ["transient", "average"] {
+        let h = phase_health(&s, "md", phase);
+        assert_eq!(h["verdict"], "fail", "{h}");
+    }
+}
+
 /// dt = 0.05: the particle region whose values went wrong is named, not the NS region they
 /// would have been forwarded to (the check runs on the region's `Done`, before its samples
 /// are sent on).

@@ -72,9 +72,9 @@ fn thin_overlaps_still_converge_to_the_exact_profile() {
 }
 
 /// An unstable zero-overlap interface: `interface_gain` 4 on the MD | DPD Couette channel
-/// (measured, docs/stability.md: 0.6 still converges to 1.3% of U, 2 keeps the interface jump
-/// in a limit cycle of ±20% of U, 3 and more drive the MD region's temperature to a runaway
-/// within 10–45 exchanges). The run must stop with the runaway diagnostic naming the MD region
+/// (measured, docs/stability.md: 0.6 still converges to 1.3% of U, 1–1.5 keep the interface
+/// jump in a limit cycle, 2 and more drive the MD region's temperature to a runaway within
+/// 10–410 exchanges). The run must stop with the runaway diagnostic naming the MD region
 /// and the interface gain among the causes, and never finish as converged.
 #[test]
 fn an_unstable_interface_gain_is_stopped_not_reported() {
@@ -92,6 +92,33 @@ fn an_unstable_interface_gain_is_stopped_not_reported() {
     );
     let s = summary(&out);
     assert_eq!(s["status"], "failed", "{text}");
+}
+
+/// An interface in a limit cycle: `interface_gain` 1.5 on the same channel keeps the MD region
+/// below its runaway, but the interface stress overshoots every window and the window jumps
+/// of the averaging phase scatter 8.5 and 10.3 × their standard error (seeds 1/2 and 5/6,
+/// docs/stability.md) against a bound of about 2.1 for a loop that does not overshoot (0.6:
+/// 1.6–1.8; the default 0.08: 0.9–1.3). The run must end `interface_unsettled`, exit 4, with
+/// the diagnostic naming the interface and the gain, and never report converged.
+#[test]
+fn an_interface_in_a_limit_cycle_is_not_reported_converged() {
+    let out = out_dir("stability-interface-cycle");
+    let o = coupler_run(
+        &case("couette-zero-overlap-small.toml"),
+        &out,
+        &["--set", TIMEOUT, "--set", "schedule.interface_gain=1.5"],
+    );
+    let text = show(&o);
+    assert_eq!(o.status.code(), Some(4), "{text}");
+    assert!(
+        text.contains("interface md.top|dpd.bottom: not settled")
+            && text.contains("schedule.interface_gain"),
+        "{text}"
+    );
+    let s = summary(&out);
+    assert_eq!(s["status"], "interface_unsettled", "{s:#}");
+    let st = &s["interfaces"]["md.top|dpd.bottom"]["settling"];
+    assert_eq!(st["settled"], false, "{st:#}");
 }
 
 /// A coupled iteration that diverges: the middle NS layer of the Couette channel replaced by

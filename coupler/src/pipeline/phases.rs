@@ -126,16 +126,12 @@ impl Session<'_> {
                 run.exchange_s += (wall - compute).max(0.0);
                 run.residual_log.push((iteration, pi, residual, noise));
                 self.timers.judgement.start();
-                self.stats.record(
-                    case,
-                    self.plan,
-                    &self.t.latest,
-                    flags & FLAG_ACCUMULATE != 0,
-                );
+                self.stats
+                    .record(self.plan, &self.t.latest, flags & FLAG_ACCUMULATE != 0);
                 self.series
-                    .record(case, &self.t.latest, flags & FLAG_ACCUMULATE != 0);
+                    .record(self.plan, &self.t.latest, flags & FLAG_ACCUMULATE != 0);
                 if ph.average && ph.boundary_values() == BoundaryValues::Window {
-                    self.series.record_continuum(case, &self.t.latest);
+                    self.series.record_continuum(self.plan, &self.t.latest);
                 }
                 let done = steady.push(residual, noise);
                 self.timers.judgement.stop();
@@ -236,6 +232,21 @@ impl Session<'_> {
         }
         report.statistical_error = self.stats.report(case, self.plan);
         report.interfaces = self.interfaces.report(case, self.plan, &self.t.latest);
+        for (name, i) in &report.interfaces {
+            let Some(st) = i.settling.as_ref().filter(|s| !s.settled) else {
+                continue;
+            };
+            eprintln!(
+                "interface {name}: not settled: over the last {} windows the velocity jump \
+                 scatters {:.2} × its standard error, above the {:.2} of an interface loop \
+                 that does not overshoot; the interface stress oscillates and the averaged \
+                 profile carries it: lower schedule.interface_gain (now {})",
+                st.windows, st.scatter, st.bound, case.schedule.interface_gain
+            );
+            if report.status == RunStatus::Converged {
+                report.status = RunStatus::InterfaceUnsettled;
+            }
+        }
         self.timers.report.stop();
         // 5. output by the solvers, then they exit
         let seqs: Vec<u64> = (0..all.len())
@@ -287,7 +298,7 @@ impl Session<'_> {
             Mode::Sequential => {
                 for &r in &order {
                     if windows {
-                        self.series.record(case, &self.t.latest, accumulated);
+                        self.series.record(self.plan, &self.t.latest, accumulated);
                     }
                     self.send_boundaries(r, iteration, windows)?;
                     let seq = self.advance(r, phase, iteration, flags)?;
@@ -296,7 +307,7 @@ impl Session<'_> {
             }
             Mode::Concurrent => {
                 if windows {
-                    self.series.record(case, &self.t.latest, accumulated);
+                    self.series.record(self.plan, &self.t.latest, accumulated);
                 }
                 for &r in &order {
                     self.send_boundaries(r, iteration, windows)?;

@@ -67,8 +67,9 @@ impl SolverName {
     pub fn default_binary(&self) -> Option<&'static str> {
         self.known().map(SolverKind::default_binary)
     }
-    /// Whether the region samples particles: the dpd and md models. A third-party solver is
-    /// treated as a continuum (its values carry no sampling variance).
+    /// Whether the region is one of the workspace's particle models (dpd, md). For a
+    /// third-party solver this is false; what its region is comes from its `validate` answer
+    /// (`RegionInfo::is_particle`).
     pub fn is_particle(&self) -> bool {
         self.known().is_some_and(SolverKind::is_particle)
     }

@@ -211,7 +211,8 @@ fn parse_fault(region: &str) -> Fault {
 
 /// What the stand-in says of its region (docs/protocol.md §1): the grid of an `ns` table when
 /// the region has one, as `ns-solver` would, so that the coupler plans the same exchange
-/// points for the stand-in as for the solver it replaces; nothing else.
+/// points for the stand-in as for the solver it replaces, and a nominal fluid when it stands
+/// in for a particle model; nothing else.
 fn stand_in_info(case: &Case, i: usize) -> proto::solver::RegionInfo {
     let ns = case.regions[i].solver_keys.get("ns");
     let cells = |k: &str| {
@@ -219,8 +220,20 @@ fn stand_in_info(case: &Case, i: usize) -> proto::solver::RegionInfo {
             .and_then(|v| v.as_integer())
             .and_then(|n| usize::try_from(n).ok())
     };
+    // standing in for a particle model, it says it is a particle region (a nominal fluid), so
+    // that the coupler treats it as the region it replaces
+    let particle = case.regions[i]
+        .solver
+        .known()
+        .is_some_and(SolverKind::is_particle);
     proto::solver::RegionInfo {
         grid: cells("nx").zip(cells("ny")).map(|(nx, ny)| [nx, ny]),
+        fluid: particle.then(|| proto::solver::FluidState {
+            fluid: "stand-in".into(),
+            density: 3.0,
+            kbt: 1.0,
+            mass: 1.0,
+        }),
         ..Default::default()
     }
 }

@@ -3,7 +3,7 @@
 
 use super::geometry::interior_covers;
 use super::rules::{close, points_in_range};
-use crate::case::{Boundary, Case};
+use crate::case::{Boundary, Case, SolverName};
 use crate::error::Result;
 use crate::side::Side;
 
@@ -62,7 +62,10 @@ pub(super) fn check(case: &Case) -> Result<()> {
                     if other.name == r.name {
                         return Err(case.invalid(k, "a region cannot be its own partner"));
                     }
-                    if !r.solver.is_particle() || !other.solver.is_particle() {
+                    // a known continuum is refused here; a third-party solver's own answer
+                    // (`validate`) is checked by the coupler's plan
+                    let continuum = |n: &SolverName| n.known().is_some_and(|k| !k.is_particle());
+                    if continuum(&r.solver) || continuum(&other.solver) {
                         return Err(case.invalid(
                             k,
                             "zero-overlap interfaces join two particle regions (dpd or md)",
