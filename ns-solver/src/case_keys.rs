@@ -18,8 +18,8 @@ pub struct NsParams {
     pub nx: usize,
     /// Cells in y.
     pub ny: usize,
-    /// The excluded rectangle, read by the case as the region's geometry
-    /// ([`Region::exclude`]).
+    /// The excluded rectangle as case format 1 wrote it, read by the case as the region's
+    /// geometry ([`Region::exclude`]).
     #[serde(default, rename = "exclude")]
     _exclude: Option<toml::Value>,
 }
@@ -42,10 +42,7 @@ pub fn ns_keys(case: &Case, index: usize) -> proto::Result<NsKeys> {
     let Some(section) = keys.get("ns") else {
         return Err(case.invalid(key("ns"), "an ns region needs [region.ns] with nx and ny"));
     };
-    let ns: NsParams = section
-        .clone()
-        .try_into()
-        .map_err(|e| case.invalid(key("ns"), e.to_string().trim_end().replace('\n', " ")))?;
+    let ns: NsParams = case.parse_key(key("ns"), section)?;
     if ns.nx < 2 || ns.ny < 2 {
         return Err(case.invalid(key("ns"), "nx and ny must be at least 2"));
     }
@@ -113,7 +110,7 @@ fn exclude_on_grid(case: &Case, ri: usize, r: &Region, ns: &NsParams) -> proto::
     let Some(x) = r.exclude() else {
         return Ok(());
     };
-    let key = |k: &str| format!("region[{ri}] ({}).ns.exclude.{k}", r.name);
+    let key = |k: &str| r.exclude_key(ri, k);
     for (k, e, ext, n) in [("x", x.x, r.x, ns.nx), ("y", x.y, r.y, ns.ny)] {
         let h = (ext[1] - ext[0]) / n as f64;
         let cells = |c: f64| (c - ext[0]) / h;

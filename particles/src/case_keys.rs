@@ -123,23 +123,19 @@ fn positive(case: &Case, key: &str, v: f64) -> proto::Result<()> {
     }
 }
 
-/// A sub-table of the solver keys as `T`; a type error names `key`.
-fn parse<T: serde::de::DeserializeOwned>(
-    case: &Case,
-    key: &str,
-    v: &toml::Value,
-) -> proto::Result<T> {
-    v.clone()
-        .try_into()
-        .map_err(|e| case.invalid(key, e.to_string().trim_end().replace('\n', " ")))
-}
-
 /// Region `index`'s `[region.particles]`, parsed and checked: every key of the section
 /// known, every number in range, and the region within the machine's bins and cores (its
 /// memory, which needs the fluid's density: [`check_memory`]).
 pub fn particle_params(case: &Case, index: usize) -> proto::Result<ParticleParams> {
     let r = &case.regions[index];
     let key = |k: &str| format!("region[{index}] ({}).{k}", r.name);
+    if r.exclude().is_some() {
+        return Err(case.invalid(
+            key("exclude"),
+            "a particle region cannot exclude a rectangle (only ns regions take one): split \
+             the region into rectangles instead",
+        ));
+    }
     for k in r.solver_keys.keys() {
         match k.as_str() {
             "particles" => {}
@@ -163,12 +159,12 @@ pub fn particle_params(case: &Case, index: usize) -> proto::Result<ParticleParam
     };
     // the nested tables first, so that their errors name them
     if let Some(t) = section.get("params") {
-        parse::<FluidParams>(case, &key("particles.params"), t)?;
+        case.parse_key::<FluidParams>(key("particles.params"), t)?;
     }
     if let Some(t) = section.get("shear") {
-        parse::<ShearParams>(case, &key("particles.shear"), t)?;
+        case.parse_key::<ShearParams>(key("particles.shear"), t)?;
     }
-    let p: ParticleParams = parse(case, &key("particles"), section)?;
+    let p: ParticleParams = case.parse_key(key("particles"), section)?;
     positive(case, &key("particles.depth"), p.depth)?;
     positive(case, &key("particles.bin_width"), p.bin_width)?;
     positive(case, &key("particles.sample_cell[0]"), p.sample_cell[0])?;

@@ -1,43 +1,39 @@
 //! An analytic Couette region, the smallest solver of the protocol (docs/protocol.md): the steady
 //! profile u(y) = u_b + (u_t − u_b)(y − y0)/(y1 − y0), v = 0, between the mean tangential
-//! velocities u_b, u_t of its bottom and top sides; no time steps of its own (region units).
-//! `couette_region --case F --region R --run-id ID` or `couette_region validate --case F --region
-//! R`; its own key `couette = { label = "TEXT" }` (optional) names it in its describe line.
+//! velocities u_b, u_t of its bottom and top sides (region units). Run as `couette_region
+//! [validate] --case F --region R [--run-id ID]`; its own optional key `couette = { label }`.
 
-use clap::Parser;
 use proto::case::{Boundary, Case, SolverKind};
 use proto::payload::{PointValue, SampleRecord};
-use proto::{Solver, SolverArgs, SolverContext};
+use proto::{Solver, SolverContext};
 use std::collections::BTreeMap;
 use std::process::ExitCode;
 
-#[derive(Parser)]
-struct Cli {
-    #[command(flatten)]
-    args: SolverArgs,
-}
-
 /// The region: its y extent, the tangential velocity of its bottom and top, its probe sets.
+#[derive(Default)]
 struct Couette {
     y: [f64; 2],
     wall: [f64; 2],
     dt: f64,
     time: f64,
     probes: BTreeMap<u32, Vec<[f64; 2]>>,
+}
+
+/// The example's own key `couette = { label }`, checked as a solver checks its keys.
+#[derive(Default, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct Keys {
     label: String,
 }
 
-/// The example's own key `couette.label`, checked as a solver checks its keys.
-fn label(case: &Case, i: usize) -> proto::Result<String> {
-    let r = &case.regions[i];
-    match r.solver_keys.get("couette").map(|t| t.get("label")) {
-        None => Ok(String::new()),
-        Some(Some(toml::Value::String(l))) => Ok(l.clone()),
-        Some(_) => Err(case.invalid(
-            format!("region[{i}] ({}).couette.label", r.name),
-            "give the label as a string: couette = { label = \"TEXT\" }",
-        )),
-    }
+/// The answer to `validate` (docs/protocol.md §1): a continuum with no grid.
+fn describe_region(case: &Case, i: usize) -> proto::Result<proto::solver::RegionInfo> {
+    let keys: Keys = case.solver_key(i, "couette")?.unwrap_or_default();
+    let summary = format!("analytic Couette {}", keys.label);
+    Ok(proto::solver::RegionInfo {
+        summary,
+        ..Default::default()
+    })
 }
 
 impl Couette {
@@ -51,9 +47,7 @@ impl Couette {
             y: [r.y[0] * ctx.units.length, r.y[1] * ctx.units.length],
             wall: [side_u(&r.bottom), side_u(&r.top)],
             dt: r.dt,
-            time: 0.0,
-            probes: BTreeMap::new(),
-            label: label(ctx.case, ctx.region_index).map_err(|e| e.to_string())?,
+            ..Couette::default()
         })
     }
 }
@@ -61,8 +55,7 @@ impl Couette {
 impl Solver for Couette {
     type Error = String;
     fn describe(&self) -> String {
-        let d = format!("couette_region (analytic plane Couette) {}", self.label);
-        d.trim_end().into()
+        "couette_region (analytic plane Couette)".into()
     }
     fn kind(&self) -> SolverKind {
         SolverKind::Ns
@@ -102,15 +95,5 @@ impl Solver for Couette {
 }
 
 fn main() -> ExitCode {
-    if proto::solver::is_validate_command() {
-        return proto::solver::validate_main("couette_region", |case, i| {
-            let summary = format!("analytic Couette {}", label(case, i)?);
-            Ok(proto::solver::RegionInfo {
-                summary,
-                ..Default::default()
-            })
-        });
-    }
-    let cli = Cli::parse();
-    proto::serve(&cli.args, Couette::new)
+    proto::solver_main("couette_region", describe_region, Couette::new)
 }

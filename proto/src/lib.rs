@@ -20,6 +20,6 @@ pub mod units;
 
 pub use case::Case;
 pub use error::{ProtoError, Result};
-pub use serve::{serve, SolverArgs};
+pub use serve::{serve, solver_main, SolverArgs};
 pub use side::Side;
 pub use solver::{Solver, SolverContext};

@@ -49,6 +49,34 @@ pub const EXIT_USAGE: u8 = 2;
 /// Exit code when the coupler went away.
 pub const EXIT_ORPHANED: u8 = 3;
 
+/// The whole `main` of a solver binary `name` that has no commands of its own: `NAME validate
+/// --case F --region R` answers with `validate` ([`crate::solver::validate_main`]); anything
+/// else is a coupled run, [`SolverArgs`] then [`serve`].
+pub fn solver_main<S, F>(
+    name: &str,
+    validate: impl FnOnce(&Case, usize) -> crate::Result<crate::solver::RegionInfo>,
+    build: F,
+) -> ExitCode
+where
+    S: Solver,
+    F: FnOnce(&SolverContext) -> Result<S, S::Error>,
+{
+    use clap::{CommandFactory, FromArgMatches};
+    if crate::solver::is_validate_command() {
+        return crate::solver::validate_main(name, validate);
+    }
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: SolverArgs,
+    }
+    let m = Cli::command().bin_name(name.to_string()).get_matches();
+    match Cli::from_arg_matches(&m) {
+        Ok(cli) => serve(&cli.args, build),
+        Err(e) => e.exit(),
+    }
+}
+
 /// Run the serve loop; `build` makes the solver from its context.
 pub fn serve<S, F>(args: &SolverArgs, build: F) -> ExitCode
 where

@@ -1,5 +1,6 @@
-//! The excluded rectangle of an NS region (`ns.exclude`): the L-shaped cavity next to a region
-//! over its lid corner, its inner boundary indices, and the rules that reject a bad one.
+//! The excluded rectangle of an NS region (`exclude`; the cases here write it as case format 1
+//! did, `ns.exclude`): the L-shaped cavity next to a region over its lid corner, its inner
+//! boundary indices, and the rules that reject a bad one.
 
 use proto::case::{Boundary, Case, Region, INNER_BASE};
 use proto::ProtoError;
@@ -153,4 +154,25 @@ fn inner_wall_at_rest_is_the_default() {
             velocity: [0.0, 0.0]
         }
     );
+}
+
+/// The region-level spelling `exclude = {...}` gives the same geometry, and its errors name
+/// that key.
+#[test]
+fn the_region_level_key_is_the_same_rectangle() {
+    let ns = r#"ns = { nx = 10, ny = 10, exclude = { x = [40.0, 50.0], y = [40.0, 50.0], boundary = { kind = "coupled", source = "sq" } } }"#;
+    let own = "ns = { nx = 10, ny = 10 }\nexclude = { x = [40.0, 50.0], y = [40.0, 50.0], boundary = { kind = \"coupled\", source = \"sq\" } }";
+    assert!(CORNER.contains(ns));
+    let text = CORNER.replace(ns, own);
+    let (a, b) = (load(CORNER).expect("valid"), load(&text).expect("valid"));
+    assert_eq!(
+        a.regions[0].boundary_indices(),
+        b.regions[0].boundary_indices()
+    );
+    assert_eq!(
+        format!("{:?}", a.regions[0].exclude()),
+        format!("{:?}", b.regions[0].exclude())
+    );
+    let (key, _) = invalid(&text.replace("x = [40.0, 50.0]", "x = [40.0, 55.0]"));
+    assert_eq!(key, "region[0] (l).exclude.x");
 }

@@ -365,9 +365,9 @@ fn example_solver_checks_its_own_key() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         err.contains(&format!(
-            "{}: key `region[1] (middle).couette.label`",
+            "{}: key `region[1] (middle).couette`",
             path.display()
-        )) && err.contains("as a string"),
+        )) && err.contains("expected a string in `label`"),
         "{}",
         show(&o)
     );

@@ -87,8 +87,8 @@ impl Case {
         Ok(case)
     }
 
-    /// Read the geometry that lives among the solver keys: each region's excluded rectangle
-    /// (`ns.exclude`).
+    /// Read the geometry that case format 1 wrote among the solver keys: an excluded
+    /// rectangle as `ns.exclude` instead of the region's `exclude`.
     fn read_geometry(&mut self) -> Result<()> {
         for i in 0..self.regions.len() {
             let r = &self.regions[i];
@@ -96,11 +96,16 @@ impl Case {
                 continue;
             };
             let key = format!("region[{i}] ({}).ns.exclude", r.name);
-            let x: Exclude = x
-                .clone()
-                .try_into()
-                .map_err(|e| self.invalid(key, e.to_string().trim_end().replace('\n', " ")))?;
+            if r.excluded.is_some() {
+                return Err(self.invalid(
+                    key,
+                    "the region also has `exclude`: give the excluded rectangle once, as the \
+                     region's `exclude` (ns.exclude is the older spelling)",
+                ));
+            }
+            let x: Exclude = self.parse_key(key, x)?;
             self.regions[i].excluded = Some(x);
+            self.regions[i].exclude_written_as = "ns.exclude";
         }
         Ok(())
     }
@@ -131,6 +136,32 @@ impl Case {
     /// Index of a region by name.
     pub fn region_index(&self, name: &str) -> Option<usize> {
         self.regions.iter().position(|r| r.name == name)
+    }
+
+    /// The value `v` of key `key` as a solver's own type `T` (serde); a wrong type or an
+    /// unknown field is an error naming the file and `key`.
+    pub fn parse_key<T: serde::de::DeserializeOwned>(
+        &self,
+        key: impl Into<String>,
+        v: &toml::Value,
+    ) -> Result<T> {
+        v.clone()
+            .try_into()
+            .map_err(|e| self.invalid(key, e.to_string().trim_end().replace('\n', " ")))
+    }
+
+    /// Region `index`'s solver-owned key `name` (e.g. `particles`, or a third-party solver's
+    /// own table) as `T`, by [`Case::parse_key`]; None when the region has no such key.
+    pub fn solver_key<T: serde::de::DeserializeOwned>(
+        &self,
+        index: usize,
+        name: &str,
+    ) -> Result<Option<T>> {
+        let r = &self.regions[index];
+        r.solver_keys
+            .get(name)
+            .map(|v| self.parse_key(format!("region[{index}] ({}).{name}", r.name), v))
+            .transpose()
     }
 
     /// The error of key `key` of this case, for `reason` (file, key and reason in the message).

@@ -305,9 +305,9 @@ fn default_window() -> u64 {
 /// One subdomain, a rectangle [x0,x1]×[y0,y1] in case coordinates.
 ///
 /// The keys of every region, which this crate reads and checks: `name`, `solver`, `binary`,
-/// `dt`, `x`, `y`, `left`, `right`, `bottom`, `top`, `body_force`, `units`, `initial`, and the
-/// excluded rectangle `ns.exclude` (geometry the coupler routes boundaries by; case format 1
-/// writes it in the grid's table). Every other key is the solver's own
+/// `dt`, `x`, `y`, `left`, `right`, `bottom`, `top`, `body_force`, `units`, `initial` and
+/// `exclude` (also read where case format 1 wrote it, as `ns.exclude`). Every other key is the
+/// solver's own
 /// ([`Region::solver_keys`]): `nu` and `ns` of the `ns` model, `particles` of `dpd` and `md`,
 /// whatever a third-party solver takes. The solver parses and checks those itself (`SOLVER
 /// validate`, docs/protocol.md §1), so an unknown key is refused by the region's solver.
@@ -349,10 +349,13 @@ pub struct Region {
     /// The solver's own keys, as written (every key of the region not listed above).
     #[serde(flatten)]
     pub solver_keys: toml::Table,
-    /// The excluded rectangle, read from `ns.exclude` of the solver keys when the case is
-    /// loaded (it stays there for the solver too).
-    #[serde(skip)]
+    /// A rectangle cut out of the region, `exclude = { x, y, boundary }` (case units).
+    #[serde(default, rename = "exclude")]
     pub excluded: Option<Exclude>,
+    /// The key the excluded rectangle was written as: `exclude`, or `ns.exclude` (case format
+    /// 1, where it stays among the solver keys).
+    #[serde(skip)]
+    pub exclude_written_as: &'static str,
 }
 
 /// `initial = { file = "field.csv" }`: the CSV of [`crate::initial_field`], relative to the
@@ -405,9 +408,19 @@ impl Region {
             && p[1] <= self.y[1] + e
             && !excluded
     }
-    /// The excluded rectangle of the region (`ns.exclude`).
+    /// The excluded rectangle of the region (`exclude`).
     pub fn exclude(&self) -> Option<&Exclude> {
         self.excluded.as_ref()
+    }
+    /// The full key of sub-key `k` of the excluded rectangle of region `index` (this one), as
+    /// the case file wrote it: `region[i] (name).exclude.k` or `….ns.exclude.k`.
+    pub fn exclude_key(&self, index: usize, k: &str) -> String {
+        let at = if self.exclude_written_as.is_empty() {
+            "exclude"
+        } else {
+            self.exclude_written_as
+        };
+        format!("region[{index}] ({}).{at}.{k}", self.name)
     }
     /// The boundaries of the region: the four sides (0 left, 1 right, 2 bottom, 3 top), then
     /// [`INNER_BASE`] + e for each edge e of the excluded rectangle that lies inside the region.

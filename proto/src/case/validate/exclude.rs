@@ -1,4 +1,4 @@
-//! Load-time validation of the excluded rectangle of a region (`ns.exclude`) and of the
+//! Load-time validation of the excluded rectangle of a region (`exclude`) and of the
 //! coupled boundaries that meet it (its edges on grid lines: `ns-solver validate`).
 
 use super::geometry::interior_covers;
@@ -11,7 +11,7 @@ use super::rules::REL_EPS;
 pub(super) fn validate(case: &Case) -> Result<()> {
     for (ri, r) in case.regions.iter().enumerate() {
         let Some(x) = r.exclude() else { continue };
-        let key = |k: &str| format!("region[{ri}] ({}).ns.exclude.{k}", r.name);
+        let key = |k: &str| r.exclude_key(ri, k);
         let eps = REL_EPS * (r.x[1] - r.x[0]).max(r.y[1] - r.y[0]).max(1.0);
         // on the grid lines of the region: the NS solver's check (`ns-solver validate`)
         for (k, e, ext) in [("x", x.x, r.x), ("y", x.y, r.y)] {
