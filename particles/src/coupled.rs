@@ -12,6 +12,7 @@
 use crate::adaptive_shear::AdaptiveShearParams;
 use crate::boundary::{Face, FaceSpec};
 use crate::case_keys::ParticleParams;
+use crate::coupled_checkpoint::{self as checkpoint, CouplingState};
 use crate::force::PairForce;
 use crate::health::HealthMonitor;
 use crate::open_boundary::{correct_mass_flux, OpenBoundaryReport};
@@ -206,6 +207,14 @@ impl<F: PairForce> CoupledParticles<F> {
 }
 
 impl<F: PairForce> CoupledParticles<F> {
+    /// The error of a checkpoint that could not be written or read.
+    fn checkpoint_failed(&self, e: String) -> CoupledError {
+        CoupledError::Exchange {
+            region: self.name.clone(),
+            reason: format!("checkpoint: {e}"),
+        }
+    }
+
     fn face_slot(&self, side: usize) -> Result<(Face, usize), CoupledError> {
         let s = Side::from_index(side).ok_or_else(|| CoupledError::Exchange {
             region: self.name.clone(),
@@ -457,10 +466,34 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
         self.last_flux_correction
     }
     fn save_state(&self, out: &mut dyn std::io::Write) -> Option<Result<(), CoupledError>> {
-        Some(crate::coupled_checkpoint::save(self, out))
+        let state = CouplingState {
+            window_steps: self.window_steps,
+            probes: self.probes.iter().map(|(k, v)| (*k, v.clone())).collect(),
+            flux: (
+                self.flux_dirty,
+                self.flux_corrections,
+                self.last_flux_correction,
+                self.max_flux_correction,
+                self.initial_particles,
+            ),
+        };
+        Some(checkpoint::save(&state, &self.sys, out).map_err(|e| self.checkpoint_failed(e)))
     }
     fn restore_state(&mut self, input: &mut dyn std::io::Read) -> Option<Result<(), CoupledError>> {
-        Some(crate::coupled_checkpoint::restore(self, input))
+        let state = match checkpoint::restore(&mut self.sys, input) {
+            Ok(s) => s,
+            Err(e) => return Some(Err(self.checkpoint_failed(e))),
+        };
+        self.window_steps = state.window_steps;
+        self.probes = state.probes.into_iter().collect();
+        (
+            self.flux_dirty,
+            self.flux_corrections,
+            self.last_flux_correction,
+            self.max_flux_correction,
+            self.initial_particles,
+        ) = state.flux;
+        Some(Ok(()))
     }
     fn write_output(&mut self, dir: &std::path::Path) -> Result<(), CoupledError> {
         let faces: Vec<serde_json::Value> = self

@@ -1,56 +1,39 @@
-//! Checkpoint of a coupled particle region ([`CoupledParticles`]): its probe sets, the steps
-//! of its current averaging window and its mass-flux correction state, then the
+//! Checkpoint of a coupled particle region: the coupling state of the region (its probe sets,
+//! the steps of its current averaging window, its mass-flux correction state), then the
 //! [`crate::System`] state.
 
-use crate::coupled::{CoupledError, CoupledParticles};
 use crate::force::PairForce;
+use crate::system::System;
 use std::collections::BTreeMap;
 
-type Probes = BTreeMap<u32, Vec<[f64; 2]>>;
-/// Pending correction, count, last and largest correction, N at the start.
-type FluxState = (bool, u64, f64, f64, u64);
-
-fn failed<F: PairForce>(r: &CoupledParticles<F>, e: impl std::fmt::Display) -> CoupledError {
-    CoupledError::Exchange {
-        region: r.name.clone(),
-        reason: format!("checkpoint: {e}"),
-    }
+/// The coupling state a checkpoint holds besides the system.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub(crate) struct CouplingState {
+    /// Steps of the current averaging window.
+    pub window_steps: u64,
+    /// Probe sets by id (case coordinates).
+    pub probes: BTreeMap<u32, Vec<[f64; 2]>>,
+    /// Pending mass-flux correction, corrections applied, last and largest correction, N at
+    /// the start.
+    pub flux: (bool, u64, f64, f64, u64),
 }
 
-/// Write the region's state to `out`.
+/// Write `state`, then the system, to `out`.
 pub(crate) fn save<F: PairForce>(
-    r: &CoupledParticles<F>,
+    state: &CouplingState,
+    sys: &System<F>,
     out: &mut dyn std::io::Write,
-) -> Result<(), CoupledError> {
-    let probes: Probes = r.probes.iter().map(|(k, v)| (*k, v.clone())).collect();
-    let flux: FluxState = (
-        r.flux_dirty,
-        r.flux_corrections,
-        r.last_flux_correction,
-        r.max_flux_correction,
-        r.initial_particles,
-    );
-    bincode::serialize_into(&mut *out, &(r.window_steps, probes, flux))
-        .map_err(|e| failed(r, e))?;
-    r.sys.save_state(out).map_err(|e| failed(r, e))
+) -> Result<(), String> {
+    bincode::serialize_into(&mut *out, state).map_err(|e| e.to_string())?;
+    sys.save_state(out).map_err(|e| e.to_string())
 }
 
-/// Replace the region's state with one written by [`save`].
+/// Read what [`save`] wrote: the system is restored in place, the coupling state returned.
 pub(crate) fn restore<F: PairForce>(
-    r: &mut CoupledParticles<F>,
+    sys: &mut System<F>,
     input: &mut dyn std::io::Read,
-) -> Result<(), CoupledError> {
-    let (window_steps, probes, flux): (u64, Probes, FluxState) =
-        bincode::deserialize_from(&mut *input).map_err(|e| failed(r, e))?;
-    r.sys.restore_state(input).map_err(|e| failed(r, e))?;
-    r.window_steps = window_steps;
-    r.probes = probes.into_iter().collect();
-    (
-        r.flux_dirty,
-        r.flux_corrections,
-        r.last_flux_correction,
-        r.max_flux_correction,
-        r.initial_particles,
-    ) = flux;
-    Ok(())
+) -> Result<CouplingState, String> {
+    let state: CouplingState = bincode::deserialize_from(&mut *input).map_err(|e| e.to_string())?;
+    sys.restore_state(input).map_err(|e| e.to_string())?;
+    Ok(state)
 }

@@ -53,8 +53,6 @@ pub struct PairOut {
 /// appends at most [`crate::simd::CHUNK`] pairs plus one vector of spill).
 pub const BATCH: usize = 256;
 
-const _: () = assert!(BATCH.is_multiple_of(8) && BATCH >= crate::simd::BATCH);
-
 /// Pairs inside r_c, as structure of arrays, for [`PairForce::pair_batch`]:
 /// pair q is (i, `j[q]`) with r_i − r_j = (`dx[q]`, `dy[q]`, `dz[q]`), r² = `r2[q]`,
 /// v_i − v_j = (`dvx[q]`, `dvy[q]`, `dvz[q]`) and noise `PairNoise::from_key(key[q], other[q])`.

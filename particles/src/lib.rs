@@ -41,6 +41,7 @@ pub mod rng;
 pub mod sampling;
 pub mod simbox;
 pub mod simd;
+mod slab;
 pub mod storage;
 pub mod system;
 pub mod verlet;

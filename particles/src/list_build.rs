@@ -7,7 +7,7 @@
 use crate::cell_list::CellList;
 use crate::simbox::SimBox;
 use crate::simd::{with_filters, Filters, Kernel, BATCH, CHUNK};
-use crate::verlet::Slab;
+use crate::slab::Slab;
 
 /// What the build of a slab reads: positions cut to the particle count n.
 pub(crate) struct BuildInputs<'a> {

@@ -15,7 +15,7 @@
 
 use crate::force::{BatchOut, PairBatch, PairForce, BATCH};
 use crate::simd::{with_filters, Filters, Frame, Kernel, Partners, CHUNK};
-use crate::verlet::Slab;
+use crate::slab::Slab;
 
 /// Particles whose pairs one batch collects at most.
 const SEGMENTS: usize = 64;

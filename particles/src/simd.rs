@@ -21,6 +21,12 @@ pub const CHUNK: usize = 64;
 /// Slots of a filter's output buffers: [`CHUNK`] plus one vector of spill.
 pub const BATCH: usize = CHUNK + 8;
 
+// a pair batch of the force kernels holds a whole filter call and its spill, in whole vectors
+const _: () = assert!(
+    crate::force::BATCH.is_multiple_of(8) && crate::force::BATCH >= BATCH,
+    "force::BATCH must be a multiple of 8 and at least simd::BATCH"
+);
+
 use crate::force::PairBatch;
 
 pub(crate) mod lanes;

@@ -34,6 +34,7 @@ use crate::pair_pass::{slab_pairs, PassInputs};
 use crate::rng::{pair_step_key, tag_key};
 use crate::simbox::SimBox;
 use crate::simd::{Frame, Kernel, Partners};
+use crate::slab::Slab;
 use crate::storage::Particles;
 use rayon::prelude::*;
 
@@ -42,24 +43,6 @@ pub const DEFAULT_SKIN: f64 = 0.3;
 
 /// Smallest number of particles per task of the per-particle parallel passes.
 const MIN_TASK: usize = 256;
-
-/// Neighbour list of one x-slab of cells.
-#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
-pub(crate) struct Slab {
-    /// Particle range `lo..hi` of the slab (sorted order at the last build).
-    pub lo: usize,
-    pub hi: usize,
-    /// `js[off[k]..off[k + 1]]` are the neighbours of particle `lo + k`.
-    pub off: Vec<u32>,
-    pub js: Vec<u32>,
-    /// First particle of the next slab, `usize::MAX` if none.
-    pub next_lo: usize,
-    /// Forces of this slab's pairs on its own particles (`0..hi - lo`), then on the next
-    /// slab's particles.
-    pub buf: [Vec<f64>; 3],
-    /// Sum of r_ij · F_ij over this slab's pairs at the last evaluation.
-    pub virial: f64,
-}
 
 /// Verlet list with skin and its cell list.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
