@@ -80,3 +80,25 @@ fn dpd_force_law_matches_equations_8_to_11() {
     assert!(bad.validate().is_err());
     assert!(DpdFluid::table1().validate().is_ok());
 }
+
+/// The dissipation weight per particle S = Σ_j ω_D(r_ij) of the Table 1 DPD fluid's k = 0.221
+/// thermostat (docs/health.md, "Why the MD region runs warm"), with the ideal-gas value. A
+/// measurement: `cargo test --release -p dpd-solver --test thermostat -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn dissipation_weight_of_the_dpd_fluid() {
+    use particles::cli::testing::{dissipation_weight, ideal_dissipation_weight};
+    let f = DpdFluid::table1();
+    let (n, rc, k) = (f.density, f.rc, f.k);
+    let mut spec = DpdRegionSpec::new(f, [8.0, 8.0, 8.0]);
+    spec.seed = 7;
+    spec.threads = 2;
+    let mut r = DpdRegion::new(spec).unwrap();
+    let (s, se) = dissipation_weight(&mut r, rc, k, 2000, 20, 100);
+    let ideal = ideal_dissipation_weight(n, rc, k);
+    eprintln!(
+        "DPD table1, k = {k}: S = {s:.4} ± {se:.4}, ideal gas {ideal:.4} (ratio {:.3})",
+        s / ideal
+    );
+    assert!(s.is_finite() && s > 0.0);
+}

@@ -81,3 +81,32 @@ fn lj_force_law() {
         assert_eq!(f1, f2);
     }
 }
+
+/// The dissipation weight per particle S = Σ_j ω_D(r_ij) of the Table 1 LJ fluid's k = 1
+/// thermostat (docs/health.md, "Why the MD region runs warm"): printed with the ideal-gas
+/// value of the same weight and with that of the Table 1 DPD fluid's k = 0.221. A measurement:
+/// `cargo test --release -p md-solver --test thermostat -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn dissipation_weight_of_the_lj_fluid() {
+    use particles::cli::testing::{dissipation_weight, ideal_dissipation_weight};
+    let f = MdFluid::table1();
+    let (n, rc) = (f.density, f.rc);
+    let mut spec = MdRegionSpec::new(f, [8.0, 8.0, 8.0]);
+    spec.seed = 7;
+    spec.threads = 2;
+    let mut r = MdRegion::new(spec).unwrap();
+    let (s, se) = dissipation_weight(&mut r, rc, 1.0, 2000, 20, 100);
+    let ideal = ideal_dissipation_weight(n, rc, 1.0);
+    eprintln!(
+        "MD table1, k = 1: S = {s:.4} ± {se:.4}, ideal gas {ideal:.4} (ratio {:.3}); ideal gas at k = 0.221: {:.4}",
+        s / ideal,
+        ideal_dissipation_weight(n, rc, 0.221)
+    );
+    // within 0.8 σ_LJ the Boltzmann factor is below 3e-6 (43 ε at k_BT = 3.3 ε), which takes
+    // 46% of the ideal-gas weight of k = 1 away; the first shell cannot make it all up
+    assert!(
+        s.is_finite() && s > 0.0 && s < ideal,
+        "S = {s}, ideal {ideal}"
+    );
+}

@@ -317,3 +317,57 @@ pub fn assert_pressure_table_cached(bin: &str, fluid: &str) {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Mean over particles and snapshots of the thermostat's dissipation weight per particle,
+/// S = Σ_{j≠i} ω_D(r_ij) with ω_D = (1 − r/r_c)^{2k} (Eq. 9, minimum image on periodic axes),
+/// and the standard error of its snapshot mean: the temperature relaxation rate of the DPD
+/// thermostat is ∝ γ S. After `equil` steps, `snapshots` snapshots `every` steps apart.
+pub fn dissipation_weight<F: PairForce>(
+    r: &mut ParticleRegion<F>,
+    rc: f64,
+    k: f64,
+    equil: usize,
+    snapshots: usize,
+    every: usize,
+) -> (f64, f64) {
+    r.sys.sampling = false;
+    r.step(equil);
+    let mut s = Vec::with_capacity(snapshots);
+    for _ in 0..snapshots {
+        r.step(every);
+        let (p, bx) = (&r.sys.p, &r.sys.bx);
+        let n = p.len();
+        let mut sum = 0.0;
+        for i in 0..n {
+            for j in i + 1..n {
+                let mut r2 = 0.0;
+                for (a, d) in [p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let l = bx.len[a];
+                    let d = if bx.periodic[a] {
+                        d - l * (d / l).round()
+                    } else {
+                        d
+                    };
+                    r2 += d * d;
+                }
+                if r2 < rc * rc {
+                    sum += 2.0 * (1.0 - r2.sqrt() / rc).powf(2.0 * k);
+                }
+            }
+        }
+        s.push(sum / n as f64);
+    }
+    let m = s.iter().sum::<f64>() / s.len() as f64;
+    let var = s.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (s.len() as f64 - 1.0).max(1.0);
+    (m, (var / s.len() as f64).sqrt())
+}
+
+/// The same weight for an ideal gas of number density n (g(r) = 1):
+/// n ∫₀^{r_c} (1 − r/r_c)^{2k} 4πr² dr = 8π n r_c³ / ((2k + 1)(2k + 2)(2k + 3)).
+pub fn ideal_dissipation_weight(n: f64, rc: f64, k: f64) -> f64 {
+    8.0 * std::f64::consts::PI * n * rc.powi(3)
+        / ((2.0 * k + 1.0) * (2.0 * k + 2.0) * (2.0 * k + 3.0))
+}
