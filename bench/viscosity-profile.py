@@ -10,14 +10,15 @@ as particles/src/viscosity.rs does), the autocorrelation of the block curvatures
 e^{-t/tau}, tau = (L_y / 2 pi)^2 / nu, and the profile's residual to the parabola near the
 planes.
 
-With --seeds (several JSON runs of one setup, different seeds): per run nu +- se at each
-skip (the runs' own blocks), then the mean, the seed-to-seed standard deviation and the rms
+With --seeds (several runs of one setup, different seeds): per run nu +- se at each
+skip (a JSON run's own blocks; a LAMMPS file's blocks in batches of >= --batch-tau 2.5 tau), then the mean, the seed-to-seed standard deviation and the rms
 of the runs' se (these two should agree) and the standard error of the mean.
 
 Usage:
     bench/viscosity-profile.py run.json [--drop 20] [--skips 0,0.5,1,1.5]
     bench/viscosity-profile.py lammps.prof --g 0.2 --ly 12 --block-time 1.0
     bench/viscosity-profile.py --seeds s1.json s2.json s3.json s4.json [--skips 0.5,1]
+    bench/viscosity-profile.py --seeds a.prof b.prof --g 0.5 --ly 24 --block-time 1 --drop 10
 """
 
 import argparse
@@ -29,12 +30,17 @@ import numpy as np
 
 
 def read(args):
-    if args.file.endswith(".json"):
-        r = json.load(open(args.file))
+    return read_file(args.file, args)
+
+
+def read_file(path, args):
+    """(bin centres, block profiles (blocks, bins), g, L_y, block time) of a JSON or LAMMPS run."""
+    if path.endswith(".json"):
+        r = json.load(open(path))
         return (np.array(r["profile_y"]), np.array(r["block_u"]), r["g"], r["box_len"][1],
                 r["block_time"])
     ys, blocks, cur = None, [], []
-    for line in open(args.file):
+    for line in open(path):
         if line.startswith("#"):
             continue
         f = line.split()
@@ -71,26 +77,48 @@ def inflation(x):
     return 1 + 2 * rho / e, rho
 
 
-def seeds(files, skips):
+def seeds(files, skips, args):
+    """Per run nu +- se at each skip, then the seed table. JSON runs: their own blocks. LAMMPS
+    files (--g --ly --block-time): DROP time units dropped, the blocks grouped into batches of
+    at least BATCH_TAU relaxation times (the run's own nu at that skip)."""
     for skip in skips:
-        nus, ses = [], []
+        nus, ses, halves = [], [], []
         for f in files:
             try:
-                r = json.load(open(f))
-            except (OSError, ValueError) as e:
+                y, u, g, ly, bt = read_file(f, args)
+            except (OSError, ValueError, KeyError, IndexError) as e:
                 print(f"  {f}: skipped ({e})")
                 continue
-            y, u, g, ly = np.array(r["profile_y"]), np.array(r["block_u"]), r["g"], r["box_len"][1]
+            extra = ""
+            if f.endswith(".json"):
+                r = json.load(open(f))
+                extra = f"T {r['temperature']:.4f}, {r['wall_s']:.0f} s, "
+            else:
+                u = u[int(round(args.drop / bt)):]
             k = kappa(y, u, ly, skip)
             nu = g / (2 * k.mean())
+            h = len(k) // 2
+            halves.append((g / (2 * k[:h].mean()), g / (2 * k[h:].mean())))
+            m = 1
+            if not f.endswith(".json"):
+                tau = (ly / (2 * math.pi)) ** 2 / nu
+                m = max(1, math.ceil(args.batch_tau * tau / bt - 1e-9))
+                nb = len(k) // m
+                k = k[len(k) - nb * m:].reshape(nb, m).mean(axis=1)
             se = nu * k.std(ddof=1) / math.sqrt(len(k)) / k.mean()
             nus.append(nu)
             ses.append(se)
-            print(f"  skip {skip} {f}: nu = {nu:.4f} +- {se:.4f} (T {r['temperature']:.4f}, "
-                  f"{r['wall_s']:.0f} s)")
+            print(f"  skip {skip} {f}: nu = {nu:.4f} +- {se:.4f} ({extra}{len(k)} batches of "
+                  f"{m * bt:g} tu)")
         nus, ses = np.array(nus), np.array(ses)
-        print(f"skip {skip}: mean {nus.mean():.4f} +- {nus.std(ddof=1) / math.sqrt(len(nus)):.4f}"
-              f" (scatter); seed-to-seed sd {nus.std(ddof=1):.4f}, rms se {math.sqrt((ses ** 2).mean()):.4f}")
+        sd, rms = nus.std(ddof=1), math.sqrt((ses ** 2).mean())
+        print(f"skip {skip}: mean {nus.mean():.4f} +- {sd / math.sqrt(len(nus)):.4f} (scatter), "
+              f"+- {rms / math.sqrt(len(nus)):.4f} (claimed); seed-to-seed sd {sd:.4f}, rms se "
+              f"{rms:.4f}, ratio {sd / rms:.2f} ({len(nus)} runs)")
+        h = np.array(halves)
+        dh = h[:, 0] - h[:, 1]
+        print(f"  halves in time: first {h[:, 0].mean():.4f}, second {h[:, 1].mean():.4f}, "
+              f"difference {dh.mean():+.4f} +- {dh.std(ddof=1) / math.sqrt(len(dh)):.4f}")
 
 
 def main():
@@ -98,8 +126,15 @@ def main():
         ap = argparse.ArgumentParser()
         ap.add_argument("--seeds", nargs="+")
         ap.add_argument("--skips", default="0.5,1")
+        ap.add_argument("--g", type=float, help="LAMMPS files: the body force")
+        ap.add_argument("--ly", type=float, help="LAMMPS files: L_y")
+        ap.add_argument("--block-time", type=float, help="LAMMPS files: time units per block")
+        ap.add_argument("--drop", type=float, default=0.0,
+                        help="LAMMPS files: time units dropped at the start")
+        ap.add_argument("--batch-tau", type=float, default=2.5,
+                        help="LAMMPS files: batches of at least this many relaxation times")
         a = ap.parse_args()
-        seeds(a.seeds, [float(x) for x in a.skips.split(",")])
+        seeds(a.seeds, [float(x) for x in a.skips.split(",")], a)
         return
     ap = argparse.ArgumentParser()
     ap.add_argument("file")
