@@ -204,10 +204,11 @@ fn assert_cavity(s: &serde_json::Value, limits: &Limits) {
 }
 
 /// `cavity-immiscible-small` (Table 2 fluids, every region in its own units, Re = 50 in each
-/// by Eq. 13) against the same fine NS reference at Re = 50, scaled to L = 5 and V = 2: the
-/// boundary values cross three unit systems on every exchange, so a wrong map of lengths (by L)
-/// or velocities (by ν/L) shows as errors of order V. Warm start, 60 transient exchanges, 10
-/// windows of τ = 15 (case file). The same bounds as `cavity_re50_small_matches_the_fine_reference`
+/// by Eq. 13) against the same fine NS reference at Re = 50, scaled to the case's units (the
+/// reference's `length_scale` and `velocity_scale`): the boundary values cross three unit
+/// systems on every exchange, so a wrong map of lengths (by L) or velocities (by ν/L) shows as
+/// errors of order V. Warm start, 20 transient exchanges of τ = 0.75, 4 windows of τ = 3.75
+/// (case file). The same bounds as `cavity_re50_small_matches_the_fine_reference`
 /// (3% of V plus 4 standard errors as the run measures them), the lid-corner density below the
 /// paper's 2.5 × the bulk for the Table 2 fluids.
 #[test]
