@@ -18,8 +18,10 @@ pub struct Fleet {
 }
 
 impl Fleet {
-    /// Start one process per region: `<binary> --case CASE --region NAME --run-id ID --out DIR`,
-    /// with stdout and stderr in `DIR/<region>.log`.
+    /// Start one process per region and replica: `<binary> --case CASE --region NAME --run-id
+    /// ID --out DIR` (and `--replica K` for every copy of a region with `replicas` > 1), with
+    /// stdout and stderr in `DIR/<instance>.log`. Processes are in case order, a region's
+    /// replicas together ([`Case::process_count`]).
     pub fn spawn(case: &Case, plan: &Plan, run_id: &str, out: &Path) -> Result<Fleet> {
         let mut fleet = Fleet {
             children: Vec::new(),
@@ -32,46 +34,56 @@ impl Fleet {
             .unwrap_or_else(|_| case.source_path.clone());
         for (i, r) in case.regions.iter().enumerate() {
             let bin = &plan.regions[i].binary;
-            let log = out.join(format!("{}.log", r.name));
-            let f = File::create(&log).map_err(|e| CouplerError::Output {
-                path: log.clone(),
-                reason: e.to_string(),
-            })?;
-            let f2 = f.try_clone().map_err(|e| CouplerError::Output {
-                path: log.clone(),
-                reason: e.to_string(),
-            })?;
-            let child = Command::new(bin)
-                .arg("--case")
-                .arg(&case_path)
-                .arg("--region")
-                .arg(&r.name)
-                .arg("--run-id")
-                .arg(run_id)
-                .arg("--out")
-                .arg(out)
-                .args(
-                    case.overrides
-                        .iter()
-                        .flat_map(|o| ["--set".to_string(), o.clone()]),
-                )
-                .stdin(Stdio::null())
-                .stdout(f)
-                .stderr(f2)
-                .spawn()
-                .map_err(|e| CouplerError::Launch {
-                    region: r.name.clone(),
-                    binary: bin.display().to_string(),
+            for k in 0..r.replicas.max(1) {
+                let name = r.instance_name(k);
+                let log = out.join(format!("{name}.log"));
+                let output_err = |e: std::io::Error| CouplerError::Output {
+                    path: log.clone(),
                     reason: e.to_string(),
-                })?;
-            fleet.children.push(Some(child));
-            fleet.names.push(r.name.clone());
-            fleet.logs.push(log);
+                };
+                let f = File::create(&log).map_err(output_err)?;
+                let f2 = f.try_clone().map_err(output_err)?;
+                let mut cmd = Command::new(bin);
+                cmd.arg("--case")
+                    .arg(&case_path)
+                    .arg("--region")
+                    .arg(&r.name)
+                    .arg("--run-id")
+                    .arg(run_id)
+                    .arg("--out")
+                    .arg(out);
+                if r.replicas > 1 {
+                    cmd.arg("--replica").arg(k.to_string());
+                }
+                let child = cmd
+                    .args(
+                        case.overrides
+                            .iter()
+                            .flat_map(|o| ["--set".to_string(), o.clone()]),
+                    )
+                    .stdin(Stdio::null())
+                    .stdout(f)
+                    .stderr(f2)
+                    .spawn()
+                    .map_err(|e| CouplerError::Launch {
+                        region: name.clone(),
+                        binary: bin.display().to_string(),
+                        reason: e.to_string(),
+                    })?;
+                fleet.children.push(Some(child));
+                fleet.names.push(name);
+                fleet.logs.push(log);
+            }
         }
         Ok(fleet)
     }
 
-    /// Process ids by region (None once exited).
+    /// Name of process `i` (the region's, or `NAME.rK` for its replica K).
+    pub fn name(&self, i: usize) -> &str {
+        &self.names[i]
+    }
+
+    /// Process ids by process name (None once exited).
     pub fn pids(&self) -> Vec<(String, Option<u32>)> {
         self.names
             .iter()
@@ -80,7 +92,7 @@ impl Fleet {
             .collect()
     }
 
-    /// The first region whose process has exited, with a description of how and the tail of
+    /// The first process that has exited (its index), with a description of how and the tail of
     /// its log.
     pub fn exited(&mut self) -> Option<(usize, String)> {
         for i in 0..self.children.len() {
@@ -95,7 +107,7 @@ impl Fleet {
         None
     }
 
-    /// Last lines of a region's log, formatted for an error message; a panic or error line
+    /// Last lines of process `i`'s log, formatted for an error message; a panic or error line
     /// above them (hidden by a backtrace) comes first.
     pub fn log_tail(&self, i: usize) -> String {
         let text = std::fs::read_to_string(&self.logs[i]).unwrap_or_default();

@@ -25,7 +25,9 @@ pub struct RegionReport {
     pub(crate) compute_s: f64,
     /// Steps taken.
     pub steps: u64,
-    /// Particles (0 for a continuum).
+    /// Copies of the region run (`replicas`); steps and wall time are each copy's.
+    pub replicas: u32,
+    /// Particles, all replicas together (0 for a continuum).
     pub particles: u64,
     /// particles × steps / wall_s (0 for a continuum).
     pub particle_steps_per_s: f64,
@@ -56,6 +58,7 @@ impl RegionReport {
             wall_s: 0.0,
             compute_s: 0.0,
             steps: 0,
+            replicas: r.replicas.max(1),
             particles: 0,
             particle_steps_per_s: 0.0,
             cell_steps_per_s: 0.0,
@@ -773,7 +776,7 @@ pub fn write_summary(out: &Path, report: &RunReport) -> Result<PathBuf> {
 }
 
 /// Copy each particle region's open-boundary balance from the `<region>-faces.json` it wrote
-/// at the end of the run into its report (a region without that file, e.g. a continuum or a
+/// at the end of the run into its report (replica 0's, for a replicated region) (a region without that file, e.g. a continuum or a
 /// third-party solver, has none).
 pub fn attach_open_boundaries(out: &Path, report: &mut RunReport) {
     for (name, r) in report.region_names.iter().zip(report.regions.iter_mut()) {

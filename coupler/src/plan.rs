@@ -267,6 +267,17 @@ impl Plan {
                 }
             }
         }
+        for (ri, r) in case.regions.iter().enumerate() {
+            if r.replicas > 1 && !solvers.info[ri].is_particle() {
+                return Err(CouplerError::Proto(case.invalid(
+                    format!("region[{ri}] ({}).replicas", r.name),
+                    format!(
+                        "replicas average the sampling noise of a particle region, and the solver of region `{}` reports no particle fluid (`validate`, docs/protocol.md §1): its copies would all give the same answer; remove the key",
+                        r.name
+                    ),
+                )));
+            }
+        }
         let mut interfaces = Vec::new();
         for (ri, r) in case.regions.iter().enumerate() {
             for side in 0..4 {
@@ -399,7 +410,11 @@ impl Plan {
         );
         for (i, r) in case.regions.iter().enumerate() {
             let p = &self.regions[i];
-            let size = &p.info.summary;
+            let size = if r.replicas > 1 {
+                format!("{} × {} replicas", p.info.summary, r.replicas)
+            } else {
+                p.info.summary.clone()
+            };
             let _ = writeln!(
                 s,
                 "region {:<10} {:<4} x∈[{}, {}] y∈[{}, {}] dt {}  {}  binary {}",
@@ -441,7 +456,9 @@ impl Plan {
                 .regions
                 .iter()
                 .zip(&self.regions)
-                .map(|(_, p)| p.info.work_per_step.unwrap_or(0.0) * p.steps[pi] as f64)
+                .map(|(r, p)| {
+                    p.info.work_per_step.unwrap_or(0.0) * p.steps[pi] as f64 * r.replicas as f64
+                })
                 .sum();
             let _ = writeln!(
                 s,

@@ -37,6 +37,8 @@ pub struct SamplingError {
     pub m_v: f64,
     /// Eq. (2) at E_v = 5%: time steps per window.
     pub m_v_c: f64,
+    /// Independent copies of the region whose samples are averaged (`replicas`).
+    pub replicas: u32,
     /// E_v of one exchange window of each phase (by phase name).
     pub e_v_per_phase: Vec<(String, f64)>,
 }
@@ -65,13 +67,19 @@ impl SamplingError {
             dt,
             m_v,
             m_v_c,
+            replicas: 1,
             e_v_per_phase: Vec::new(),
         }
     }
 
-    /// E_v of a window of `steps` time steps: 5% × √(M_v^c / steps).
+    /// E_v of a window of `steps` time steps of each of K replicas: 5% × √(M_v^c / (K steps)).
     pub fn e_v(&self, steps: u64) -> f64 {
-        E_V_TARGET * (self.m_v_c / steps.max(1) as f64).sqrt()
+        E_V_TARGET * (self.m_v_c / (steps.max(1) as f64 * self.replicas.max(1) as f64)).sqrt()
+    }
+
+    /// Time steps per window of each replica for error `target`: M_v^c(5%) (5%/target)² / K.
+    pub fn steps_for(&self, target: f64) -> f64 {
+        self.m_v_c * (E_V_TARGET / target).powi(2) / self.replicas.max(1) as f64
     }
 }
 
@@ -89,14 +97,9 @@ pub fn of_region(case: &Case, r: usize, info: &RegionInfo, map: UnitMap) -> Opti
     };
     let v_bar = case.velocity_scale * map.velocity;
     let volume = cell[0] * cell[1] * depth;
-    Some(SamplingError::new(
-        &region.name,
-        state,
-        v_bar,
-        volume,
-        tau_v,
-        region.dt,
-    ))
+    let mut e = SamplingError::new(&region.name, state, v_bar, volume, tau_v, region.dt);
+    e.replicas = region.replicas.max(1);
+    Some(e)
 }
 
 /// Eqs. (1)–(2) for every particle region of the case that states its τ_v.
@@ -127,9 +130,18 @@ pub fn describe(errors: &[SamplingError]) -> String {
             .iter()
             .map(|(n, v)| format!("{n} {:.1}%", 100.0 * v))
             .collect();
+        let copies = if e.replicas > 1 {
+            format!(
+                " ({:.0} steps of each of its {} replicas)",
+                e.steps_for(E_V_TARGET),
+                e.replicas
+            )
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             s,
-            "sampling {} ({}): v̄ = {:.4}, ρ = {}, k_BT = {}, V = {:.4}: M_v = {:.2}, M_v^c = {:.0} steps for E_v = 5% (Eqs. 1–2, τ_v = {}, δt = {}); E_v per window: {}",
+            "sampling {} ({}): v̄ = {:.4}, ρ = {}, k_BT = {}, V = {:.4}: M_v = {:.2}, M_v^c = {:.0} steps for E_v = 5%{copies} (Eqs. 1–2, τ_v = {}, δt = {}); E_v per window: {}",
             e.region,
             e.fluid,
             e.v_bar,

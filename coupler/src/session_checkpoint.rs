@@ -224,11 +224,8 @@ impl Session<'_> {
         };
         let t0 = Instant::now();
         let iteration = progress.iteration;
-        let all: Vec<usize> = (0..self.t.links.len()).collect();
-        let seqs: Vec<u64> = all
-            .iter()
-            .map(|&r| self.t.links[r].command(CommandKind::Checkpoint, 0, iteration, 0, 0.0))
-            .collect::<proto::Result<_>>()?;
+        let all: Vec<usize> = (0..self.plan.regions.len()).collect();
+        let seqs = self.t.command_all(CommandKind::Checkpoint, iteration)?;
         let deadline = self.timeout.max(Duration::from_secs(120));
         self.wait_for(&all, StatusKind::Done, &seqs, deadline)?;
         let state = StateRef {
@@ -244,7 +241,7 @@ impl Session<'_> {
             interfaces: &self.interfaces,
             accel: &self.accel,
             iqn: &self.iqn,
-            seqs: self.t.links.iter().map(|l| l.seq()).collect(),
+            seqs: self.t.process_seqs(),
         };
         let file = checkpoint::coupler_file(iteration);
         let path = proto::checkpoint::dir(&ck.out).join(&file);
@@ -261,7 +258,8 @@ impl Session<'_> {
                 .case
                 .regions
                 .iter()
-                .map(|r| format!("{}-{iteration}.state", r.name))
+                .flat_map(|r| (0..r.replicas.max(1)).map(move |k| r.instance_name(k)))
+                .map(|name| format!("{name}-{iteration}.state"))
                 .collect(),
             written_unix: super::unix_now(),
             ..template
@@ -299,23 +297,18 @@ impl Session<'_> {
             && st.progress.iteration == m.iteration
             && st.latest.len() == self.t.latest.len()
             && st.bc.len() == self.bc.len()
-            && st.seqs.len() == self.t.links.len();
+            && st.seqs.len() == self.t.process_count();
         if !fits {
             return Err(refuse(format!(
                 "the coupler state (format {}, exchange {}) does not fit the manifest (exchange {}) or this case's regions and exchanges",
                 st.format, st.progress.iteration, m.iteration
             )));
         }
-        let all: Vec<usize> = (0..self.t.links.len()).collect();
-        let seqs: Vec<u64> = all
-            .iter()
-            .map(|&r| self.t.links[r].command(CommandKind::Restore, 0, m.iteration, 0, 0.0))
-            .collect::<proto::Result<_>>()?;
+        let all: Vec<usize> = (0..self.plan.regions.len()).collect();
+        let seqs = self.t.command_all(CommandKind::Restore, m.iteration)?;
         let deadline = self.timeout.max(Duration::from_secs(120));
         self.wait_for(&all, StatusKind::Done, &seqs, deadline)?;
-        for (l, s) in self.t.links.iter_mut().zip(&st.seqs) {
-            l.continue_after(*s);
-        }
+        self.t.continue_after(&st.seqs);
         self.t.latest = st.latest;
         self.bc = st.bc;
         self.previous = st.previous;

@@ -49,7 +49,8 @@ pub fn resolve(case: &Case, solvers: &Solvers) -> Result<Option<(Case, Vec<Resol
     for (i, (r, info)) in case.regions.iter().zip(&solvers.info).enumerate() {
         let map = UnitMap::between(case.units, r.units_or(case.units));
         if let Some(e) = of_region(case, i, info, map) {
-            needs.push((r.name.clone(), e.m_v_c, r.dt));
+            // K replicas each need 1/K of the steps
+            needs.push((r.name.clone(), e.steps_for(E_V_TARGET), r.dt));
         }
     }
     let mut sets = case.overrides.clone();

@@ -107,12 +107,35 @@ pub fn box_and_faces(ctx: &SolverContext) -> Result<([f64; 3], Vec<FaceSpec>), C
     Ok((box_len, faces))
 }
 
-/// The region's `[region.particles]` ([`crate::case_keys::particle_params`]).
+/// The region's `[region.particles]` ([`crate::case_keys::particle_params`]), for this
+/// process: replica k ≥ 1 of a replicated region runs on seed [`replica_seed`], and with
+/// `threads = 0` every replica takes its share of the cores (all of them run at once).
 pub fn params(ctx: &SolverContext) -> Result<ParticleParams, CoupledError> {
-    crate::case_keys::particle_params(ctx.case, ctx.region_index).map_err(|e| CoupledError::Setup {
-        region: ctx.region.name.clone(),
-        reason: e.to_string(),
-    })
+    let mut p = crate::case_keys::particle_params(ctx.case, ctx.region_index).map_err(|e| {
+        CoupledError::Setup {
+            region: ctx.region.name.clone(),
+            reason: e.to_string(),
+        }
+    })?;
+    p.seed = replica_seed(p.seed, ctx.replica);
+    let copies = ctx.region.replicas.max(1) as usize;
+    if p.threads == 0 && copies > 1 {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        p.threads = (cores / copies).max(1);
+    }
+    Ok(p)
+}
+
+/// Seed of replica `k` of a region whose case seed is `seed`: the seed itself for k = 0, a
+/// SplitMix64 mix of (seed, k) otherwise, so that every replica has streams of its own.
+pub fn replica_seed(seed: u64, k: u32) -> u64 {
+    if k == 0 {
+        return seed;
+    }
+    let mut z = seed ^ (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
 }
 
 /// A particle region serving the coupler.
@@ -152,7 +175,7 @@ impl<F: PairForce> CoupledParticles<F> {
         let p = params(ctx)?;
         let l = ctx.units.length;
         Ok(CoupledParticles {
-            name: r.name.clone(),
+            name: ctx.instance.clone(),
             model,
             kind,
             origin: [r.x[0] * l, r.y[0] * l],
@@ -551,5 +574,26 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             region: self.name.clone(),
             reason: format!("cannot write {}: {e}", p.display()),
         })
+    }
+}
+
+#[cfg(test)]
+mod replica_tests {
+    use super::replica_seed;
+
+    /// Replica 0 keeps the case's seed (a region with `replicas = 1` runs as before); every
+    /// other replica of every seed gets a seed of its own.
+    #[test]
+    fn every_replica_has_a_seed_of_its_own() {
+        assert_eq!(replica_seed(7, 0), 7);
+        let mut seen = std::collections::HashSet::new();
+        for seed in 0..50u64 {
+            for k in 0..64u32 {
+                assert!(
+                    seen.insert(replica_seed(seed, k)),
+                    "seed {seed}, replica {k}"
+                );
+            }
+        }
     }
 }

@@ -211,7 +211,7 @@ pub(crate) fn serve_command<S: crate::Solver>(
         }
         let header = RegionHeader {
             format: FORMAT_VERSION,
-            region: ctx.region.name.clone(),
+            region: ctx.instance.clone(),
             iteration,
             steps: c.steps,
             compute_s: c.compute.as_secs_f64(),
@@ -219,13 +219,13 @@ pub(crate) fn serve_command<S: crate::Solver>(
         };
         save_region(out, &header, &body).map_err(|e| e.to_string())?;
     } else {
-        let (h, body) = load_region(out, &ctx.region.name, iteration).map_err(|e| e.to_string())?;
+        let (h, body) = load_region(out, &ctx.instance, iteration).map_err(|e| e.to_string())?;
         match solver.restore_state(&mut &body[..]) {
             None => return Err(cannot(solver)),
             Some(r) => r.map_err(|e| {
                 format!(
                     "restoring {}: {e}",
-                    region_file(out, &ctx.region.name, iteration).display()
+                    region_file(out, &ctx.instance, iteration).display()
                 )
             })?,
         }

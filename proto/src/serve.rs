@@ -1,5 +1,6 @@
 //! The serve loop every solver binary runs in a coupled run:
-//! `<solver> --case CASE.toml --region NAME --run-id ID [--out DIR] [--set KEY=VALUE]...`.
+//! `<solver> --case CASE.toml --region NAME --run-id ID [--replica K] [--out DIR]
+//! [--set KEY=VALUE]...`.
 //!
 //! It opens the region's channels, builds the solver, reports `Ready`, then applies boundary
 //! values and probe definitions and executes commands until `Finish` or `Shutdown`. During long
@@ -34,6 +35,10 @@ pub struct SolverArgs {
     /// Run id given by the coupler (scopes the channels).
     #[arg(long = "run-id")]
     pub run_id: String,
+    /// Which copy of a replicated region this process is (`region.NAME.replicas`; 0 for a
+    /// region that is not replicated).
+    #[arg(long, default_value_t = 0)]
+    pub replica: u32,
     /// Run folder for output files.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -106,10 +111,22 @@ where
         return ExitCode::from(EXIT_USAGE);
     };
     let region = &case.regions[region_index];
-    let end = match SolverEnd::open(&args.run_id, &region.name, case.regions.len(), 1024) {
+    if args.replica >= region.replicas {
+        eprintln!(
+            "error: --replica {}: region {} has {} replica(s) (region.{}.replicas), so 0 to {}",
+            args.replica,
+            region.name,
+            region.replicas,
+            region.name,
+            region.replicas.saturating_sub(1)
+        );
+        return ExitCode::from(EXIT_USAGE);
+    }
+    let instance = region.instance_name(args.replica);
+    let end = match SolverEnd::open(&args.run_id, &instance, case.process_count(), 1024) {
         Ok(e) => e,
         Err(e) => {
-            eprintln!("error: region {}: cannot open channels: {e}", region.name);
+            eprintln!("error: region {instance}: cannot open channels: {e}");
             return ExitCode::from(EXIT_SOLVER_ERROR);
         }
     };
@@ -122,6 +139,8 @@ where
         region_units,
         out_dir: args.out.clone(),
         run_id: &args.run_id,
+        replica: args.replica,
+        instance,
     };
     let result =
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<(), String> {
@@ -143,11 +162,11 @@ where
     match failure {
         None => ExitCode::SUCCESS,
         Some(msg) if msg == ORPHANED => {
-            eprintln!("region {}: coupler went away, exiting", region.name);
+            eprintln!("region {}: coupler went away, exiting", ctx.instance);
             ExitCode::from(EXIT_ORPHANED)
         }
         Some(msg) => {
-            let text = format!("region {}: {msg}", region.name);
+            let text = format!("region {}: {msg}", ctx.instance);
             eprintln!("error: {text}");
             let _ = end.publish_status(Status::new(StatusKind::Error, 0, &text));
             ExitCode::from(EXIT_SOLVER_ERROR)

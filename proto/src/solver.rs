@@ -88,6 +88,12 @@ pub struct SolverContext<'a> {
     pub out_dir: Option<PathBuf>,
     /// Run id.
     pub run_id: &'a str,
+    /// Which copy of the region this process is (0 unless `region.NAME.replicas` > 1); a
+    /// stochastic solver draws its random numbers from a stream of its own per replica.
+    pub replica: u32,
+    /// This process's name: the region's, or `NAME.rK` for replica K ≥ 1
+    /// ([`crate::case::Region::instance_name`]); scopes its channels and checkpoint files.
+    pub instance: String,
 }
 
 /// A region solver.

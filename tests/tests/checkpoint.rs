@@ -197,6 +197,34 @@ fn particle_run_killed_resumed_and_extended_is_bit_identical() {
     assert_same(&longer, &killed, &["profile"]);
 }
 
+/// A region run as 2 replicas (`region.md.replicas = 2`): each replica checkpoints its own
+/// state (`md-N.state`, `md.r1-N.state`) and the resumed run is the straight one, bit for bit.
+#[test]
+fn replicated_run_killed_and_resumed_is_bit_identical() {
+    let c = case("couette-small.toml");
+    let s = sets(&[
+        "phase.transient.max_iterations=20",
+        "phase.average.tau=0.5",
+        "phase.average.max_iterations=8",
+        "region.md.replicas=2",
+    ]);
+    let straight = out_dir("ckpt-replicas-straight");
+    let o = run(&c, &straight, &s);
+    assert!(o.status.success(), "{}", show(&o));
+    let killed = out_dir("ckpt-replicas-killed");
+    let mut k = s.clone();
+    k.extend(["--checkpoint-every".into(), "5".into()]);
+    let at = run_and_kill(&c, &killed, &k, 20);
+    let files = manifest(&killed)["region_files"].to_string();
+    assert!(
+        files.contains(&format!("md.r1-{at}.state")),
+        "manifest lists {files}"
+    );
+    let o = resume(&killed, &[]);
+    assert!(o.status.success(), "{}", show(&o));
+    assert_same(&straight, &killed, &["profile"]);
+}
+
 /// A finished NS run with checkpoints every 50 exchanges (the last one at 200).
 fn checkpointed_ns_run(tag: &str, case_file: &Path) -> PathBuf {
     let out = out_dir(tag);

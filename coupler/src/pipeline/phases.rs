@@ -57,9 +57,7 @@ impl Session<'_> {
         let resumed = match &opts.resume {
             Some(m) => Some(self.restore_checkpoint(m, out)?),
             None => {
-                let seqs: Vec<u64> = (0..all.len())
-                    .map(|ri| self.t.links[ri].command(CommandKind::Sample, 0, 0, 0, 0.0))
-                    .collect::<proto::Result<_>>()?;
+                let seqs = self.t.command_all(CommandKind::Sample, 0)?;
                 self.wait_for(&all, StatusKind::Done, &seqs, self.timeout)?;
                 let _ = self.change_since_last(); // the initial state is the first reference point
                 None
@@ -249,9 +247,7 @@ impl Session<'_> {
         }
         self.timers.report.stop();
         // 5. output by the solvers, then they exit
-        let seqs: Vec<u64> = (0..all.len())
-            .map(|ri| self.t.links[ri].command(CommandKind::Finish, 0, iteration, 0, 0.0))
-            .collect::<proto::Result<_>>()?;
+        let seqs = self.t.command_all(CommandKind::Finish, iteration)?;
         self.wait_for(
             &all,
             StatusKind::Finished,
@@ -422,7 +418,7 @@ impl Session<'_> {
     ) -> Result<u64> {
         let steps = self.plan.regions[r].steps[phase];
         let tau = steps as f64 * self.case.regions[r].dt;
-        self.t.last_heard[r] = Instant::now();
+        self.t.heard_now(r);
         self.timers.transport_send.start();
         let seq = self
             .t

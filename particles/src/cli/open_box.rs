@@ -194,6 +194,8 @@ ns = {{ nx = 8, ny = 8 }}
             region_units: case.units,
             out_dir: None,
             run_id: "open-box",
+            replica: 0,
+            instance: case.regions[0].name.clone(),
         };
         build::<F>(&ctx).unwrap_or_else(|e| panic!("region: {e}"))
     }

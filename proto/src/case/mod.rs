@@ -133,6 +133,14 @@ impl Case {
         self.regions.iter().find(|r| r.name == name)
     }
 
+    /// Solver processes of a run: every region's replicas.
+    pub fn process_count(&self) -> usize {
+        self.regions
+            .iter()
+            .map(|r| r.replicas.max(1) as usize)
+            .sum()
+    }
+
     /// Index of a region by name.
     pub fn region_index(&self, name: &str) -> Option<usize> {
         self.regions.iter().position(|r| r.name == name)

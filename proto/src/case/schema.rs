@@ -305,8 +305,8 @@ fn default_window() -> u64 {
 /// One subdomain, a rectangle [x0,x1]×[y0,y1] in case coordinates.
 ///
 /// The keys of every region, which this crate reads and checks: `name`, `solver`, `binary`,
-/// `dt`, `x`, `y`, `left`, `right`, `bottom`, `top`, `body_force`, `units`, `initial` and
-/// `exclude` (also read where case format 1 wrote it, as `ns.exclude`). Every other key is the
+/// `dt`, `x`, `y`, `left`, `right`, `bottom`, `top`, `body_force`, `units`, `initial`,
+/// `replicas` and `exclude` (also read where case format 1 wrote it, as `ns.exclude`). Every other key is the
 /// solver's own
 /// ([`Region::solver_keys`]): `nu` and `ns` of the `ns` model, `particles` of `dpd` and `md`,
 /// whatever a third-party solver takes. The solver parses and checks those itself (`SOLVER
@@ -346,6 +346,10 @@ pub struct Region {
     /// Velocity field the region starts from instead of rest ([`crate::initial_field`]).
     #[serde(default)]
     pub initial: Option<InitialFile>,
+    /// Independent copies of the region, one process each with its own seed, whose samples the
+    /// coupler averages (a particle region only; 1 = the region alone).
+    #[serde(default = "one_replica")]
+    pub replicas: u32,
     /// The solver's own keys, as written (every key of the region not listed above).
     #[serde(flatten)]
     pub solver_keys: toml::Table,
@@ -356,6 +360,10 @@ pub struct Region {
     /// 1, where it stays among the solver keys).
     #[serde(skip)]
     pub exclude_written_as: &'static str,
+}
+
+fn one_replica() -> u32 {
+    1
 }
 
 /// `initial = { file = "field.csv" }`: the CSV of [`crate::initial_field`], relative to the
@@ -371,6 +379,16 @@ pub struct InitialFile {
 pub const SIDES: [&str; 4] = Side::NAMES;
 
 impl Region {
+    /// Name of replica `k`'s process: its channel scope, log and checkpoint file. Replica 0 is
+    /// the region's own name; replica k ≥ 1 is `NAME.rK` (a `.` is not allowed in a region name).
+    pub fn instance_name(&self, k: u32) -> String {
+        if k == 0 {
+            self.name.clone()
+        } else {
+            format!("{}.r{k}", self.name)
+        }
+    }
+
     /// Boundary of a side.
     pub fn side(&self, s: Side) -> &Boundary {
         match s {

@@ -8,6 +8,9 @@ use crate::error::Result;
 use crate::side::Side;
 use std::collections::HashSet;
 
+/// Most replicas of one region (one process each).
+pub const MAX_REPLICAS: u32 = 64;
+
 pub(super) fn check(case: &Case) -> Result<()> {
     let mut names = HashSet::new();
     for (ri, r) in case.regions.iter().enumerate() {
@@ -25,6 +28,15 @@ pub(super) fn check(case: &Case) -> Result<()> {
         }
         solver_name(case, &key("solver"), r)?;
         positive(case, &key("dt"), r.dt)?;
+        if !(1..=MAX_REPLICAS).contains(&r.replicas) {
+            return Err(case.invalid(
+                key("replicas"),
+                format!(
+                    "need 1 to {MAX_REPLICAS} copies of the region, got {}",
+                    r.replicas
+                ),
+            ));
+        }
         if let Some(f) = &r.initial {
             crate::initial_field::VelocityField::load(&case.resolve(&f.file))
                 .map_err(|e| case.invalid(key("initial.file"), e.to_string()))?;
