@@ -429,6 +429,20 @@ impl Plan {
                 })
                 .collect();
             let _ = writeln!(s, "    {}", sides.join(", "));
+            // what the solver models and why (its validate answer; a continuum without a list
+            // says nothing, a particle solver that does not send one is "not stated")
+            match &p.info.models {
+                Some(models) => {
+                    for (k, m) in models.iter().enumerate() {
+                        let head = if k == 0 { "models:" } else { "       " };
+                        let _ = writeln!(s, "    {head} {m}");
+                    }
+                }
+                None if p.info.is_particle() => {
+                    let _ = writeln!(s, "    models: not stated");
+                }
+                None => {}
+            }
         }
         for (pi, ph) in case.phases.iter().enumerate() {
             let steps: Vec<String> = case

@@ -39,6 +39,12 @@ pub struct SamplingError {
     pub m_v_c: f64,
     /// E_v of one exchange window of each phase (by phase name).
     pub e_v_per_phase: Vec<(String, f64)>,
+    /// Depth of the box in z (the cell volume is proportional to it), if the solver said.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth: Option<f64>,
+    /// The phase of the result (the last averaging phase, else the last one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub result_phase: Option<String>,
 }
 
 impl SamplingError {
@@ -66,12 +72,21 @@ impl SamplingError {
             m_v,
             m_v_c,
             e_v_per_phase: Vec::new(),
+            depth: None,
+            result_phase: None,
         }
     }
 
     /// E_v of a window of `steps` time steps: 5% × √(M_v^c / steps).
     pub fn e_v(&self, steps: u64) -> f64 {
         E_V_TARGET * (self.m_v_c / steps.max(1) as f64).sqrt()
+    }
+
+    /// The thinnest depth at which a window's E_v is still 5%, from E_v at `depth`: the cell
+    /// volume V is proportional to the depth and E_v ∝ 1/√V (Eq. 1), so
+    /// depth_5% = depth (E_v / 5%)².
+    pub fn depth_for_target(depth: f64, e_v: f64) -> f64 {
+        depth * (e_v / E_V_TARGET).powi(2)
     }
 }
 
@@ -89,14 +104,10 @@ pub fn of_region(case: &Case, r: usize, info: &RegionInfo, map: UnitMap) -> Opti
     };
     let v_bar = case.velocity_scale * map.velocity;
     let volume = cell[0] * cell[1] * depth;
-    Some(SamplingError::new(
-        &region.name,
-        state,
-        v_bar,
-        volume,
-        tau_v,
-        region.dt,
-    ))
+    Some(SamplingError {
+        depth: Some(depth),
+        ..SamplingError::new(&region.name, state, v_bar, volume, tau_v, region.dt)
+    })
 }
 
 /// Eqs. (1)–(2) for every particle region of the case that states its τ_v.
@@ -112,6 +123,13 @@ pub fn for_case(case: &Case, plan: &Plan) -> Vec<SamplingError> {
             .zip(&rp.steps)
             .map(|(ph, &n)| (ph.name.clone(), e.e_v(n)))
             .collect();
+        e.result_phase = case
+            .phases
+            .iter()
+            .rev()
+            .find(|ph| ph.average)
+            .or(case.phases.last())
+            .map(|ph| ph.name.clone());
         out.push(e);
     }
     out
@@ -142,6 +160,21 @@ pub fn describe(errors: &[SamplingError]) -> String {
             e.dt,
             phases.join(", ")
         );
+        // what the depth buys: E_v of the result phase's window and the depth of E_v = 5%
+        let at = e.result_phase.as_ref().and_then(|name| {
+            let (_, v) = e.e_v_per_phase.iter().find(|(n, _)| n == name)?;
+            Some((name, *v, e.depth?))
+        });
+        if let Some((name, v, depth)) = at {
+            let _ = writeln!(
+                s,
+                "    depth {}: E_v {:.1}% per {} window; E_v = 5% needs depth ≥ {:.2} (E_v ∝ 1/√depth, cost ∝ depth)",
+                depth,
+                100.0 * v,
+                name,
+                SamplingError::depth_for_target(depth, v)
+            );
+        }
     }
     s
 }

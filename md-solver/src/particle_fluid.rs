@@ -44,6 +44,7 @@ impl ParticleFluid for MdFluid {
     const KIND: &'static str = "an MD";
     const SOLVER: proto::case::SolverKind = proto::case::SolverKind::Md;
     const PRESETS: &'static [Preset<Self>] = &[("table1", Self::table1), ("table2", Self::table2)];
+    const PLACER: Option<&'static str> = Some("USHER");
 
     fn name(&self) -> &str {
         &self.name

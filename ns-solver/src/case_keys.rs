@@ -151,6 +151,35 @@ pub fn region_info(k: &NsKeys) -> RegionInfo {
     }
 }
 
+/// What an NS region models, one line each, for the validate answer
+/// ([`RegionInfo::models`]): the excluded rectangle and the body force.
+pub fn models(r: &proto::case::Region) -> Vec<String> {
+    use proto::case::Boundary;
+    let exclude = match r.exclude() {
+        None => "no excluded rectangle".to_string(),
+        Some(x) => {
+            let edge = match &x.boundary {
+                Boundary::Coupled { source, .. } => format!("its edges ← {source}"),
+                Boundary::Wall { velocity } => format!("its edges a wall {velocity:?}"),
+                other => format!("its edges {other:?}"),
+            };
+            format!(
+                "excluded rectangle x∈[{}, {}] y∈[{}, {}]: no cells solved there, {edge}",
+                x.x[0], x.x[1], x.y[0], x.y[1]
+            )
+        }
+    };
+    let body = if r.body_force == [0.0, 0.0] {
+        "no body force".to_string()
+    } else {
+        format!(
+            "body force g = [{}, {}] (case units), uniform",
+            r.body_force[0], r.body_force[1]
+        )
+    };
+    vec![exclude, body]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -25,9 +25,13 @@ struct Cli {
 
 fn main() -> ExitCode {
     if proto::solver::is_validate_command() {
-        // its grid and ν: docs/protocol.md §1
+        // its grid, ν and models: docs/protocol.md §1
         return proto::solver::validate_main("ns-solver", |case, i| {
-            ns_solver::case_keys::ns_keys(case, i).map(|k| ns_solver::case_keys::region_info(&k))
+            use ns_solver::case_keys::{models, ns_keys, region_info};
+            ns_keys(case, i).map(|k| proto::solver::RegionInfo {
+                models: Some(models(&case.regions[i])),
+                ..region_info(&k)
+            })
         });
     }
     let cli = Cli::parse();

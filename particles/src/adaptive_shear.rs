@@ -103,6 +103,12 @@ impl Default for AdaptiveShearParams {
 }
 
 impl AdaptiveShearParams {
+    /// Whether C follows v_est at all: α > 0, or a gain schedule with α_min > 0. A face that
+    /// does not (a zero-overlap interface, whose C the coupler sets) skips the estimate.
+    pub fn adapts(&self) -> bool {
+        self.alpha != 0.0 || (self.gain_decay.is_some_and(|k0| k0 > 0.0) && self.alpha_min != 0.0)
+    }
+
     /// Tangential stress (force per area) that C stands for on a fluid of uniform density n:
     /// n ∫_0^{r_c} C w(h) dh = n r_c C / (p + 1) (p = 4: n r_c C / 5).
     pub fn stress_per_c(&self, density: f64, rc: f64) -> f64 {

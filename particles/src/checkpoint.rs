@@ -10,6 +10,7 @@
 
 use super::{System, SystemError};
 use crate::fix::Exit;
+use crate::fix_insertion::Insertion;
 use crate::force::PairForce;
 use crate::sampling::SampleGrid;
 use crate::storage::Particles;
@@ -94,7 +95,13 @@ impl<F: PairForce> System<F> {
     /// Replace the state with one from [`System::save_state`] of a system built from the same
     /// case; a file of another box, time step, seed, face layout or set of models is refused.
     pub fn restore_state(&mut self, input: &mut dyn std::io::Read) -> Result<(), SystemError> {
-        let s: State = bincode::deserialize_from(input).map_err(bad)?;
+        let mut s: State = bincode::deserialize_from(input).map_err(bad)?;
+        // a region without coupled faces builds no insertion model since the models were made
+        // to match the scene; a file from before lists an inert one for it: drop it
+        if self.model::<Insertion>().is_none() {
+            s.models
+                .retain(|(name, st)| !(name == "Insertion" && Insertion::state_is_inert(st)));
+        }
         let same_faces = s.faces.len() == self.faces.len()
             && s.faces
                 .iter()

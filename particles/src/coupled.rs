@@ -503,12 +503,14 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             .enumerate()
             .map(|(slot, f)| {
                 let shear = self.sys.shear_at(slot);
+                let adapting = shear.filter(|s| s.params.adapts());
                 serde_json::json!({
                     "face": f.face().name(),
                     "target_velocity": f.velocity,
                     "adaptive_force_c": shear.map(|s| s.c.clone()),
-                    "estimated_velocity": shear.map(|s| s.last_vest.clone()),
-                    "velocity_error": shear.map(|s| s.last_dv.clone()),
+                    // none where C is set from outside (an interface: no estimate is made)
+                    "estimated_velocity": adapting.map(|s| s.last_vest.clone()),
+                    "velocity_error": adapting.map(|s| s.last_dv.clone()),
                     "updates": shear.map(|s| s.updates),
                     // C averaged over the second half of its updates (the single last value
                     // carries the noise of one estimation window)

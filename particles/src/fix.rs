@@ -87,6 +87,10 @@ pub trait BoundaryModel: Send + Sync {
     where
         Self: Sized;
 
+    /// What the model is (one short label, e.g. `reflection (Eq. 6)`) and the face slots it
+    /// acts at (`coupler check` lists them: docs/boundaries.md, "What a region models").
+    fn describe(&self, faces: &[FaceBoundary]) -> (&'static str, Vec<bool>);
+
     /// A particle is beyond face `face` (slot `c.slot`) after the drift.
     fn post_drift(&self, _face: &FaceBoundary, _bx: &SimBox, _c: &mut Crossing) {}
 

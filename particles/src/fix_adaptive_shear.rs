@@ -1,9 +1,11 @@
 //! Adaptive shear force, Eq. (5), as a [`BoundaryModel`]: the tangential force C_k w(h) of its
 //! bin on a particle within r_c of a face; every step the velocities of the estimation layers
-//! are accumulated, every m steps C is updated ([`AdaptiveShear::end_step`]).
+//! are accumulated, every m steps C is updated ([`AdaptiveShear::end_step`]). A face whose C
+//! is set from outside ([`crate::adaptive_shear::AdaptiveShearParams::adapts`]
+//! false) accumulates nothing.
 
 use crate::adaptive_shear::AdaptiveShear;
-use crate::boundary::FaceKind;
+use crate::boundary::{FaceBoundary, FaceKind};
 use crate::fix::{BoundaryModel, EndOfStep, Near, Setup};
 
 /// Adaptive shear state per face slot (None: the face has no tangential forcing).
@@ -55,6 +57,13 @@ impl BoundaryModel for AdaptiveShearForce {
             .then_some(AdaptiveShearForce { faces })
     }
 
+    fn describe(&self, _faces: &[FaceBoundary]) -> (&'static str, Vec<bool>) {
+        (
+            "adaptive shear force (Eq. 5)",
+            self.faces.iter().map(Option::is_some).collect(),
+        )
+    }
+
     #[inline]
     fn external_force(&self, at: &Near<'_>, f: &mut [f64; 3]) {
         if let Some(sh) = &self.faces[at.slot] {
@@ -71,6 +80,11 @@ impl BoundaryModel for AdaptiveShearForce {
             let Some(sh) = sh.as_mut() else {
                 continue;
             };
+            if !sh.params.adapts() {
+                // C is set from outside: no estimate, only the step count and C's history
+                sh.end_step(&fb.velocity);
+                continue;
+            }
             let a = fb.face().axis();
             let hmax = sh.params.layer_offset + 2.0 * sh.params.layer_width;
             for i in 0..p.len() {

@@ -118,8 +118,12 @@ impl Insertion {
 }
 
 impl BoundaryModel for Insertion {
+    /// Built only if a face is coupled: a wall (or a zero-overlap interface, also a wall here)
+    /// has no normal velocity, so a region of walls and periodic sides has no flux to realise.
+    /// A coupled face's normal velocity arrives at run time (`set_face_bins`), so it keeps the
+    /// model even where the normal velocity is zero on average (a channel).
     fn build(setup: &Setup) -> Option<Self> {
-        if setup.faces.is_empty() {
+        if !setup.faces.iter().any(|f| f.spec.kind == FaceKind::Coupled) {
             return None;
         }
         let bins: Vec<usize> = setup.faces.iter().map(FaceBoundary::nbins).collect();
@@ -187,6 +191,10 @@ impl BoundaryModel for Insertion {
         }
     }
 
+    fn describe(&self, _faces: &[FaceBoundary]) -> (&'static str, Vec<bool>) {
+        ("insertion/deletion", self.flux.open.clone())
+    }
+
     fn save_state(&self) -> Result<Vec<u8>, String> {
         let placer = self.placer.as_ref().map(|p| p.save_state());
         bincode::serialize(&(&self.flux, &self.rng, placer)).map_err(|e| e.to_string())
@@ -203,5 +211,19 @@ impl BoundaryModel for Insertion {
         self.flux = flux;
         self.rng = rng;
         Ok(())
+    }
+}
+
+impl Insertion {
+    /// Whether a state of [`BoundaryModel::save_state`] has nothing a later step depends on:
+    /// no insertion, deletion or due request and no placer (the state an older build wrote
+    /// for a region without coupled faces, which now builds no insertion model).
+    pub fn state_is_inert(state: &[u8]) -> bool {
+        bincode::deserialize::<State>(state).is_ok_and(|(flux, _, placer)| {
+            placer.is_none()
+                && flux.inserted == 0
+                && flux.deleted == 0
+                && flux.due.iter().flatten().all(|&d| d == 0)
+        })
     }
 }

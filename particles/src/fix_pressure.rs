@@ -1,6 +1,7 @@
 //! Boundary pressure force, Eq. (7), as a [`BoundaryModel`]: F_p(h) along the inward normal on
 //! a particle at distance h < r_c from every face whose spec asks for it, once a table is set.
 
+use crate::boundary::FaceBoundary;
 use crate::fix::{BoundaryModel, Near, Setup};
 use crate::pressure_force::PressureTable;
 use std::sync::Arc;
@@ -31,6 +32,10 @@ impl BoundaryModel for PressureForce {
             tables: vec![None; wanted.len()],
             wanted,
         })
+    }
+
+    fn describe(&self, _faces: &[FaceBoundary]) -> (&'static str, Vec<bool>) {
+        ("boundary pressure force (Eq. 7)", self.wanted.clone())
     }
 
     #[inline]

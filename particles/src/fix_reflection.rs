@@ -15,6 +15,10 @@ impl BoundaryModel for Reflection {
         (!setup.faces.is_empty()).then_some(Reflection)
     }
 
+    fn describe(&self, faces: &[FaceBoundary]) -> (&'static str, Vec<bool>) {
+        ("reflection (Eq. 6)", vec![true; faces.len()])
+    }
+
     #[inline]
     fn post_drift(&self, face: &FaceBoundary, bx: &SimBox, c: &mut Crossing) {
         let xb = face.face().position(bx);

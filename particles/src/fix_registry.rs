@@ -40,6 +40,13 @@ macro_rules! register {
                 }
             }
 
+            /// The model's label and the face slots it acts at ([`BoundaryModel::describe`]).
+            pub fn describe(&self, faces: &[FaceBoundary]) -> (&'static str, Vec<bool>) {
+                match self {
+                    $(Model::$variant(m) => m.describe(faces)),+
+                }
+            }
+
             #[inline]
             pub fn post_drift(&self, face: &FaceBoundary, bx: &SimBox, c: &mut Crossing) {
                 match self {

@@ -3,7 +3,7 @@
 
 use crate::adaptive_shear::AdaptiveShear;
 use crate::body_force::BodyForce;
-use crate::boundary::{FaceBoundary, FaceSpec, InsertionParams};
+use crate::boundary::{Face, FaceBoundary, FaceSpec, InsertionParams};
 use crate::drift::{drift, DriftCtx};
 pub use crate::error::SystemError;
 use crate::fix::{EndOfStep, Exit, PreForce, Setup};
@@ -82,11 +82,90 @@ pub struct System<F: PairForce> {
     /// Worker threads; shared so that a whole run can execute inside the pool.
     pool: std::sync::Arc<rayon::ThreadPool>,
     pv: [Vec<f64>; 3],
-    face_slot: [[Option<usize>; 2]; 3],
+    face_slot: FaceSlots,
     exited: Vec<Exit>,
     forces_ready: bool,
     /// Largest squared displacement since the list was built, measured by the last drift.
     moved2: Option<f64>,
+}
+
+/// `face_slot[axis][0 = lo, 1 = hi]`: index of a face in the region's faces.
+type FaceSlots = [[Option<usize>; 2]; 3];
+
+/// The faces of a region in slot order, `face_slot[axis][lo, hi]` and the boundary models
+/// they use ([`Model::build_all`]); every non-periodic axis needs a face on both sides.
+fn layout(
+    bx: &SimBox,
+    faces: Vec<FaceSpec>,
+    rc: f64,
+    seed: u64,
+) -> Result<(Vec<FaceBoundary>, FaceSlots, Vec<Model>), SystemError> {
+    let mut face_slot = [[None; 2]; 3];
+    let mut fb = Vec::new();
+    for spec in faces {
+        let a = spec.face.axis();
+        if bx.periodic[a] {
+            return Err(SystemError::FaceOnPeriodicAxis {
+                axis: a,
+                face: spec.face.name(),
+            });
+        }
+        face_slot[a][usize::from(!spec.face.is_lo())] = Some(fb.len());
+        fb.push(FaceBoundary::new(spec, bx));
+    }
+    for a in 0..3 {
+        if bx.periodic[a] {
+            if bx.len[a] < 2.0 * rc {
+                return Err(SystemError::BoxTooSmall {
+                    axis: a,
+                    len: bx.len[a],
+                    two_rc: 2.0 * rc,
+                });
+            }
+        } else if face_slot[a][0].is_none() || face_slot[a][1].is_none() {
+            return Err(SystemError::MissingFace(a));
+        }
+    }
+    let models = Model::build_all(&Setup {
+        bx,
+        faces: &fb,
+        face_slot: &face_slot,
+        rc,
+        seed,
+    });
+    Ok((fb, face_slot, models))
+}
+
+/// A boundary model a region will build: its registered name ([`Model::name`]), its label
+/// and the faces it acts at ([`crate::fix::BoundaryModel::describe`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannedModel {
+    pub name: &'static str,
+    pub label: &'static str,
+    pub at: Vec<Face>,
+}
+
+/// The boundary models a region of box `bx`, `faces` and pair cutoff `rc` builds (those of
+/// [`System::new`], without particles), in hook order (`coupler check`: docs/boundaries.md,
+/// "What a region models").
+pub fn planned_models(
+    bx: &SimBox,
+    faces: Vec<FaceSpec>,
+    rc: f64,
+) -> Result<Vec<PlannedModel>, SystemError> {
+    let (fb, _, models) = layout(bx, faces, rc, 0)?;
+    Ok(models
+        .iter()
+        .map(|m| {
+            let (label, at) = m.describe(&fb);
+            let at = fb.iter().zip(at).filter(|(_, a)| *a).map(|(f, _)| f.face());
+            PlannedModel {
+                name: m.name(),
+                label,
+                at: at.collect(),
+            }
+        })
+        .collect())
 }
 
 impl<F: PairForce> System<F> {
@@ -104,39 +183,7 @@ impl<F: PairForce> System<F> {
                 cfg.integrator.dt
             )));
         }
-        let mut face_slot = [[None; 2]; 3];
-        let mut fb = Vec::new();
-        for spec in faces {
-            let a = spec.face.axis();
-            if bx.periodic[a] {
-                return Err(SystemError::FaceOnPeriodicAxis {
-                    axis: a,
-                    face: spec.face.name(),
-                });
-            }
-            face_slot[a][usize::from(!spec.face.is_lo())] = Some(fb.len());
-            fb.push(FaceBoundary::new(spec, &bx));
-        }
-        for a in 0..3 {
-            if bx.periodic[a] {
-                if bx.len[a] < 2.0 * rc {
-                    return Err(SystemError::BoxTooSmall {
-                        axis: a,
-                        len: bx.len[a],
-                        two_rc: 2.0 * rc,
-                    });
-                }
-            } else if face_slot[a][0].is_none() || face_slot[a][1].is_none() {
-                return Err(SystemError::MissingFace(a));
-            }
-        }
-        let models = Model::build_all(&Setup {
-            bx: &bx,
-            faces: &fb,
-            face_slot: &face_slot,
-            rc,
-            seed: cfg.seed,
-        });
+        let (fb, face_slot, models) = layout(&bx, faces, rc, cfg.seed)?;
         let mut builder = rayon::ThreadPoolBuilder::new();
         if cfg.threads > 0 {
             builder = builder.num_threads(cfg.threads);
@@ -452,8 +499,9 @@ impl<F: PairForce> System<F> {
     pub fn set_placer(&mut self, placer: Box<dyn InsertionPlacer>) -> Result<(), SystemError> {
         let m = self.model_mut::<Insertion>().ok_or_else(|| {
             SystemError::Invalid(
-                "an insertion placer was given to a region without faces: give the region a \
-                     coupled face (FaceSpec::coupled), or no placer"
+                "an insertion placer was given to a region without coupled faces (it builds no \
+                     insertion model): give the region a coupled face (FaceSpec::coupled), or \
+                     no placer"
                     .into(),
             )
         })?;
@@ -466,7 +514,7 @@ impl<F: PairForce> System<F> {
         self.model::<Insertion>()?.placer_stats()
     }
 
-    /// Insertion/deletion balance (empty for a region without faces).
+    /// Insertion/deletion balance (empty for a region without coupled faces).
     pub fn flux(&self) -> &FluxBalance {
         static NONE: FluxBalance = FluxBalance::empty();
         self.model::<Insertion>().map_or(&NONE, |m| &m.flux)

@@ -59,6 +59,11 @@ pub struct RegionInfo {
     /// Estimated memory of the solver process, bytes (the coupler checks the regions' sum).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub memory_bytes: Option<f64>,
+    /// The models the solver will run for this region, one line each with its reason, e.g.
+    /// `insertion/deletion (USHER) at bottom: ...` or `no insertion/deletion: ...` (printed by
+    /// `coupler check`; None: the solver does not say, shown as `models: not stated`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub models: Option<Vec<String>>,
 }
 
 impl RegionInfo {

@@ -71,6 +71,9 @@ pub trait ParticleFluid: RegionFluid + Sized {
     const SOLVER: proto::case::SolverKind;
     /// The presets by name.
     const PRESETS: &'static [Preset<Self>];
+    /// How [`ParticleFluid::build_system`] places insertions at coupled faces, if not
+    /// uniformly in the layer (e.g. `USHER`): named in the region's list of models.
+    const PLACER: Option<&'static str> = None;
 
     /// The fluid's name (preset name, `-custom` if changed).
     fn name(&self) -> &str;

@@ -11,6 +11,7 @@ mod commands;
 pub mod coupled;
 mod error;
 mod fluid;
+mod models;
 #[cfg(feature = "testing")]
 pub mod open_box;
 #[cfg(feature = "testing")]

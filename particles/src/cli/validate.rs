@@ -7,7 +7,7 @@ use proto::solver::{FluidState, RegionInfo};
 
 /// The region's `particles` section as this solver's fluid: its `fluid` one of the solver's
 /// presets, its `params` entries the solver's own. Returns what the coupler needs of the
-/// region: the preset's state (Eq. 1) and the sampling sizes.
+/// region: the preset's state (Eq. 1), the sampling sizes and the boundary models it will run.
 pub fn check<F: ParticleFluid>(case: &Case, index: usize) -> proto::Result<RegionInfo> {
     let r = &case.regions[index];
     let key = |k: &str| format!("region[{index}] ({}).{k}", r.name);
@@ -46,6 +46,19 @@ pub fn check<F: ParticleFluid>(case: &Case, index: usize) -> proto::Result<Regio
     let name = preset.name().to_string();
     let s = preset.shared_mut();
     let memory = crate::case_keys::check_memory(case, index, &p, *s.density)?;
+    // last: a region refused above is refused for its own key, not for its faces
+    let region_units = r.units_or(case.units);
+    let ctx = proto::SolverContext {
+        case,
+        region: r,
+        region_index: index,
+        units: proto::units::UnitMap::between(case.units, region_units),
+        region_units,
+        out_dir: None,
+        run_id: "",
+    };
+    let models = super::models::describe(&ctx, rc, F::PLACER)
+        .map_err(|reason| case.invalid(key("particles"), reason))?;
     Ok(RegionInfo {
         summary: format!("fluid {}, depth {}", p.fluid, p.depth),
         fluid: Some(FluidState {
@@ -61,6 +74,7 @@ pub fn check<F: ParticleFluid>(case: &Case, index: usize) -> proto::Result<Regio
         // particles: the fluid's number density over the box (case units, as written)
         work_per_step: Some(*s.density * (r.x[1] - r.x[0]) * (r.y[1] - r.y[0]) * p.depth),
         memory_bytes: Some(memory),
+        models: Some(models),
         ..RegionInfo::default()
     })
 }
