@@ -115,7 +115,10 @@ fn the_overlapping_channel_keeps_insertion_for_its_sampled_normal_velocity() {
 fn a_body_force_is_listed() {
     let text = check("dpd-ns-poiseuille-small.toml", &[]);
     let dpd = models(&text, "dpd");
-    assert!(has(&dpd, "body force g = [0.12, 0] (case units)"), "{dpd:?}");
+    assert!(
+        has(&dpd, "body force g = [0.12, 0] (case units)"),
+        "{dpd:?}"
+    );
 }
 
 /// A particle solver whose validate answer has no `models` (a third-party one: the protocol
