@@ -70,7 +70,7 @@ pub struct FluxBalance {
 }
 
 impl FluxBalance {
-    /// The balance of a region without faces.
+    /// The balance of a region without coupled faces (no insertion model).
     pub const fn empty() -> Self {
         Self {
             due: Vec::new(),
