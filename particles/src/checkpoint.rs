@@ -10,7 +10,6 @@
 
 use super::{System, SystemError};
 use crate::fix::Exit;
-use crate::fix_insertion::Insertion;
 use crate::force::PairForce;
 use crate::sampling::SampleGrid;
 use crate::storage::Particles;
@@ -95,13 +94,7 @@ impl<F: PairForce> System<F> {
     /// Replace the state with one from [`System::save_state`] of a system built from the same
     /// case; a file of another box, time step, seed, face layout or set of models is refused.
     pub fn restore_state(&mut self, input: &mut dyn std::io::Read) -> Result<(), SystemError> {
-        let mut s: State = bincode::deserialize_from(input).map_err(bad)?;
-        // a region without coupled faces builds no insertion model since the models were made
-        // to match the scene; a file from before lists an inert one for it: drop it
-        if self.model::<Insertion>().is_none() {
-            s.models
-                .retain(|(name, st)| !(name == "Insertion" && Insertion::state_is_inert(st)));
-        }
+        let s: State = bincode::deserialize_from(input).map_err(bad)?;
         let same_faces = s.faces.len() == self.faces.len()
             && s.faces
                 .iter()

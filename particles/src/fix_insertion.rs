@@ -213,17 +213,3 @@ impl BoundaryModel for Insertion {
         Ok(())
     }
 }
-
-impl Insertion {
-    /// Whether a state of [`BoundaryModel::save_state`] has nothing a later step depends on:
-    /// no insertion, deletion or due request and no placer (the state an older build wrote
-    /// for a region without coupled faces, which now builds no insertion model).
-    pub fn state_is_inert(state: &[u8]) -> bool {
-        bincode::deserialize::<State>(state).is_ok_and(|(flux, _, placer)| {
-            placer.is_none()
-                && flux.inserted == 0
-                && flux.deleted == 0
-                && flux.due.iter().flatten().all(|&d| d == 0)
-        })
-    }
-}
