@@ -118,8 +118,12 @@ impl Insertion {
 }
 
 impl BoundaryModel for Insertion {
+    /// Built only if a face is coupled: a wall (or a zero-overlap interface, also a wall here)
+    /// has no normal velocity, so a region of walls and periodic sides has no flux to realise.
+    /// A coupled face's normal velocity arrives at run time (`set_face_bins`), so it keeps the
+    /// model even where the normal velocity is zero on average (a channel).
     fn build(setup: &Setup) -> Option<Self> {
-        if setup.faces.is_empty() {
+        if !setup.faces.iter().any(|f| f.spec.kind == FaceKind::Coupled) {
             return None;
         }
         let bins: Vec<usize> = setup.faces.iter().map(FaceBoundary::nbins).collect();
@@ -185,6 +189,10 @@ impl BoundaryModel for Insertion {
                 break;
             }
         }
+    }
+
+    fn describe(&self, _faces: &[FaceBoundary]) -> (&'static str, Vec<bool>) {
+        ("insertion/deletion", self.flux.open.clone())
     }
 
     fn save_state(&self) -> Result<Vec<u8>, String> {
