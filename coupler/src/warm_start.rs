@@ -135,7 +135,10 @@ pub fn prepare(
     }
     let mut sets = case.overrides.clone();
     for r in &case.regions {
-        sets.push(format!("region.{}.initial={{file=\"{file}\"}}", r.name));
+        sets.push(format!(
+            "region.{}.initial={{file=\"{file}\", nu={:e}}}",
+            r.name, union.nu
+        ));
     }
     let warmed = Case::load_with(&case.source_path, &sets)?;
     Ok(Some(WarmStart {

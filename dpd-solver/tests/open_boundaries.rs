@@ -104,3 +104,93 @@ fn mass_flux_correction_zeroes_the_net_flux() {
 fn open_box_is_reproducible_across_threads() {
     open_box::assert_open_box_reproducible::<DpdFluid>("dpd", 4.0, 300);
 }
+
+/// A region asked for its samples before its first step (the coupler's initial sample, whose
+/// values the first region of a sweep takes as boundary values) reports the particles as they
+/// are, not an empty average of u = 0: a box at rest whose particles all move with (0.7, −0.3)
+/// reports that velocity in every cell, from the particles in it (one step's count), and the
+/// fluid's density. Bounds: the thermal noise of a cell mean, √(k_BT/(m N)) with N ≈ n V
+/// = 3 × 1 × 1 × DEPTH particles, 4 of its standard errors; the density within 4 × √N / V.
+#[test]
+fn a_sample_before_the_first_step_is_the_particles_as_they_are() {
+    let b = OpenBox::table1(
+        "dpd",
+        [0.0, 4.0],
+        [0.0, 4.0],
+        [
+            Side::Periodic,
+            Side::Periodic,
+            Side::Wall([0.0, 0.0]),
+            Side::Wall([0.0, 0.0]),
+        ],
+        [1.0, 1.0],
+        3,
+    );
+    let c = b.case();
+    let mut r = region(&c);
+    r.add_flow(|_, _| [0.7, -0.3]);
+    let pts: Vec<[f64; 2]> = (0..4).map(|k| [0.5 + k as f64, 2.0]).collect();
+    r.define_probes(0, &pts).expect("probes");
+    let mut out = Vec::new();
+    r.sample(0, &mut out).expect("sample");
+    let n = DENSITY * DEPTH;
+    for s in &out {
+        assert!(
+            (s.count - n).abs() < 4.0 * n.sqrt(),
+            "count {} of ~{n}",
+            s.count
+        );
+        let se = (1.0 / s.count).sqrt();
+        assert!(
+            (s.u - 0.7).abs() < 4.0 * se && (s.v + 0.3).abs() < 4.0 * se,
+            "({}, {}) at ({}, {}), se {se}",
+            s.u,
+            s.v,
+            s.x,
+            s.y
+        );
+        assert!(
+            (s.density - DENSITY).abs() < 4.0 * n.sqrt() / DEPTH,
+            "{}",
+            s.density
+        );
+    }
+}
+
+/// The adaptive shear force started from a known flow: in the shear flow u = (γ̇ y, 0) of a
+/// fluid of viscosity ν the traction across the bottom face is −m n ν γ̇ and across the top
+/// +m n ν γ̇ (the fluid outside pulls the slower side back and the faster side on), so
+/// C = ∓ n ν γ̇ / (n r_c / (p + 1)) = ∓ 5 ν γ̇ at p = 4, r_c = 1 in every bin; exact, the flow
+/// being linear.
+#[test]
+fn the_shear_force_starts_at_the_stress_of_the_initial_flow() {
+    let b = OpenBox::table1(
+        "dpd",
+        [0.0, 4.0],
+        [0.0, 4.0],
+        [Side::Periodic, Side::Periodic, Side::Coupled, Side::Coupled],
+        [1.0, 1.0],
+        3,
+    );
+    let c = b.case();
+    let mut r = region(&c);
+    let (nu, rate) = (0.576, 0.25);
+    r.start_boundary_forces(|_, y| [rate * y, 0.0], nu);
+    let sys = r.system();
+    for (face, sign) in [("y-lo", -1.0), ("y-hi", 1.0)] {
+        let f = particles::boundary::Face::parse(face).expect("face");
+        let sh = sys.shear(f).expect("adaptive shear at a coupled face");
+        for cb in &sh.c {
+            let want = sign * 5.0 * nu * rate;
+            assert!(
+                (cb[0] - want).abs() < 1e-12,
+                "{face}: C = {cb:?}, expected {want}"
+            );
+            assert_eq!(
+                (cb[1], cb[2]),
+                (0.0, 0.0),
+                "{face}: tangential along x only"
+            );
+        }
+    }
+}

@@ -196,6 +196,60 @@ impl<F: PairForce> CoupledParticles<F> {
 
     /// Insertions, deletions, the pending flux balance, the mass-flux corrections and the
     /// placer's counters since the region was built.
+    /// Add the flow `u(x, y)` (box coordinates and velocities, region units) to every
+    /// particle's velocity.
+    pub fn add_flow(&mut self, u: impl Fn(f64, f64) -> [f64; 2]) {
+        crate::initial_flow::add_flow(&mut self.sys.p, u);
+    }
+
+    /// Start the adaptive shear force (5) of every face that adapts at the traction the flow
+    /// `u(x, y)` (box coordinates and velocities, region units) of a fluid of kinematic
+    /// viscosity `nu` (region units) exerts across it: per bin, t = m n ν ∂u_t/∂n_out with the
+    /// outward-normal derivative taken over one cutoff inside the face (m = 1), and
+    /// C = t / (n r_c / (p + 1)) (the inverse of the force's integral). Instead of C = 0, which
+    /// leaves the faces without their stress until C has adapted.
+    pub fn start_boundary_forces(&mut self, u: impl Fn(f64, f64) -> [f64; 2], nu: f64) {
+        let (n, rc) = (self.sys.ins.density, self.sys.pf.cutoff());
+        let bx = self.sys.bx;
+        for slot in 0..self.sys.faces.len() {
+            let fb = &self.sys.faces[slot];
+            let (face, along) = (fb.spec.face, fb.spec.bin_axis);
+            let a = face.axis();
+            let at = face.position(&bx);
+            let centres: Vec<f64> = (0..fb.nbins())
+                .map(|b| {
+                    let (lo, hi) = fb.bin_range(b);
+                    0.5 * (lo + hi)
+                })
+                .collect();
+            let Some(sh) = self.sys.shear_at_mut(slot) else {
+                continue;
+            };
+            if !sh.params.adapts() || a > 1 || along > 1 {
+                continue;
+            }
+            let per_c = sh.params.stress_per_c(n, rc);
+            for (b, &s) in centres.iter().enumerate() {
+                let point = |h: f64| {
+                    let mut q = [0.0; 2];
+                    q[along] = s;
+                    q[a] = at + face.inward() * h;
+                    u(q[0], q[1])
+                };
+                let (u0, u1) = (point(0.0), point(rc));
+                let mut c = [0.0; 3];
+                for k in 0..2 {
+                    // ∂u/∂n_out = (u(face) − u(one cutoff inside)) / r_c
+                    c[k] = n * nu * (u0[k] - u1[k]) / rc / per_c;
+                }
+                c[a] = 0.0; // tangential only
+                if b < sh.c.len() {
+                    sh.c[b] = c;
+                }
+            }
+        }
+    }
+
     pub fn open_boundary_report(&self) -> OpenBoundaryReport {
         OpenBoundaryReport {
             particles: self.sys.p.len() as u64,

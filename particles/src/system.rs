@@ -536,6 +536,13 @@ impl<F: PairForce> System<F> {
 
     /// Window statistics at points (x, y) over cells of size `cell`.
     pub fn sample(&self, points: &[[f64; 2]], cell: [f64; 2]) -> Vec<Sample> {
+        if self.grid.steps == 0 {
+            // nothing accumulated yet (before the first step of a run or window): the
+            // particles as they are now, one step's sample, not an empty average
+            let mut now = self.grid.clone();
+            now.accumulate(&self.p);
+            return now.sample(points, cell);
+        }
         self.grid.sample(points, cell)
     }
 

@@ -37,15 +37,20 @@ pub fn build<F: ParticleFluid>(
             0.0,
         ]));
     }
-    if let Some(field) =
-        proto::initial_field::for_region(ctx.case, r).map_err(|e| setup(e.to_string()))?
-    {
-        // box frame (region units) → case position; case velocity → region velocity
-        let (l, v, o) = (ctx.units.length, ctx.units.velocity, [r.x[0], r.y[0]]);
-        crate::initial_flow::add_flow(&mut sys.p, |x, y| {
-            let [a, b] = field.at(o[0] + x / l, o[1] + y / l);
-            [a * v, b * v]
-        });
+    let field = proto::initial_field::for_region(ctx.case, r).map_err(|e| setup(e.to_string()))?;
+    // box frame (region units) → case position; case velocity → region velocity
+    let (l, v, o) = (ctx.units.length, ctx.units.velocity, [r.x[0], r.y[0]]);
+    let flow = |f: &proto::initial_field::VelocityField, x: f64, y: f64| {
+        let [a, b] = f.at(o[0] + x / l, o[1] + y / l);
+        [a * v, b * v]
+    };
+    if let Some(f) = &field {
+        crate::initial_flow::add_flow(&mut sys.p, |x, y| flow(f, x, y));
     }
-    CoupledParticles::new(ctx, sys, fluid.model(), F::SOLVER)
+    let mut region = CoupledParticles::new(ctx, sys, fluid.model(), F::SOLVER)?;
+    if let (Some(f), Some(nu)) = (&field, r.initial.as_ref().and_then(|i| i.nu)) {
+        // ν: case units → region units (length² / time = length × velocity)
+        region.start_boundary_forces(|x, y| flow(f, x, y), nu * l * v);
+    }
+    Ok(region)
 }

@@ -366,13 +366,18 @@ fn one_replica() -> u32 {
     1
 }
 
-/// `initial = { file = "field.csv" }`: the CSV of [`crate::initial_field`], relative to the
-/// case file.
+/// `initial = { file = "field.csv", nu = 0.576 }`: the CSV of [`crate::initial_field`],
+/// relative to the case file, and optionally the kinematic viscosity ν (case units) of the
+/// flow it holds, from which a particle region starts its boundary forces at the stress
+/// ρ ν ∂u_t/∂n of that flow instead of at zero.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InitialFile {
     /// Path of the field file.
     pub file: String,
+    /// ν of the flow in the file (case units).
+    #[serde(default)]
+    pub nu: Option<f64>,
 }
 
 /// Sides of a rectangular region, in the order used for boundary indices.

@@ -40,6 +40,9 @@ pub(super) fn check(case: &Case) -> Result<()> {
         if let Some(f) = &r.initial {
             crate::initial_field::VelocityField::load(&case.resolve(&f.file))
                 .map_err(|e| case.invalid(key("initial.file"), e.to_string()))?;
+            if let Some(nu) = f.nu {
+                positive(case, &key("initial.nu"), nu)?;
+            }
         }
         for (k, [a, b]) in [("x", r.x), ("y", r.y)] {
             if !(a.is_finite() && b.is_finite() && b > a) {
