@@ -15,13 +15,25 @@
 //! - the open sides: particles inserted and deleted, N unchanged (every deletion re-inserts),
 //!   no failed insertion, the mass-flux correction applied every exchange;
 //! - ∇·v along DD′ and the singular corner's own errors are reported.
+//!
+//! The run starts warm (the steady NS solution of the whole cavity, docs/warm-start.md) with a
+//! transient of 100 exchanges instead of the case's 600 from rest, then the case's 40 windows.
 
 use tests::*;
 
 #[test]
 fn cavity_corner_matches_the_fine_reference() {
     let out = out_dir("cavity-corner");
-    let o = coupler_run(&case("cavity-corner-re100-small.toml"), &out, &[]);
+    let o = coupler_run(
+        &case("cavity-corner-re100-small.toml"),
+        &out,
+        &[
+            "--set",
+            "schedule.warm_start=true",
+            "--set",
+            "phase.transient.max_iterations=100",
+        ],
+    );
     assert!(o.status.success(), "{}", show(&o));
     let s = summary(&out);
     assert_eq!(s["status"], "converged", "{s:#}");
@@ -57,5 +69,10 @@ fn cavity_corner_matches_the_fine_reference() {
     assert!(n("inserted") > 100 && n("deleted") > 100, "{ob}");
     assert_eq!(n("particles"), n("initial_particles"), "N changed: {ob}");
     assert_eq!(n("failed_insertions"), 0, "{ob}");
-    assert!(n("flux_corrections") >= 600, "{ob}");
+    let iterations = s["iterations"].as_u64().expect("iterations");
+    assert_eq!(n("flux_corrections"), iterations, "{ob}");
+    assert!(
+        s["warm_start"].is_object(),
+        "the warm start is not in the summary: {s:#}"
+    );
 }
