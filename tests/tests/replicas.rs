@@ -82,6 +82,47 @@ fn replicas_average_independent_copies_and_their_noise_falls_as_one_over_root_k(
 }
 
 /// A replica number the region does not have is refused by the solver, naming the key.
+/// Replicas across a zero-overlap interface (`couette-zero-overlap-small`, the MD region as 2
+/// replicas): the interface iteration merges the two MD samples of the interface velocity and
+/// sends its stress to both. What must hold, with the bounds of the single-process test
+/// (`tests/triple_decker.rs::zero_overlap_interface_equal_viscosity`):
+/// - two MD processes and logs, the summary counting both replicas' particles;
+/// - the averaged velocity jump within 3 of its standard errors (Eqs. 1–2 of the averaged
+///   interface samples): a replica left without the stress would open a jump of order U;
+/// - the profile within the 3% plus [`PROFILE_K`] standard errors of the exact line.
+#[test]
+fn replicas_work_across_a_zero_overlap_interface() {
+    let out = out_dir("replicas-zero-overlap");
+    let o = coupler_run(
+        &case("couette-zero-overlap-small.toml"),
+        &out,
+        &["--set", "region.md.replicas=2"],
+    );
+    assert!(o.status.success(), "{}", show(&o));
+    let s = summary(&out);
+    assert_eq!(s["status"], "converged", "{s:#}");
+    for name in ["md", "md.r1", "dpd"] {
+        assert!(out.join(format!("{name}.log")).is_file(), "{name}.log");
+    }
+    assert_eq!(s["regions"]["md"]["replicas"], 2);
+    assert_eq!(
+        s["regions"]["md"]["particles"].as_u64(),
+        s["regions"]["dpd"]["particles"].as_u64().map(|n| 2 * n),
+        "both MD replicas' particles (the two regions hold the same number each)"
+    );
+    let it = &s["interfaces"]["md.top|dpd.bottom"];
+    let jump = it["velocity_jump"].as_f64().expect("velocity_jump");
+    let se = it["velocity_jump_se"].as_f64().expect("velocity_jump_se");
+    println!("averaged jump {jump:.4} ± {se:.4}: {it}");
+    assert!(se > 0.0 && se < 0.1, "implausible jump se {se}");
+    assert!(jump.abs() <= 3.0 * se, "jump {jump} > 3 × {se}");
+    let e = &s["errors"]["profile"];
+    let linf = e["linf_rel"].as_f64().expect("linf_rel");
+    let bound = profile_bound(e, 0.03);
+    println!("L∞ {linf:.4} U (bound {bound:.4})");
+    assert!(linf <= bound, "L∞ {linf} > {bound}: {e}");
+}
+
 #[test]
 fn a_replica_beyond_the_regions_count_is_refused() {
     let o = std::process::Command::new(bin("dpd-solver"))
