@@ -509,7 +509,11 @@ fn plot(path: &Path, case: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error
             )
         }))?
         .label("max L2 over the cuts, ± measured se")
-        .legend(|(x, y)| Rectangle::new([(x + 5, y - 4), (x + 15, y + 4)], RED.filled()));
+        .legend(|(x, y)| {
+            EmptyElement::at((x + 10, y))
+                + Circle::new((0, 0), 3, RED.filled())
+                + PathElement::new(vec![(0, -6), (0, 6)], RED.stroke_width(1))
+        });
     let pred: Vec<(f64, f64)> = pts
         .iter()
         .filter_map(|r| Some(at(r.wall_s? * 1.05, 100.0 * r.se_predicted?)))
