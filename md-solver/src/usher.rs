@@ -49,6 +49,10 @@ pub struct UsherParams {
     /// local minimum above U_0, or against the layer boundary).
     pub patience: usize,
     pub max_restarts: usize,
+    /// When no walk reaches |U - U_0| < tol: the best position of all walks (no neighbour
+    /// closer than r_min) is accepted if its |U - U_0| is below this; otherwise the
+    /// insertion fails.
+    pub fallback_tol: f64,
     /// Weight of the newest layer mean in the moving average of U_0.
     pub ema: f64,
     /// Layer particles sampled per insertion for the layer mean.
@@ -62,7 +66,7 @@ impl UsherParams {
     /// Table 1, 6% for Table 2), ds_max = 0.1 sigma, U_ovlp = 10 eps, r_jump = 0.9 sigma,
     /// r_min = 0.85 sigma (U(0.85 sigma) = 17.6 eps: such close pairs have Boltzmann weight
     /// < 0.5% in both fluids), walks of at most 50 iterations (restarted after 10 without
-    /// progress), 40 restarts. Measured: a successful walk takes a median ~12 (Table 1) to
+    /// progress), 40 restarts, a fallback within 1 eps (0.56 k_BT for Table 2). Measured: a successful walk takes a median ~12 (Table 1) to
     /// ~20 (Table 2) iterations; walks that have not converged by 50 rarely do.
     pub fn for_fluid(f: &MdFluid) -> Self {
         Self {
@@ -75,6 +79,7 @@ impl UsherParams {
             max_iter: 50,
             patience: 10,
             max_restarts: 40,
+            fallback_tol: f.epsilon,
             ema: 0.1,
             layer_samples: 32,
             keep: 4096,
@@ -100,8 +105,11 @@ pub struct UsherRecord {
 pub struct UsherStats {
     pub attempts: u64,
     pub inserted: u64,
-    /// Insertions that found no position (max_restarts exhausted).
+    /// Insertions that found no position (max_restarts exhausted, no fallback).
     pub failures: u64,
+    /// Insertions placed at the best position of their walks within `fallback_tol`.
+    #[serde(default)]
+    pub fallbacks: u64,
     pub iterations: u64,
     pub restarts: u64,
     /// Current U_0 (moving average).
@@ -290,6 +298,7 @@ impl InsertionPlacer for Usher {
             failures: st.failures,
             iterations: st.iterations,
             restarts: st.restarts,
+            fallbacks: st.fallbacks,
         })
     }
 
@@ -331,6 +340,7 @@ impl InsertionPlacer for Usher {
         let eps = self.lj.epsilon.max(1e-300);
         let mut iters = 0usize;
         let mut found = None;
+        let mut fallback: Option<UsherRecord> = None;
         let mut restarts = 0usize;
         'walks: for r in 0..=prm.max_restarts {
             restarts = r;
@@ -341,6 +351,19 @@ impl InsertionPlacer for Usher {
                 iters += 1;
                 let (u, f, rn) = probe(&self.lj, site.bx, &self.near, pos);
                 let miss = (u - target).abs();
+                if rn >= prm.r_min
+                    && miss < prm.fallback_tol
+                    && fallback.is_none_or(|b| miss < (b.energy - target).abs())
+                {
+                    fallback = Some(UsherRecord {
+                        energy: u,
+                        target,
+                        r_nearest: rn,
+                        iterations: iters,
+                        restarts: r,
+                        pos,
+                    });
+                }
                 if miss < prm.tol && rn >= prm.r_min {
                     found = Some(UsherRecord {
                         energy: u,
@@ -384,6 +407,14 @@ impl InsertionPlacer for Usher {
             }
         }
         let mut st = self.stats.lock().expect("usher stats");
+        if found.is_none() {
+            if let Some(mut rec) = fallback {
+                rec.iterations = iters;
+                rec.restarts = restarts;
+                st.fallbacks += 1;
+                found = Some(rec);
+            }
+        }
         st.attempts += 1;
         st.iterations += iters as u64;
         st.restarts += restarts as u64;

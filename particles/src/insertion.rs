@@ -51,6 +51,9 @@ pub struct PlacementStats {
     pub iterations: u64,
     /// Walks restarted from a new random point.
     pub restarts: u64,
+    /// Insertions placed at a looser tolerance than the placer's own (USHER's fallback).
+    #[serde(default)]
+    pub fallbacks: u64,
 }
 
 /// Per-bin running balance of due insertions (positive) or deletions (negative).
