@@ -61,6 +61,16 @@ impl CellList {
         crate::simbox::bin_index((x - bx.lo[axis]) / self.cell_len[axis], self.nc[axis])
     }
 
+    /// Cell coordinates of a position (clamped to the box's cells).
+    #[inline]
+    pub fn coords_of(&self, bx: &SimBox, pos: [f64; 3]) -> [usize; 3] {
+        [
+            self.cell_coord(bx, 0, pos[0]),
+            self.cell_coord(bx, 1, pos[1]),
+            self.cell_coord(bx, 2, pos[2]),
+        ]
+    }
+
     #[inline]
     pub fn cell_index(&self, c: [usize; 3]) -> usize {
         (c[0] * self.nc[1] + c[1]) * self.nc[2] + c[2]

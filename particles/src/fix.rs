@@ -68,8 +68,9 @@ pub struct PreForce<'a> {
     pub pv: &'a mut [Vec<f64>; 3],
     /// Particles that left through a face in this step's drift, in particle order.
     pub exited: &'a [Exit],
-    /// Set by a model that moved a particle (the neighbour list is rebuilt).
-    pub moved: bool,
+    /// Particles a model moved to a new place (an insertion): the neighbour list finds their
+    /// new pairs from its cells until its next build.
+    pub jumped: &'a mut Vec<usize>,
 }
 
 /// The region at the end of a step.

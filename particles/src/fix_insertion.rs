@@ -90,7 +90,7 @@ impl Insertion {
         ctx.p.set_pos(i, pos);
         ctx.p.set_vel(i, v);
         // the particle jumped: its neighbours are not in the list
-        ctx.moved = true;
+        ctx.jumped.push(i);
         if ctx.pv[0].len() == ctx.p.len() {
             for k in 0..3 {
                 ctx.pv[k][i] = v[k];

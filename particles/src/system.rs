@@ -84,6 +84,8 @@ pub struct System<F: PairForce> {
     pv: [Vec<f64>; 3],
     face_slot: FaceSlots,
     exited: Vec<Exit>,
+    /// Particles the `pre_force` hooks moved this step (scratch, kept for its capacity).
+    jumped: Vec<usize>,
     forces_ready: bool,
     /// Largest squared displacement since the list was built, measured by the last drift.
     moved2: Option<f64>,
@@ -214,6 +216,7 @@ impl<F: PairForce> System<F> {
             pv: [Vec::new(), Vec::new(), Vec::new()],
             face_slot,
             exited: Vec::new(),
+            jumped: Vec::new(),
             forces_ready: false,
             moved2: None,
         })
@@ -329,8 +332,8 @@ impl<F: PairForce> System<F> {
         self.nlist.virial_sum()
     }
 
-    /// Visit every pair closer than `cut` (≤ r_c + skin) once, as (i, j, r_i − r_j, r²), at
-    /// the positions of the last force evaluation (current after a completed step).
+    /// Visit every pair closer than `cut` (≤ r_c) once, as (i, j, r_i − r_j, r²), at the
+    /// positions of the last force evaluation (current after a completed step).
     pub fn for_each_pair(&self, cut: f64, f: impl FnMut(usize, usize, [f64; 3], f64)) {
         self.nlist.for_each_pair(&self.p, cut, f);
     }
@@ -384,6 +387,8 @@ impl<F: PairForce> System<F> {
 
     /// The models' `pre_force` hooks: insertion and deletion from the normal flux.
     fn pre_force(&mut self) {
+        let mut jumped = std::mem::take(&mut self.jumped);
+        jumped.clear();
         let mut ctx = PreForce {
             bx: &self.bx,
             faces: &self.faces,
@@ -392,14 +397,15 @@ impl<F: PairForce> System<F> {
             p: &mut self.p,
             pv: &mut self.pv,
             exited: &self.exited,
-            moved: false,
+            jumped: &mut jumped,
         };
         for m in self.models.iter_mut() {
             m.pre_force(&mut ctx);
         }
-        if ctx.moved {
-            self.nlist.invalidate();
+        for &i in &jumped {
+            self.nlist.relocated(i, self.p.pos(i));
         }
+        self.jumped = jumped;
     }
 
     /// The models' `end_of_step` hooks, then the sampling grid.

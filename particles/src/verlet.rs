@@ -5,7 +5,10 @@
 //! over a half stencil (13 neighbour cells and the upper half of a particle's own cell). The list
 //! stays valid while no particle has moved more than skin/2 since it was built; it is rebuilt
 //! (and the particles re-sorted by cell) only then, when the particle count changes, or when
-//! asked to. The skin is shrunk on a small periodic box so that L ≥ 2 (r_c + skin) holds on
+//! asked to. A particle that an insertion moved to a new place ([`VerletList::relocated`])
+//! does not force a rebuild: until the next one, its pairs that the list does not hold are
+//! found from the cell list at every evaluation (the other particles are still within skin/2
+//! of the positions they were sorted by), up to [`MAX_JUMPED`] such particles. The skin is shrunk on a small periodic box so that L ≥ 2 (r_c + skin) holds on
 //! every periodic axis: then at most one periodic image of a pair is in range, and the force
 //! loop can take the minimum image instead of storing image shifts.
 //!
@@ -28,7 +31,7 @@
 //! bit-identical results).
 
 use crate::cell_list::CellList;
-use crate::force::PairForce;
+use crate::force::{PairForce, PairNoise};
 use crate::list_build::{build_slab, BuildInputs};
 use crate::pair_pass::{slab_pairs, PassInputs};
 use crate::rng::{pair_step_key, tag_key};
@@ -43,6 +46,9 @@ pub const DEFAULT_SKIN: f64 = 0.3;
 
 /// Smallest number of particles per task of the per-particle parallel passes.
 const MIN_TASK: usize = 256;
+
+/// Most particles that may jump between two builds; one more rebuilds the list.
+pub const MAX_JUMPED: usize = 256;
 
 /// Verlet list with skin and its cell list.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -73,6 +79,20 @@ pub struct VerletList {
     /// Version of the candidate filters (bit-identical results either way).
     #[serde(skip, default = "Kernel::detect")]
     kernel: Kernel,
+    /// The box the cells cover.
+    bx: SimBox,
+    /// Particles moved to a new place since the build, in the order they moved.
+    #[serde(default)]
+    jumped: Vec<u32>,
+    /// One bit per particle: in `jumped` (rebuilt from it when its length is off).
+    #[serde(skip)]
+    jumped_bits: Vec<u64>,
+    /// Forces of the jumped particles' extra pairs (scratch of the pair pass).
+    #[serde(skip)]
+    jumped_f: Vec<(u32, [f64; 3])>,
+    /// Sum of r_ij · F_ij over those pairs at the last evaluation.
+    #[serde(default)]
+    jumped_virial: f64,
 }
 
 /// What [`VerletList::finish`] does besides summing the slab buffers.
@@ -135,6 +155,11 @@ impl VerletList {
             keys_for: None,
             pending: false,
             kernel: Kernel::detect(),
+            bx: *bx,
+            jumped: Vec::new(),
+            jumped_bits: Vec::new(),
+            jumped_f: Vec::new(),
+            jumped_virial: 0.0,
         }
     }
 
@@ -182,7 +207,132 @@ impl VerletList {
 
     /// Sum of r_ij · F_ij over the pairs of the last force evaluation (conservative part).
     pub fn virial_sum(&self) -> f64 {
-        self.slabs.iter().map(|s| s.virial).sum()
+        self.slabs.iter().map(|s| s.virial).sum::<f64>() + self.jumped_virial
+    }
+
+    /// Particle `i` was moved to `pos` (an insertion): instead of a rebuild, its pairs that the
+    /// list does not hold are found from the cells until the next build; its displacement is
+    /// measured from `pos`. Past [`MAX_JUMPED`] such particles the list is rebuilt.
+    pub fn relocated(&mut self, i: usize, pos: [f64; 3]) {
+        let n = self.x0[0].len();
+        if self.dirty || self.built_for != Some(n) || i >= n {
+            self.dirty = true;
+            return;
+        }
+        self.sync_jumped_bits(n);
+        if !self.is_jumped(i) {
+            if self.jumped.len() >= MAX_JUMPED {
+                self.dirty = true;
+                return;
+            }
+            self.jumped.push(i as u32);
+            self.jumped_bits[i / 64] |= 1 << (i % 64);
+        }
+        for (a, &x) in pos.iter().enumerate() {
+            self.x0[a][i] = x;
+        }
+    }
+
+    /// Particles moved since the last build (see [`VerletList::relocated`]).
+    pub fn jumped(&self) -> usize {
+        self.jumped.len()
+    }
+
+    fn sync_jumped_bits(&mut self, n: usize) {
+        let words = n.div_ceil(64);
+        if self.jumped_bits.len() != words {
+            self.jumped_bits.clear();
+            self.jumped_bits.resize(words, 0);
+            for &j in &self.jumped {
+                self.jumped_bits[j as usize / 64] |= 1 << (j % 64);
+            }
+        }
+    }
+
+    #[inline]
+    fn is_jumped(&self, i: usize) -> bool {
+        self.jumped_bits
+            .get(i / 64)
+            .is_some_and(|w| w & (1 << (i % 64)) != 0)
+    }
+
+    /// The list row of particle `q` (its neighbours stored with it).
+    fn row(&self, q: usize) -> &[u32] {
+        let s = self.slabs.partition_point(|sl| sl.hi <= q);
+        match self.slabs.get(s) {
+            Some(sl) if sl.lo <= q => {
+                let k = q - sl.lo;
+                &sl.js[sl.off[k] as usize..sl.off[k + 1] as usize]
+            }
+            _ => &[],
+        }
+    }
+
+    /// Whether the list holds the pair (i, j).
+    fn listed(&self, i: usize, j: usize) -> bool {
+        self.row(i).contains(&(j as u32)) || self.row(j).contains(&(i as u32))
+    }
+
+    /// Visit once every pair closer than `cut` (≤ r_c + skin/2) with a jumped particle that
+    /// the list does not hold, as (i, j, r_i − r_j minimum image, r²), in a fixed order: the
+    /// jumped particles in the order they moved; for each, its partners that did not jump
+    /// (cells of the last build around its position, in cell order), then the jumped ones
+    /// after it.
+    fn jumped_pairs(
+        &self,
+        p: &Particles,
+        cut2: f64,
+        mut f: impl FnMut(usize, usize, [f64; 3], f64),
+    ) {
+        let bits_ok = self.jumped_bits.len() == p.len().div_ceil(64);
+        let jumped = |j: usize| {
+            if bits_ok {
+                self.is_jumped(j)
+            } else {
+                self.jumped.contains(&(j as u32))
+            }
+        };
+        let mut cells = [0usize; 27];
+        for (a, &i) in self.jumped.iter().enumerate() {
+            let i = i as usize;
+            let ri = [p.x[i], p.y[i], p.z[i]];
+            let pair = |j: usize, f: &mut dyn FnMut(usize, usize, [f64; 3], f64)| {
+                let dr = self.min_image([ri[0] - p.x[j], ri[1] - p.y[j], ri[2] - p.z[j]]);
+                let r2 = dr[0] * dr[0] + dr[1] * dr[1] + dr[2] * dr[2];
+                if r2 < cut2 && !self.listed(i, j) {
+                    f(i, j, dr, r2);
+                }
+            };
+            let c = self.cells.coords_of(&self.bx, ri);
+            let mut nc = 0;
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        if let Some((cell, _)) = self.cells.offset_cell(&self.bx, c, [dx, dy, dz]) {
+                            cells[nc] = cell;
+                            nc += 1;
+                        }
+                    }
+                }
+            }
+            let cells = &mut cells[..nc];
+            cells.sort_unstable();
+            let mut last = usize::MAX;
+            for &cell in cells.iter() {
+                if cell == last {
+                    continue; // a small periodic axis: the same cell from both sides
+                }
+                last = cell;
+                for j in self.cells.cell_start[cell]..self.cells.cell_start[cell + 1] {
+                    if j != i && !jumped(j) {
+                        pair(j, &mut f);
+                    }
+                }
+            }
+            for &j in &self.jumped[a + 1..] {
+                pair(j as usize, &mut f);
+            }
+        }
     }
 
     /// Total number of stored pairs.
@@ -202,6 +352,9 @@ impl VerletList {
             .sum();
         lists
             + 8 * (self.x0.iter().map(|v| v.capacity()).sum::<usize>() + self.keys.capacity())
+            + 4 * self.jumped.capacity()
+            + 8 * self.jumped_bits.capacity()
+            + 32 * self.jumped_f.capacity()
             + self.cells.heap_bytes()
     }
 
@@ -290,13 +443,17 @@ impl VerletList {
         }
         self.built_for = Some(n);
         self.dirty = false;
+        self.jumped.clear();
+        self.jumped_bits.clear();
+        self.jumped_bits.resize(n.div_ceil(64), 0);
+        self.jumped_f.reserve(64);
         self.keys_for = None;
         self.pending = false;
         self.builds += 1;
     }
 
-    /// Visit every pair within `cut` (≤ r_c + skin) once, as (i, j, r_i − r_j minimum image,
-    /// r²), serially in list order. The list must be current (as after a force evaluation).
+    /// Visit every pair within `cut` (≤ r_c) once, as (i, j, r_i − r_j minimum image, r²),
+    /// serially in list order, then the jumped particles' pairs outside the list. The list must be current (as after a force evaluation).
     pub fn for_each_pair(
         &self,
         p: &Particles,
@@ -317,6 +474,7 @@ impl VerletList {
                 }
             }
         }
+        self.jumped_pairs(p, cut2, f);
     }
 
     #[inline(always)]
@@ -407,7 +565,59 @@ impl VerletList {
             // SAFETY: the invariants above
             unsafe { slab_pairs(kernel, &inputs, sl) }
         });
+        self.jumped_forces(pf, p, vel, seed, step, dt);
         self.pending = true;
+    }
+
+    /// The pairs of the jumped particles that the list does not hold, evaluated one by one
+    /// (the scalar [`PairForce::pair`], whose results the kernels reproduce bit for bit) and
+    /// added to the owning slabs' buffers, in the fixed order of [`VerletList::jumped_pairs`].
+    fn jumped_forces<F: PairForce>(
+        &mut self,
+        pf: &F,
+        p: &Particles,
+        vel: [&[f64]; 3],
+        seed: u64,
+        step: u64,
+        dt: f64,
+    ) {
+        self.jumped_virial = 0.0;
+        if self.jumped.is_empty() {
+            return;
+        }
+        let rc2 = pf.cutoff() * pf.cutoff();
+        let sqrt_dt = dt.sqrt();
+        let mut add = std::mem::take(&mut self.jumped_f);
+        add.clear();
+        let mut virial = 0.0;
+        self.jumped_pairs(p, rc2, |i, j, dr, r2| {
+            if r2 == 0.0 {
+                return;
+            }
+            let dv = [
+                vel[0][i] - vel[0][j],
+                vel[1][i] - vel[1][j],
+                vel[2][i] - vel[2][j],
+            ];
+            let noise = PairNoise::new(seed, step, p.tag[i], p.tag[j]);
+            let o = pf.pair(r2, dr, dv, noise, sqrt_dt);
+            let fi = [o.f_over_r * dr[0], o.f_over_r * dr[1], o.f_over_r * dr[2]];
+            add.push((i as u32, fi));
+            add.push((j as u32, [-fi[0], -fi[1], -fi[2]]));
+            virial += o.virial;
+        });
+        for &(q, fq) in &add {
+            let q = q as usize;
+            let s = self.slabs.partition_point(|sl| sl.hi <= q);
+            if let Some(sl) = self.slabs.get_mut(s) {
+                let k = q - sl.lo;
+                for (b, f) in sl.buf.iter_mut().zip(fq) {
+                    b[k] += f;
+                }
+            }
+        }
+        self.jumped_virial = virial;
+        self.jumped_f = add;
     }
 
     /// Complete a force evaluation in one parallel sweep over the particles: sum each

@@ -3,7 +3,7 @@
 
 mod common;
 use common::TestDpd;
-use particles::force::{direct_force_on, GatherParams};
+use particles::force::{direct_force_on, GatherParams, PairForce};
 use particles::{Face, FaceSpec, SimBox, System, SystemConfig};
 
 fn periodic_system(len: [f64; 3], threads: usize, seed: u64) -> System<TestDpd> {
@@ -252,4 +252,96 @@ fn run_equals_single_steps() {
         b.step_once();
     }
     assert!(state_bits(&a) == state_bits(&b));
+}
+
+/// Particles moved to new places after the build ([`particles::VerletList::relocated`], what an
+/// insertion does) keep the force loop exact without a rebuild: each of their pairs is taken
+/// once, from the list or from the cells, so the forces equal the direct sum (to round-off,
+/// 1e-9 of the largest force as above). The moves include one to a spot near its old
+/// place, two next to each other, one across a periodic seam and one next to a wall; a
+/// small periodic axis (two cells) reaches the same cell from both sides. `for_each_pair`
+/// visits each pair within r_c once, as the direct count. Past `MAX_JUMPED` moves the list is
+/// rebuilt.
+#[test]
+fn jumped_particles_keep_the_forces_exact_without_a_rebuild() {
+    for (len, wall_axis) in [([5.0, 4.0, 3.0], None), ([6.0, 5.0, 2.6], Some(1))] {
+        let mut periodic = [true; 3];
+        let faces = match wall_axis {
+            Some(a) => {
+                periodic[a] = false;
+                let (lo, hi) = [(Face::XLo, Face::XHi), (Face::YLo, Face::YHi)][a];
+                vec![FaceSpec::wall(lo, [0.0; 3]), FaceSpec::wall(hi, [0.0; 3])]
+            }
+            None => vec![],
+        };
+        let bx = SimBox::new(len, periodic);
+        let cfg = SystemConfig {
+            threads: 2,
+            ..SystemConfig::default()
+        };
+        let mut s = System::new(TestDpd::default(), bx, faces, cfg).unwrap();
+        s.fill_density();
+        s.run(2);
+        let builds = s.nlist.builds();
+        let moves: [(usize, [f64; 3]); 6] = [
+            (3, [s.p.x[3] + 0.4, s.p.y[3], s.p.z[3]]),
+            (10, [1.0, 1.5, 1.0]),
+            (20, [1.3, 1.6, 1.2]),
+            (30, [len[0] - 0.05, 2.0, 0.02]),
+            (40, [2.5, 0.05, 1.5]),
+            (50, [0.5, len[1] - 0.1, len[2] - 0.1]),
+        ];
+        for &(i, pos) in &moves {
+            s.p.set_pos(i, pos);
+            s.nlist.relocated(i, pos);
+        }
+        assert_eq!(s.nlist.jumped(), moves.len());
+        let gp = GatherParams {
+            seed: 3,
+            step: 17,
+            dt: 0.005,
+        };
+        let (vx, vy, vz) = (s.p.vx.clone(), s.p.vy.clone(), s.p.vz.clone());
+        s.nlist
+            .forces(&s.pf, &mut s.p, [&vx, &vy, &vz], gp.seed, gp.step, gp.dt);
+        assert_eq!(s.nlist.builds(), builds, "no rebuild for the moves");
+        let (mut maxf, mut maxerr): (f64, f64) = (0.0, 0.0);
+        for i in 0..s.p.len() {
+            let d = direct_force_on(&s.pf, &bx, &s.p, [&vx, &vy, &vz], i, gp);
+            for (a, g) in [s.p.fx[i], s.p.fy[i], s.p.fz[i]].into_iter().enumerate() {
+                maxf = maxf.max(d[a].abs());
+                maxerr = maxerr.max((d[a] - g).abs());
+            }
+        }
+        assert!(maxf > 1.0, "forces should be non-trivial");
+        assert!(
+            maxerr < 1e-9 * maxf,
+            "with jumped particles: {maxerr} (max force {maxf}) for {len:?}"
+        );
+        let rc = s.pf.cutoff();
+        let mut listed = 0usize;
+        s.for_each_pair(rc, |_, _, _, _| listed += 1);
+        let mut direct = 0usize;
+        for i in 0..s.p.len() {
+            for j in i + 1..s.p.len() {
+                let d = [0, 1, 2].map(|a| bx.min_image(a, s.p.pos(i)[a] - s.p.pos(j)[a]));
+                if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < rc * rc {
+                    direct += 1;
+                }
+            }
+        }
+        assert_eq!(listed, direct, "pairs within r_c for {len:?}");
+    }
+    let mut s = periodic_system([10.0, 10.0, 4.0], 2, 5);
+    s.run(1);
+    let builds = s.nlist.builds();
+    for i in 0..=particles::verlet::MAX_JUMPED {
+        let pos = s.p.pos(i);
+        s.nlist.relocated(i, pos);
+    }
+    s.run(1);
+    assert!(
+        s.nlist.builds() > builds,
+        "past MAX_JUMPED the list is rebuilt"
+    );
 }

@@ -13,8 +13,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Version of the checkpoint format (region header, coupler state, manifest). A resume refuses
-/// files of another version.
-pub const FORMAT_VERSION: u32 = 1;
+/// files of another version. 2: a particle region's neighbour list keeps the particles an
+/// insertion moved since its build.
+pub const FORMAT_VERSION: u32 = 2;
 
 /// Sub-folder of the run folder that holds the checkpoint files.
 pub const DIR: &str = "checkpoint";
