@@ -259,7 +259,7 @@ fn checkpoint_state_file_layout() {
     let _ = std::fs::remove_dir_all(&dir);
     // header: format u32, region (u64 length + bytes), iteration, steps, compute_s, solver
     let mut want = Vec::new();
-    want.extend_from_slice(&1u32.to_le_bytes());
+    want.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
     want.extend_from_slice(&2u64.to_le_bytes());
     want.extend_from_slice(b"md");
     want.extend_from_slice(&7u64.to_le_bytes());
