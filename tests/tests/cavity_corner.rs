@@ -16,24 +16,17 @@
 //!   no failed insertion, the mass-flux correction applied every exchange;
 //! - ∇·v along DD′ and the singular corner's own errors are reported.
 //!
-//! The run starts warm (the steady NS solution of the whole cavity, docs/warm-start.md) with a
-//! transient of 100 exchanges instead of the case's 600 from rest, then the case's 40 windows.
+//! The run starts from rest, as the case does (600 exchanges, then 40 windows). A warm start with
+//! 100 transient exchanges halves the cost, but the slow mode's estimate (from the last half of
+//! the transient) then rests on 50 windows: it came out at 2.5–3% of U in two runs and 8.7% in
+//! a third, over [`MAX_TOTAL_SE`], with the errors themselves at 2.1–3.4% (docs/results.md).
 
 use tests::*;
 
 #[test]
 fn cavity_corner_matches_the_fine_reference() {
     let out = out_dir("cavity-corner");
-    let o = coupler_run(
-        &case("cavity-corner-re100-small.toml"),
-        &out,
-        &[
-            "--set",
-            "schedule.warm_start=true",
-            "--set",
-            "phase.transient.max_iterations=100",
-        ],
-    );
+    let o = coupler_run(&case("cavity-corner-re100-small.toml"), &out, &[]);
     assert!(o.status.success(), "{}", show(&o));
     let s = summary(&out);
     assert_eq!(s["status"], "converged", "{s:#}");
@@ -71,8 +64,4 @@ fn cavity_corner_matches_the_fine_reference() {
     assert_eq!(n("failed_insertions"), 0, "{ob}");
     let iterations = s["iterations"].as_u64().expect("iterations");
     assert_eq!(n("flux_corrections"), iterations, "{ob}");
-    assert!(
-        s["warm_start"].is_object(),
-        "the warm start is not in the summary: {s:#}"
-    );
 }
