@@ -351,29 +351,23 @@ impl InsertionPlacer for Usher {
                 iters += 1;
                 let (u, f, rn) = probe(&self.lj, site.bx, &self.near, pos);
                 let miss = (u - target).abs();
+                let here = UsherRecord {
+                    energy: u,
+                    target,
+                    r_nearest: rn,
+                    iterations: iters,
+                    restarts: r,
+                    pos,
+                };
+                if miss < prm.tol && rn >= prm.r_min {
+                    found = Some(here);
+                    break 'walks;
+                }
                 if rn >= prm.r_min
                     && miss < prm.fallback_tol
                     && fallback.is_none_or(|b| miss < (b.energy - target).abs())
                 {
-                    fallback = Some(UsherRecord {
-                        energy: u,
-                        target,
-                        r_nearest: rn,
-                        iterations: iters,
-                        restarts: r,
-                        pos,
-                    });
-                }
-                if miss < prm.tol && rn >= prm.r_min {
-                    found = Some(UsherRecord {
-                        energy: u,
-                        target,
-                        r_nearest: rn,
-                        iterations: iters,
-                        restarts: r,
-                        pos,
-                    });
-                    break 'walks;
+                    fallback = Some(here);
                 }
                 if miss < 0.99 * best {
                     best = miss;

@@ -17,6 +17,32 @@ fn periodic_system(len: [f64; 3], threads: usize, seed: u64) -> System<TestDpd> 
     s
 }
 
+/// A box periodic except along `wall_axis` (x or y), walls at rest there, filled at the
+/// fluid's density.
+fn walled_system(
+    len: [f64; 3],
+    wall_axis: Option<usize>,
+    threads: usize,
+) -> (System<TestDpd>, SimBox) {
+    let mut periodic = [true; 3];
+    let faces = match wall_axis {
+        Some(a) => {
+            periodic[a] = false;
+            let (lo, hi) = [(Face::XLo, Face::XHi), (Face::YLo, Face::YHi)][a];
+            vec![FaceSpec::wall(lo, [0.0; 3]), FaceSpec::wall(hi, [0.0; 3])]
+        }
+        None => vec![],
+    };
+    let bx = SimBox::new(len, periodic);
+    let cfg = SystemConfig {
+        threads,
+        ..SystemConfig::default()
+    };
+    let mut s = System::new(TestDpd::default(), bx, faces, cfg).unwrap();
+    s.fill_density();
+    (s, bx)
+}
+
 /// The Verlet-list force loop (each pair once, slab colours, minimum image) equals the direct
 /// O(N^2) sum, also after the particles have moved without a rebuild, on boxes with an even
 /// and an odd number of periodic slabs, a box too small for the skin, and walls across and
@@ -30,22 +56,7 @@ fn verlet_forces_match_direct_sum() {
         ([4.0, 5.0, 3.0], Some(1), 2),
         ([7.9, 3.0, 3.0], Some(0), 2),
     ] {
-        let mut periodic = [true; 3];
-        let faces = match wall_axis {
-            Some(a) => {
-                periodic[a] = false;
-                let (lo, hi) = [(Face::XLo, Face::XHi), (Face::YLo, Face::YHi)][a];
-                vec![FaceSpec::wall(lo, [0.0; 3]), FaceSpec::wall(hi, [0.0; 3])]
-            }
-            None => vec![],
-        };
-        let bx = SimBox::new(len, periodic);
-        let cfg = SystemConfig {
-            threads,
-            ..SystemConfig::default()
-        };
-        let mut s = System::new(TestDpd::default(), bx, faces, cfg).unwrap();
-        s.fill_density();
+        let (mut s, bx) = walled_system(len, wall_axis, threads);
         s.run(1);
         let builds = s.nlist.builds();
         s.run(3);
@@ -265,22 +276,7 @@ fn run_equals_single_steps() {
 #[test]
 fn jumped_particles_keep_the_forces_exact_without_a_rebuild() {
     for (len, wall_axis) in [([5.0, 4.0, 3.0], None), ([6.0, 5.0, 2.6], Some(1))] {
-        let mut periodic = [true; 3];
-        let faces = match wall_axis {
-            Some(a) => {
-                periodic[a] = false;
-                let (lo, hi) = [(Face::XLo, Face::XHi), (Face::YLo, Face::YHi)][a];
-                vec![FaceSpec::wall(lo, [0.0; 3]), FaceSpec::wall(hi, [0.0; 3])]
-            }
-            None => vec![],
-        };
-        let bx = SimBox::new(len, periodic);
-        let cfg = SystemConfig {
-            threads: 2,
-            ..SystemConfig::default()
-        };
-        let mut s = System::new(TestDpd::default(), bx, faces, cfg).unwrap();
-        s.fill_density();
+        let (mut s, bx) = walled_system(len, wall_axis, 2);
         s.run(2);
         let builds = s.nlist.builds();
         let moves: [(usize, [f64; 3]); 6] = [
