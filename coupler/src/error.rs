@@ -94,6 +94,9 @@ pub enum CouplerError {
     /// `coupler resume` refuses a checkpoint that does not fit (format, build, case, `--set`).
     #[error("cannot resume from {path}: {reason}")]
     ResumeRefused { path: PathBuf, reason: String },
+    /// The probe run of `coupler check --predict` did not measure the case.
+    #[error("predicting the wall time (coupler check --predict): {reason}")]
+    Probe { reason: String },
     /// Bad command-line input.
     #[error("{0}")]
     Usage(String),

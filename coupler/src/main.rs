@@ -261,8 +261,9 @@ fn real_main(cli: Cli) -> Result<ExitCode, CouplerError> {
             );
             if predict {
                 build_solvers_under_cargo()?;
+                let flag = interrupt::install();
                 let (probe, cached) =
-                    predict::probe(&c, &plan, &overrides, probe_iterations, fresh)?;
+                    predict::probe(&c, &plan, &overrides, probe_iterations, fresh, Some(flag))?;
                 print!(
                     "{}",
                     predict::predict(&c, &plan, probe, cached).describe(&c)

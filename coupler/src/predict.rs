@@ -177,6 +177,8 @@ fn probe_case(case: &Case, iterations: u64) -> Case {
     ph.min_iterations = 0;
     ph.until = Until::Iterations;
     ph.average = false;
+    // τ was set from the target before the probe (`phase.NAME.tau` names the file's phases)
+    ph.target_ev = None;
     let mut probe = ph.clone();
     ph.name = "warmup".into();
     ph.max_iterations = WARMUP;
@@ -233,13 +235,15 @@ fn read_cached(path: &Path, iterations: u64) -> Option<Probe> {
     (p.iterations == iterations && p.step_s.iter().all(|c| c.is_finite())).then_some(p)
 }
 
-/// Measure (or load from the cache unless `fresh`) the probe of `case`.
+/// Measure (or load from the cache unless `fresh`) the probe of `case`; `interrupted` stops it
+/// as it stops a run (solvers ended, shared memory removed).
 pub fn probe(
     case: &Case,
     plan: &Plan,
     overrides: &[(String, PathBuf)],
     iterations: u64,
     fresh: bool,
+    interrupted: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 ) -> Result<(Probe, bool)> {
     if iterations == 0 {
         return Err(CouplerError::Usage(
@@ -258,7 +262,7 @@ pub fn probe(
         out: Some(out.clone()),
         overrides: overrides.to_vec(),
         progress: false,
-        interrupted: None,
+        interrupted,
         checkpoint: None,
         resume: None,
         existing: crate::run_folder::Existing::Clear,
@@ -267,12 +271,24 @@ pub fn probe(
     let _ = std::fs::remove_dir_all(&out);
     let report = outcome?.report;
     if report.status != "converged" {
-        return Err(CouplerError::Usage(format!(
-            "the probe run of {} iterations ended `{}`: {}",
-            iterations,
-            report.status,
-            report.error.as_deref().unwrap_or("no reason given")
-        )));
+        return Err(CouplerError::Probe {
+            reason: format!(
+                "the probe run of {} iterations ended `{}`: {}",
+                iterations,
+                report.status,
+                report.error.as_deref().unwrap_or("no reason given")
+            ),
+        });
+    }
+    // a probe that ran anything but its own phases measured another case
+    if report.iterations != WARMUP + iterations {
+        return Err(CouplerError::Probe {
+            reason: format!(
+                "the probe ran {} iterations, not its {WARMUP} + {iterations}: its phases were \
+                 replaced on the way to the run (a bug; please report it)",
+                report.iterations
+            ),
+        });
     }
     // the probe phase's wall time per iteration, split between the regions by their compute
     // time over the whole probe and the exchange overhead by its share of the coupled time

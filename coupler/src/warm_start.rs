@@ -140,7 +140,14 @@ pub fn prepare(
             r.name, union.nu
         ));
     }
-    let warmed = Case::load_with(&case.source_path, &sets)?;
+    // the file with the new keys validates them; the case keeps what the coupler set in memory
+    // (a probe's phases), and only the regions' `initial` comes from the reload
+    let reloaded = Case::load_with(&case.source_path, &sets)?;
+    let mut warmed = case.clone();
+    for (r, w) in warmed.regions.iter_mut().zip(&reloaded.regions) {
+        r.initial = w.initial.clone();
+    }
+    warmed.overrides = sets;
     Ok(Some(WarmStart {
         case: warmed,
         report: WarmStartReport {

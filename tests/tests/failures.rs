@@ -305,6 +305,46 @@ fn sigint_and_sigterm_interrupt_the_run_cleanly() {
     }
 }
 
+/// SIGINT to `coupler check --predict` while its probe runs: the probe stops as a run does
+/// (exit 130, solvers ended, none of its shared memory left).
+#[test]
+fn sigint_stops_the_probe_of_check_predict_cleanly() {
+    let _guard = serial();
+    let tmp = out_dir("interrupt-probe");
+    let f = bin("fault-solver");
+    let mut c = tests::coupler();
+    c.arg("check")
+        .arg(case("ns-ns-couette.toml"))
+        .args(["--predict", "--fresh", "--probe-iterations", "100000"])
+        .env("TMPDIR", &tmp)
+        .env("TD_CACHE_DIR", tmp.join("cache"))
+        .env("TD_FAULT", "slow:20")
+        .env("TD_FAULT_REGION", "")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    for r in ["top", "middle", "bottom"] {
+        c.args(["--region", &format!("{r}.binary={}", f.display())]);
+    }
+    let child = c.spawn().expect("coupler runs");
+    let probe = tmp.join(format!("triple-decker-probe-{}", child.id()));
+    let pids = wait_for_pids(&probe);
+    let id = run_id_from_processes(&probe);
+    std::thread::sleep(Duration::from_millis(600));
+    signal(child.id(), "INT");
+    let o = child.wait_with_output().expect("coupler finishes");
+    let text = show(&o);
+    assert_eq!(o.status.code(), Some(130), "{text}");
+    assert!(text.contains("interrupted by SIGINT"), "{text}");
+    for (r, pid) in pids {
+        assert!(!alive(pid), "solver {r} (pid {pid}) is still running");
+    }
+    let left = proto::cleanup::leftover_files(&id);
+    assert!(
+        left.is_empty(),
+        "files of the probe run {id} left behind: {left:?}"
+    );
+}
+
 /// A SIGKILLed coupler cannot clean up; its solvers leave by themselves, and the next start
 /// removes what the dead run left, but nothing of a run that is alive.
 #[test]

@@ -56,3 +56,27 @@ fn warm_start_begins_the_ns_ns_cavity_at_its_answer() {
         );
     }
 }
+
+/// `coupler check --predict` of a warm-started case measures the probe's own 2 + 1 exchanges
+/// (the coupler refuses a probe that ran any other number). The warm start used to reload the
+/// case file with its `initial` keys and so bring back the case's own phases: the probe ran
+/// the whole case.
+#[test]
+fn the_probe_of_a_warm_started_case_runs_only_the_probe() {
+    let cache = out_dir("probe-cache-warm");
+    let o = coupler()
+        .arg("check")
+        .arg(case("ns-ns-cavity.toml"))
+        .args(["--predict", "--fresh", "--probe-iterations", "1"])
+        .args(["--set", "schedule.warm_start=true"])
+        .env("TD_CACHE_DIR", &cache)
+        .output()
+        .expect("spawn coupler");
+    let text = show(&o);
+    assert!(o.status.success(), "{text}");
+    assert!(
+        text.contains("phase probe             1 iterations"),
+        "{text}"
+    );
+    assert!(text.contains("predicted wall time"), "{text}");
+}
