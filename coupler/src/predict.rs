@@ -20,7 +20,8 @@ use std::path::{Path, PathBuf};
 pub struct Probe {
     /// Iterations the probe ran.
     pub iterations: u64,
-    /// Launch to the first exchange plus the final output, seconds.
+    /// The warm start (if the case has one), launch to the first exchange and the final output,
+    /// seconds.
     pub startup_s: f64,
     /// Compute seconds per time step, per region (case order).
     pub step_s: Vec<f64>,
@@ -321,9 +322,11 @@ pub fn probe(
         })
         .collect();
     let warmup_excess = (wall_of("warmup") - WARMUP as f64 * t_it).max(0.0);
+    // the warm start runs before the run proper, outside its wall time
+    let warm_s = report.warm_start.as_ref().map_or(0.0, |w| w.wall_s);
     let p = Probe {
         iterations,
-        startup_s: (report.wall_s - coupled).max(0.0) + warmup_excess,
+        startup_s: (report.wall_s - coupled).max(0.0) + warmup_excess + warm_s,
         step_s,
         overhead_s: overhead * t_it,
         measured_at_unix: std::time::SystemTime::now()

@@ -41,6 +41,11 @@ struct Chunk<'a> {
     pv: Option<[&'a mut [f64]; 3]>,
 }
 
+/// The exits of each chunk, kept from step to step so that the drift allocates only while the
+/// buffers grow.
+#[derive(Default)]
+pub(crate) struct ExitBuffers(Vec<Vec<Exit>>);
+
 /// Drift all particles; `pv` (the predicted velocities) is written when given (λ ≠ ½).
 /// `exits` receives (particle, face slot, bin) of the particles that left through a coupled
 /// face (clamped onto it), in increasing particle order. Returns the largest squared
@@ -50,6 +55,7 @@ pub(crate) fn drift(
     p: &mut Particles,
     pv: Option<&mut [Vec<f64>; 3]>,
     exits: &mut Vec<Exit>,
+    buffers: &mut ExitBuffers,
 ) -> Option<f64> {
     let Particles {
         x,
@@ -96,22 +102,28 @@ pub(crate) fn drift(
             pv,
         });
     }
-    let out: Vec<(Vec<Exit>, f64)> = chunks
+    let nc = chunks.len();
+    let bufs = &mut buffers.0;
+    if bufs.len() < nc {
+        bufs.resize_with(nc, Vec::new);
+    }
+    let moved2 = chunks
         .into_par_iter()
-        .map(|c| drift_chunk(ctx, c))
-        .collect();
+        .zip(bufs[..nc].par_iter_mut())
+        .map(|(c, e)| drift_chunk(ctx, c, e))
+        .reduce(|| 0.0, f64::max);
     exits.clear();
-    let mut moved2: f64 = 0.0;
-    for (e, d2) in out {
-        exits.extend_from_slice(&e);
-        moved2 = moved2.max(d2);
+    for e in &bufs[..nc] {
+        exits.extend_from_slice(e);
     }
     ctx.reference.as_ref().map(|_| moved2)
 }
 
-fn drift_chunk(ctx: &DriftCtx, mut c: Chunk) -> (Vec<Exit>, f64) {
+/// Drift one chunk; its exits replace the contents of `exits`. Returns its largest squared
+/// displacement.
+fn drift_chunk(ctx: &DriftCtx, mut c: Chunk, exits: &mut Vec<Exit>) -> f64 {
     let (bx, dt, lam) = (ctx.bx, ctx.dt, ctx.lambda);
-    let mut exits = Vec::new();
+    exits.clear();
     let mut moved2: f64 = 0.0;
     for k in 0..c.r[0].len() {
         let f = [c.f[0][k], c.f[1][k], c.f[2][k]];
@@ -191,5 +203,5 @@ fn drift_chunk(ctx: &DriftCtx, mut c: Chunk) -> (Vec<Exit>, f64) {
             }
         }
     }
-    (exits, moved2)
+    moved2
 }

@@ -4,7 +4,7 @@
 use crate::adaptive_shear::AdaptiveShear;
 use crate::body_force::BodyForce;
 use crate::boundary::{Face, FaceBoundary, FaceSpec, InsertionParams};
-use crate::drift::{drift, DriftCtx};
+use crate::drift::{drift, DriftCtx, ExitBuffers};
 pub use crate::error::SystemError;
 use crate::fix::{EndOfStep, Exit, PreForce, Setup};
 use crate::fix_adaptive_shear::AdaptiveShearForce;
@@ -84,6 +84,8 @@ pub struct System<F: PairForce> {
     pv: [Vec<f64>; 3],
     face_slot: FaceSlots,
     exited: Vec<Exit>,
+    /// The drift's per-chunk exits (scratch, kept for its capacity).
+    exit_buffers: ExitBuffers,
     /// Particles the `pre_force` hooks moved this step (scratch, kept for its capacity).
     jumped: Vec<usize>,
     forces_ready: bool,
@@ -216,6 +218,7 @@ impl<F: PairForce> System<F> {
             pv: [Vec::new(), Vec::new(), Vec::new()],
             face_slot,
             exited: Vec::new(),
+            exit_buffers: ExitBuffers::default(),
             jumped: Vec::new(),
             forces_ready: false,
             moved2: None,
@@ -289,10 +292,11 @@ impl<F: PairForce> System<F> {
         let moved2 = self.moved2.take();
         {
             let [a, b, c] = &mut self.pv;
-            let mut extra: Vec<&mut Vec<f64>> = if half { Vec::new() } else { vec![a, b, c] };
+            let mut pvs = [a, b, c];
+            let extra: &mut [&mut Vec<f64>] = if half { &mut [] } else { &mut pvs };
             let (nlist, bx, p) = (&mut self.nlist, &self.bx, &mut self.p);
             self.pool
-                .install(|| nlist.update_moved(bx, p, &mut extra, moved2));
+                .install(|| nlist.update_moved(bx, p, extra, moved2));
         }
         let (seed, step, dt) = (self.seed, self.force_evals, self.integ.dt);
         self.force_evals += 1;
@@ -375,8 +379,8 @@ impl<F: PairForce> System<F> {
                 reference: self.nlist.reference_positions(n),
             };
             let pv = if half { None } else { Some(&mut self.pv) };
-            let (p, exited) = (&mut self.p, &mut self.exited);
-            self.moved2 = self.pool.install(|| drift(&ctx, p, pv, exited));
+            let (p, exited, bufs) = (&mut self.p, &mut self.exited, &mut self.exit_buffers);
+            self.moved2 = self.pool.install(|| drift(&ctx, p, pv, exited, bufs));
         }
         self.pre_force();
         // the pair forces at t + dt, then v(t + dt) = v + dt/2 (f(t) + f(t + dt))

@@ -106,6 +106,9 @@ impl Session<'_> {
             if let Some(b) = &bar {
                 b.set_position(k0);
             }
+            if let Some(l) = &mut lines {
+                l.k0 = k0;
+            }
             let mut k = k0;
             let mut phase_wall = 0.0;
             while ended.is_none() && k < ph.max_iterations {
@@ -433,6 +436,8 @@ struct ProgressLines {
     name: String,
     start: Instant,
     last: Instant,
+    /// Iterations done before this process took the phase up (a resumed run's).
+    k0: u64,
 }
 
 impl ProgressLines {
@@ -443,6 +448,7 @@ impl ProgressLines {
             name: name.to_string(),
             start: now,
             last: now,
+            k0: 0,
         }
     }
     fn tick(&mut self, k: u64, max: u64, residual: f64, noise: f64) {
@@ -455,7 +461,7 @@ impl ProgressLines {
             "phase {}: {k}/{max} iterations, residual {residual:.2e} (noise {noise:.1e}), {:.0} s elapsed, {:.1} s per iteration",
             self.name,
             t,
-            t / k.max(1) as f64
+            t / k.saturating_sub(self.k0).max(1) as f64
         );
     }
 }
