@@ -61,6 +61,12 @@ pub struct PhaseHealth {
     pub density_max: Option<f64>,
     /// Smallest block density / mean density.
     pub density_min: Option<f64>,
+    /// Centre of the block of `density_max`, case units.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density_max_at: Option<[f64; 2]>,
+    /// Centre of the block of `density_min`, case units.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density_min_at: Option<[f64; 2]>,
     /// Particles inserted during the phase.
     pub inserted: u64,
     /// Particles deleted during the phase.
@@ -87,6 +93,9 @@ struct Acc {
     energy: Option<f64>,
     dmax: Option<f64>,
     dmin: Option<f64>,
+    /// Where `dmax` and `dmin` were (region units).
+    dmax_at: [f64; 2],
+    dmin_at: [f64; 2],
     density_complete: bool,
     first: Option<Health>,
     last: Option<Health>,
@@ -99,6 +108,8 @@ pub struct Monitor {
     names: Vec<String>,
     /// dt of each region (whether a block average is complete).
     dt: Vec<f64>,
+    /// Region length per case length (Eq. 13), to report positions in case units.
+    length: Vec<f64>,
     particle: Vec<bool>,
     /// Per region: the usual causes of a breach there ([`cause`]).
     causes: Vec<String>,
@@ -151,6 +162,11 @@ impl Monitor {
             bounds: case.health,
             names: case.regions.iter().map(|r| r.name.clone()).collect(),
             dt: case.regions.iter().map(|r| r.dt).collect(),
+            length: case
+                .regions
+                .iter()
+                .map(|r| proto::units::UnitMap::between(case.units, r.units_or(case.units)).length)
+                .collect(),
             particle,
             causes: case.regions.iter().map(cause).collect(),
             reported: vec![false; n],
@@ -294,10 +310,15 @@ impl Monitor {
             // the largest complete block average of the phase; a running (incomplete) one
             // only until the first complete one arrives
             if complete && a.density_complete {
-                a.dmax = Some(a.dmax.map_or(dmax, |m| m.max(dmax)));
-                a.dmin = Some(a.dmin.map_or(dmin, |m| m.min(dmin)));
+                if a.dmax.is_none_or(|m| dmax > m) {
+                    (a.dmax, a.dmax_at) = (Some(dmax), h.density_max_at);
+                }
+                if a.dmin.is_none_or(|m| dmin < m) {
+                    (a.dmin, a.dmin_at) = (Some(dmin), h.density_min_at);
+                }
             } else if complete || !a.density_complete {
                 (a.dmax, a.dmin) = (Some(dmax), Some(dmin));
+                (a.dmax_at, a.dmin_at) = (h.density_max_at, h.density_min_at);
             }
             a.density_complete |= complete;
         }
@@ -351,6 +372,8 @@ impl Monitor {
             energy_drift: a.energy,
             density_max: a.dmax,
             density_min: a.dmin,
+            density_max_at: a.dmax.map(|_| a.dmax_at.map(|c| c / self.length[r])),
+            density_min_at: a.dmin.map(|_| a.dmin_at.map(|c| c / self.length[r])),
             inserted: 0,
             deleted: 0,
             failed_insertions: 0,
@@ -416,14 +439,20 @@ impl Monitor {
         if let Some(d) = ph.temperature_drift.filter(|d| d.abs() > tol) {
             warn.push(format!("k_BT drifts by {:+.2}% over the phase", 100.0 * d));
         }
+        let at =
+            |p: Option<[f64; 2]>| p.map_or(String::new(), |[x, y]| format!(" at ({x:.3}, {y:.3})"));
         if let Some(d) = a.dmax.filter(|&d| d > b.density_max) {
             fail.push(format!(
-                "block density {d:.3} × mean (bound {})",
+                "block density {d:.3} × mean{} (bound {})",
+                at(ph.density_max_at),
                 b.density_max
             ));
         }
         if let Some(d) = a.dmin.filter(|&d| d * b.density_max < 1.0) {
-            warn.push(format!("block density down to {d:.3} × mean"));
+            warn.push(format!(
+                "block density down to {d:.3} × mean{}",
+                at(ph.density_min_at)
+            ));
         }
         if let Some(f) = ph
             .insertion_failure_fraction
@@ -544,6 +573,8 @@ mod tests {
             initial_particles: 600,
             nonfinite: 0,
             failed_insertions: failed,
+            density_max_at: [0.0; 2],
+            density_min_at: [0.0; 2],
         }
     }
 
@@ -583,5 +614,45 @@ mod tests {
                 );
             }
         }
+    }
+    /// A depleted block is placed in case units: the immiscible cavity's MD region has 10 of
+    /// its lengths per case length (L_MD = 100, L = 10), so a block centred at (5, 95) in MD
+    /// units is at (0.5, 9.5); of two complete averages the phase keeps the thinner one's place.
+    #[test]
+    fn a_depleted_block_is_placed_in_case_units() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../cases/cavity-immiscible.toml");
+        let case = proto::Case::load(&path).expect("case loads");
+        let r = case.region_index("md").expect("md region");
+        let particle = case
+            .regions
+            .iter()
+            .map(|r| r.solver.is_particle())
+            .collect();
+        let mut m = Monitor::new(&case, particle);
+        let steps = (HEALTH_DENSITY_TIME / case.regions[r].dt).ceil() as u64;
+        let thin = |dmin: f64, at: [f64; 2]| Health {
+            density_steps: steps,
+            density_min: dmin,
+            density_min_at: at,
+            density_max_at: [55.0, 85.0],
+            ..report(0, 0)
+        };
+        m.record(r, &report(0, 0), 0).expect("healthy");
+        m.start_phase(0);
+        m.record(r, &thin(0.9, [45.0, 75.0]), 1)
+            .expect("not a stop");
+        m.record(r, &thin(0.6, [5.0, 95.0]), 2).expect("not a stop");
+        m.record(r, &thin(0.8, [25.0, 85.0]), 3)
+            .expect("not a stop");
+        m.end_phase("transient", 3).expect("health.stop is off");
+        let ph = &m.report()["md"][0];
+        assert_eq!(ph.density_min_at, Some([0.5, 9.5]), "{ph:?}");
+        assert_eq!(ph.density_max_at, Some([5.5, 8.5]), "{ph:?}");
+        assert_eq!(ph.verdict, Verdict::Warn, "{ph:?}");
+        assert!(
+            ph.reason.contains("0.200 × mean at (0.500, 9.500)"),
+            "{ph:?}"
+        );
     }
 }

@@ -528,15 +528,21 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
     fn window_steps(&self) -> u64 {
         self.window_steps
     }
-    /// [`HealthMonitor::measure`] of the particles now (O(N), once per exchange).
+    /// [`HealthMonitor::measure`] of the particles now (O(N), once per exchange), its block
+    /// positions moved from the box's corner to the wire's coordinates (case × length unit).
     fn health(&mut self) -> Option<Health> {
-        Some(self.health.measure(
+        let mut h = self.health.measure(
             &self.sys.p,
             &self.sys.grid,
             self.sys.flux(),
             self.initial_particles,
             self.sys.bx.volume(),
-        ))
+        );
+        for k in 0..2 {
+            h.density_max_at[k] += self.origin[k];
+            h.density_min_at[k] += self.origin[k];
+        }
+        Some(h)
     }
     /// The inward velocity removed from every coupled bin by the last mass-flux correction.
     fn flux_correction(&self) -> f64 {

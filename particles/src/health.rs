@@ -33,9 +33,22 @@ pub struct HealthMonitor {
     seen_steps: u64,
     /// Steps after which a block average is complete (`DENSITY_AVERAGE_TIME` / dt).
     horizon: u64,
-    /// (min, max, steps) of the last complete block average.
-    last: Option<(f64, f64, u64)>,
+    /// The last complete block average's extremes.
+    last: Option<Extremes>,
+    /// Lower corner of the grid and the size of a grid bin (the box's coordinates).
+    lo: [f64; 2],
+    d: [f64; 2],
     kbt: f64,
+}
+
+/// Smallest and largest block density, where (block centres) and over how many steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Extremes {
+    min: f64,
+    min_at: [f64; 2],
+    max: f64,
+    max_at: [f64; 2],
+    steps: u64,
 }
 
 impl HealthMonitor {
@@ -56,6 +69,8 @@ impl HealthMonitor {
             seen_steps: 0,
             horizon: ((DENSITY_AVERAGE_TIME / dt).ceil() as u64).max(1),
             last: None,
+            lo: grid.lo,
+            d: grid.d,
             kbt,
         }
     }
@@ -110,7 +125,7 @@ impl HealthMonitor {
         }
         let dof = 3.0 * (n - occupied);
         let temperature = if dof > 0.0 { (sum2 - mean2) / dof } else { 0.0 };
-        let (dmin, dmax, dsteps) = self.block_densities(grid);
+        let e = self.block_densities(grid);
         Health {
             flags: HEALTH_PRESENT,
             blocks: self.acc.len() as u32,
@@ -123,20 +138,22 @@ impl HealthMonitor {
             } else {
                 0.0
             },
-            density_max: dmax,
-            density_min: dmin,
-            density_steps: dsteps,
+            density_max: e.max,
+            density_min: e.min,
+            density_steps: e.steps,
             inserted: flux.inserted,
             deleted: flux.deleted,
             initial_particles,
             nonfinite,
             failed_insertions: flux.failed,
+            density_max_at: e.max_at,
+            density_min_at: e.min_at,
         }
     }
 
-    /// Add the grid's new samples to the block averages; (min, max, steps) of the last
-    /// complete average, or of the running one before the first completes.
-    fn block_densities(&mut self, grid: &SampleGrid) -> (f64, f64, u64) {
+    /// Add the grid's new samples to the block averages; the extremes of the last complete
+    /// average, or of the running one before the first completes.
+    fn block_densities(&mut self, grid: &SampleGrid) -> Extremes {
         let [bx, by] = self.block;
         for ib in 0..self.nblock[0] {
             for jb in 0..self.nblock[1] {
@@ -162,24 +179,36 @@ impl HealthMonitor {
         self.last.unwrap_or(current)
     }
 
-    /// (min, max, steps) of the running block averages.
-    fn extremes(&self) -> (f64, f64, u64) {
+    /// Extremes of the running block averages.
+    fn extremes(&self) -> Extremes {
         if self.acc_steps == 0 {
-            return (0.0, 0.0, 0);
+            return Extremes::default();
         }
         let [bx, by] = self.block;
-        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        let mut e = Extremes {
+            min: f64::INFINITY,
+            steps: self.acc_steps,
+            ..Extremes::default()
+        };
         for ib in 0..self.nblock[0] {
             for jb in 0..self.nblock[1] {
                 let wx = ((ib + 1) * bx).min(self.ngrid[0]) - ib * bx;
                 let wy = ((jb + 1) * by).min(self.ngrid[1]) - jb * by;
                 let vol = (wx * wy) as f64 * self.bin_volume;
                 let d = self.acc[ib * self.nblock[1] + jb] / (vol * self.acc_steps as f64);
-                lo = lo.min(d);
-                hi = hi.max(d);
+                let at = [
+                    self.lo[0] + ((ib * bx) as f64 + 0.5 * wx as f64) * self.d[0],
+                    self.lo[1] + ((jb * by) as f64 + 0.5 * wy as f64) * self.d[1],
+                ];
+                if d < e.min {
+                    (e.min, e.min_at) = (d, at);
+                }
+                if d > e.max {
+                    (e.max, e.max_at) = (d, at);
+                }
             }
         }
-        (lo, hi, self.acc_steps)
+        e
     }
 }
 
@@ -267,5 +296,31 @@ mod tests {
             h.density_min > 0.0 && h.density_min < h.density_mean,
             "{h:?}"
         );
+        assert_eq!(h.density_max_at, [0.5, 0.5], "{h:?}");
+    }
+
+    /// The extremes say where: the crowded block [0, 1)² and an emptied block [7, 8) × [2, 3)
+    /// are reported at their centres.
+    #[test]
+    fn density_extremes_are_placed_at_their_blocks() {
+        let (full, _, bx) = fluid(6000, 1.0, 0.0);
+        let mut p = Particles::with_capacity(6200);
+        for i in 0..full.len() {
+            let r = full.pos(i);
+            if !((7.0..8.0).contains(&r[0]) && (2.0..3.0).contains(&r[1])) {
+                p.push(r, [0.0; 3]);
+            }
+        }
+        for k in 0..60 {
+            let f = k as f64 / 60.0;
+            p.push([f, (7.0 * f) % 1.0, 5.0 * f], [0.0; 3]);
+        }
+        let mut grid = SampleGrid::new(&bx, 0.5);
+        grid.accumulate(&p);
+        let mut m = HealthMonitor::new(&grid, 1.0, 0.005);
+        let h = m.measure(&p, &grid, &FluxBalance::empty(), 6000, bx.volume());
+        assert_eq!(h.density_min, 0.0, "{h:?}");
+        assert_eq!(h.density_min_at, [7.5, 2.5], "{h:?}");
+        assert_eq!(h.density_max_at, [0.5, 0.5], "{h:?}");
     }
 }

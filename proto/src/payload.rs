@@ -251,7 +251,7 @@ pub const HEALTH_DENSITY_TIME: f64 = 5.0;
 /// Health of a particle region at the end of an `Advance` or `Sample` (docs/health.md), in
 /// the region's own units. All zero (`flags` = 0) for a solver that does not report health.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("td_Health_v2")]
+#[type_name("td_Health_v3")]
 #[repr(C)]
 pub struct Health {
     /// Bit set of `HEALTH_*`.
@@ -287,11 +287,16 @@ pub struct Health {
     /// Insertions the region was asked for but could not place (e.g. USHER found no site)
     /// since it was built: flux of the imposed normal velocity that was not delivered.
     pub failed_insertions: u64,
+    /// Centre (x, y) of the block of `density_max`: a region position (case position × the
+    /// region's length unit, as the probe points).
+    pub density_max_at: [f64; 2],
+    /// Centre (x, y) of the block of `density_min`, as `density_max_at`.
+    pub density_min_at: [f64; 2],
 }
 
 /// Solver → coupler status (fixed size).
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("td_Status_v4")]
+#[type_name("td_Status_v5")]
 #[repr(C)]
 pub struct Status {
     /// [`StatusKind`] as u32.

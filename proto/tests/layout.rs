@@ -87,7 +87,7 @@ fn sample_record_layout() {
 #[test]
 fn status_layout() {
     assert_eq!(STATUS_TEXT, 240);
-    assert_eq!(size_of::<Status>(), 408);
+    assert_eq!(size_of::<Status>(), 440);
     assert_eq!(align_of::<Status>(), 8);
     assert_eq!(offset_of!(Status, kind), 0);
     assert_eq!(offset_of!(Status, text_len), 4);
@@ -100,12 +100,12 @@ fn status_layout() {
     assert_eq!(offset_of!(Status, flux_correction), 48);
     assert_eq!(offset_of!(Status, text), 56);
     assert_eq!(offset_of!(Status, health), 296);
-    assert_eq!(type_name::<Status>(), "td_Status_v4");
+    assert_eq!(type_name::<Status>(), "td_Status_v5");
 }
 
 #[test]
 fn health_layout() {
-    assert_eq!(size_of::<Health>(), 112);
+    assert_eq!(size_of::<Health>(), 144);
     assert_eq!(align_of::<Health>(), 8);
     assert_eq!(offset_of!(Health, flags), 0);
     assert_eq!(offset_of!(Health, blocks), 4);
@@ -122,7 +122,9 @@ fn health_layout() {
     assert_eq!(offset_of!(Health, initial_particles), 88);
     assert_eq!(offset_of!(Health, nonfinite), 96);
     assert_eq!(offset_of!(Health, failed_insertions), 104);
-    assert_eq!(type_name::<Health>(), "td_Health_v2");
+    assert_eq!(offset_of!(Health, density_max_at), 112);
+    assert_eq!(offset_of!(Health, density_min_at), 128);
+    assert_eq!(type_name::<Health>(), "td_Health_v3");
     assert_eq!((HEALTH_PRESENT, HEALTH_ENERGY), (1, 2));
 }
 
