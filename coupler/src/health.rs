@@ -91,11 +91,9 @@ struct Acc {
     dof: f64,
     target: f64,
     energy: Option<f64>,
-    dmax: Option<f64>,
-    dmin: Option<f64>,
-    /// Where `dmax` and `dmin` were (region units).
-    dmax_at: [f64; 2],
-    dmin_at: [f64; 2],
+    /// Largest and smallest block density / mean, each with its block's centre (region units).
+    dmax: Option<(f64, [f64; 2])>,
+    dmin: Option<(f64, [f64; 2])>,
     density_complete: bool,
     first: Option<Health>,
     last: Option<Health>,
@@ -310,15 +308,15 @@ impl Monitor {
             // the largest complete block average of the phase; a running (incomplete) one
             // only until the first complete one arrives
             if complete && a.density_complete {
-                if a.dmax.is_none_or(|m| dmax > m) {
-                    (a.dmax, a.dmax_at) = (Some(dmax), h.density_max_at);
+                if a.dmax.is_none_or(|(m, _)| dmax > m) {
+                    a.dmax = Some((dmax, h.density_max_at));
                 }
-                if a.dmin.is_none_or(|m| dmin < m) {
-                    (a.dmin, a.dmin_at) = (Some(dmin), h.density_min_at);
+                if a.dmin.is_none_or(|(m, _)| dmin < m) {
+                    a.dmin = Some((dmin, h.density_min_at));
                 }
             } else if complete || !a.density_complete {
-                (a.dmax, a.dmin) = (Some(dmax), Some(dmin));
-                (a.dmax_at, a.dmin_at) = (h.density_max_at, h.density_min_at);
+                a.dmax = Some((dmax, h.density_max_at));
+                a.dmin = Some((dmin, h.density_min_at));
             }
             a.density_complete |= complete;
         }
@@ -370,10 +368,10 @@ impl Monitor {
             temperature_se: None,
             temperature_drift: None,
             energy_drift: a.energy,
-            density_max: a.dmax,
-            density_min: a.dmin,
-            density_max_at: a.dmax.map(|_| a.dmax_at.map(|c| c / self.length[r])),
-            density_min_at: a.dmin.map(|_| a.dmin_at.map(|c| c / self.length[r])),
+            density_max: a.dmax.map(|(d, _)| d),
+            density_min: a.dmin.map(|(d, _)| d),
+            density_max_at: a.dmax.map(|(_, at)| at.map(|c| c / self.length[r])),
+            density_min_at: a.dmin.map(|(_, at)| at.map(|c| c / self.length[r])),
             inserted: 0,
             deleted: 0,
             failed_insertions: 0,
@@ -441,14 +439,14 @@ impl Monitor {
         }
         let at =
             |p: Option<[f64; 2]>| p.map_or(String::new(), |[x, y]| format!(" at ({x:.3}, {y:.3})"));
-        if let Some(d) = a.dmax.filter(|&d| d > b.density_max) {
+        if let Some(d) = ph.density_max.filter(|&d| d > b.density_max) {
             fail.push(format!(
                 "block density {d:.3} × mean{} (bound {})",
                 at(ph.density_max_at),
                 b.density_max
             ));
         }
-        if let Some(d) = a.dmin.filter(|&d| d * b.density_max < 1.0) {
+        if let Some(d) = ph.density_min.filter(|&d| d * b.density_max < 1.0) {
             warn.push(format!(
                 "block density down to {d:.3} × mean{}",
                 at(ph.density_min_at)
@@ -578,6 +576,16 @@ mod tests {
         }
     }
 
+    /// The monitor of `case`, its particle regions by their solver.
+    fn monitor(case: &Case) -> Monitor {
+        let particle = case
+            .regions
+            .iter()
+            .map(|r| r.solver.is_particle())
+            .collect();
+        Monitor::new(case, particle)
+    }
+
     /// The insertion-failure bound (default 5% of the insertions asked for in the phase):
     /// 4 failed of 1000 asked is ok, 100 of 1000 (the MD open side at 4 times the tested flux
     /// fails on about half, docs/stability.md) is a failed verdict that names the count, and
@@ -589,13 +597,7 @@ mod tests {
         let case = proto::Case::load(&path).expect("case loads");
         let r = case.region_index("dpd").expect("dpd region");
         for (failed, verdict) in [(4, Verdict::Ok), (100, Verdict::Fail)] {
-            let mut m = Monitor::new(
-                &case,
-                case.regions
-                    .iter()
-                    .map(|r| r.solver.is_particle())
-                    .collect(),
-            );
+            let mut m = monitor(&case);
             m.record(r, &report(0, 0), 0).expect("healthy");
             m.start_phase(0);
             m.record(r, &report(500, failed / 2), 1)
@@ -624,12 +626,7 @@ mod tests {
             .join("../cases/cavity-immiscible.toml");
         let case = proto::Case::load(&path).expect("case loads");
         let r = case.region_index("md").expect("md region");
-        let particle = case
-            .regions
-            .iter()
-            .map(|r| r.solver.is_particle())
-            .collect();
-        let mut m = Monitor::new(&case, particle);
+        let mut m = monitor(&case);
         let steps = (HEALTH_DENSITY_TIME / case.regions[r].dt).ceil() as u64;
         let thin = |dmin: f64, at: [f64; 2]| Health {
             density_steps: steps,
