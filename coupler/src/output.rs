@@ -166,6 +166,8 @@ pub struct SingularErrors {
     pub radius: f64,
     /// Values compared there.
     pub compared: usize,
+    /// The stations compared there (case coordinates).
+    pub stations: Vec<[f64; 2]>,
     /// Largest difference there (velocity units).
     pub linf: f64,
     /// linf / U.
@@ -208,6 +210,9 @@ pub struct CutResult {
     pub averaged: Vec<Option<AveragedError>>,
     /// Region the value came from.
     pub region: Vec<usize>,
+    /// The cell each particle-sampled value is the average over, `[lo, hi]` (case
+    /// coordinates; None for a continuum region's value, taken at the station itself).
+    pub cell: Vec<Option<[[f64; 2]; 2]>>,
     /// ∇·v at each station (1 / time units), with `divergence_h`; None where a neighbour lies
     /// outside every region.
     pub divergence: Option<Vec<Option<f64>>>,
@@ -366,17 +371,22 @@ impl CutResult {
             se: vec![None; n],
             averaged: vec![None; n],
             region: vec![0; n],
+            cell: vec![None; n],
             divergence: None,
             singular: cut.singular,
             errors: None,
         }
     }
 
-    /// Whether station `k` lies within the singular point's radius.
+    /// Whether the value at station `k` was taken within the singular point's radius: the
+    /// nearest point of the cell it was sampled over (of the station itself, for a continuum
+    /// value) is within `radius` of `at`.
     fn near_singular(&self, k: usize) -> bool {
         self.singular.is_some_and(|sg| {
             let p = self.st.points[k];
-            (p[0] - sg.at[0]).hypot(p[1] - sg.at[1]) <= sg.radius
+            let [lo, hi] = self.cell[k].unwrap_or([p, p]);
+            let d = |c: usize| (lo[c] - sg.at[c]).max(sg.at[c] - hi[c]).max(0.0);
+            d(0).hypot(d(1)) <= sg.radius
         })
     }
 
@@ -386,11 +396,15 @@ impl CutResult {
         let mut n = 0usize;
         let mut linf: f64 = 0.0;
         let (mut n_sing, mut linf_sing) = (0usize, 0.0f64);
+        let mut stations = Vec::new();
         for k in 0..self.u.len() {
             if self.st.excluded[k] {
                 continue;
             }
             let near = self.near_singular(k);
+            if near {
+                stations.push(self.st.points[k]);
+            }
             for (c, val) in [(0, self.u[k]), (1, self.v[k])] {
                 if let Some(r) = self.st.reference[k][c] {
                     let d = val - r;
@@ -409,6 +423,7 @@ impl CutResult {
             at: sg.at,
             radius: sg.radius,
             compared: n_sing,
+            stations,
             linf: linf_sing,
             linf_rel: linf_sing / u_scale,
         });
@@ -963,6 +978,47 @@ mod tests {
     }
 
     #[test]
+    fn a_value_sampled_over_a_cell_that_reaches_the_singular_radius_is_compared_apart() {
+        let n = 3;
+        let st = CutStations {
+            points: vec![[47.0, 47.0], [48.0, 48.0], [49.0, 49.0]],
+            s: (0..n).map(|k| k as f64).collect(),
+            reference: vec![[Some(0.0), None]; n],
+            excluded: vec![false; n],
+            label: "exact".into(),
+        };
+        let cut = Cut {
+            name: "diag".into(),
+            from: [0.0, 0.0],
+            to: [50.0, 50.0],
+            points: n,
+            reference: None,
+            divergence_h: None,
+            singular: Some(Singular {
+                at: [50.0, 50.0],
+                radius: 1.0,
+            }),
+        };
+        let cell = |p: [f64; 2]| Some([[p[0] - 0.8333, p[1] - 0.25], [p[0] + 0.8333, p[1] + 0.25]]);
+        let mut c = CutResult::new(&cut, &st);
+        c.u = vec![0.01, -0.02, 0.07];
+        // a continuum value at (49, 49) is √2 from the corner: compared with the others
+        c.compute_errors(1.0);
+        let e = c.errors.as_ref().unwrap();
+        assert_eq!((e.compared, e.singular.as_ref().unwrap().compared), (3, 0));
+        // sampled over 1.67 × 0.5 cells: (49, 49)'s reaches (49.83, 49.25), 0.77 from the
+        // corner; (48, 48)'s nearest point (48.83, 48.25) is 2.1 away
+        c.cell = st.points.iter().map(|&p| cell(p)).collect();
+        c.compute_errors(1.0);
+        let e = c.errors.unwrap();
+        assert_eq!(e.compared, 2);
+        assert!((e.linf - 0.02).abs() < 1e-15);
+        let sg = e.singular.unwrap();
+        assert_eq!((sg.compared, sg.stations.clone()), (1, vec![[49.0, 49.0]]));
+        assert!((sg.linf - 0.07).abs() < 1e-15);
+    }
+
+    #[test]
     fn errors_combine_the_points_standard_errors() {
         let n = 4;
         let st = CutStations {
@@ -981,6 +1037,7 @@ mod tests {
             se: vec![Some(0.01), Some(0.02), Some(0.01), None],
             averaged: vec![None; n],
             region: vec![0; n],
+            cell: vec![None; n],
             divergence: None,
             singular: None,
             errors: None,

@@ -69,6 +69,19 @@ impl Session<'_> {
         })
     }
 
+    /// The cell a particle region averages over for its value at `p`: its `sample_cell`
+    /// centred on `p`, clipped to the region (case coordinates; None for a continuum region).
+    fn sample_cell(&self, r: usize, p: [f64; 2]) -> Option<[[f64; 2]; 2]> {
+        let rp = &self.plan.regions[r];
+        let c = rp.info.sample_cell?;
+        let reg = &self.case.regions[r];
+        let ext = [reg.x, reg.y];
+        let half = |i: usize| 0.5 * c[i] / rp.map.length;
+        let lo = [0, 1].map(|i| (p[i] - half(i)).max(ext[i][0]));
+        let hi = [0, 1].map(|i| (p[i] + half(i)).min(ext[i][1]));
+        Some([lo, hi])
+    }
+
     pub(super) fn collect_cuts(&self) -> Result<Vec<CutResult>> {
         let mut out = Vec::new();
         for cp in &self.plan.cuts {
@@ -82,6 +95,7 @@ impl Session<'_> {
                 res.density[k] = p.density;
                 res.averaged[k] = p.averaged;
                 res.region[k] = r;
+                res.cell[k] = self.sample_cell(r, cp.stations.points[k]);
             }
             if let Some(st) = &cp.stencil {
                 let mut nb = Vec::with_capacity(st.owner.len());

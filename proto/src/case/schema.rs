@@ -612,8 +612,10 @@ pub struct Cut {
     /// velocity over ±h (case units) in x and in y.
     #[serde(default)]
     pub divergence_h: Option<f64>,
-    /// A singular point (a lid corner): the cut's points within `radius` of it are compared
-    /// and reported on their own, not in the cut's L∞ and L2.
+    /// A singular point (a lid corner): the cut's values taken within `radius` of it are
+    /// compared and reported on their own, not in the cut's L∞ and L2. A particle region's
+    /// value is taken over its sampling cell, so it counts when the cell reaches within
+    /// `radius`; a continuum value when its station does.
     #[serde(default)]
     pub singular: Option<Singular>,
 }
