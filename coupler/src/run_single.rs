@@ -32,9 +32,17 @@ pub fn run(case: &Case, plan: &Plan, out: &Path, opts: &RunOptions) -> Result<Ru
     let failure_time = unix_now();
     // cleanup whatever happened: dead nodes first, then any file of the run
     let cleaned = proto::cleanup::remove_dead_nodes(&run_id).unwrap_or(0);
+    // iceoryx2's global management segment is left by every run: not worth a word
+    let unexpected = proto::cleanup::leftover_files(&run_id)
+        .iter()
+        .filter(|f| !proto::cleanup::is_global_management(f))
+        .count();
     let removed = proto::cleanup::remove_leftovers(&run_id);
-    if cleaned + removed > 0 && opts.progress {
-        eprintln!("cleaned {cleaned} dead nodes and {removed} leftover files of run {run_id}");
+    if cleaned + unexpected > 0 && opts.progress {
+        eprintln!(
+            "cleaned {cleaned} dead nodes and {unexpected} leftover files of run {run_id} \
+             ({removed} entries removed)"
+        );
     }
     let wall = t0.elapsed().as_secs_f64();
     match result {

@@ -117,6 +117,14 @@ pub fn leftover_files(run_id: &str) -> Vec<PathBuf> {
     out
 }
 
+/// Whether `path` is iceoryx2's global management segment of the run's config (its node
+/// counter): persistent by design, owned by no node, so every run leaves it behind.
+pub fn is_global_management(path: &Path) -> bool {
+    path.file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n.ends_with(".global_mgmt"))
+}
+
 /// Remove whatever [`leftover_files`] finds; returns how many entries were removed.
 pub fn remove_leftovers(run_id: &str) -> usize {
     let files = leftover_files(run_id);

@@ -251,6 +251,25 @@ fn two_runs_at_once_do_not_interfere() {
     }
 }
 
+/// A healthy run's cleanup finds only iceoryx2's global management segment (the config's
+/// node counter, persistent by design) and does not report it as something left behind.
+#[test]
+fn a_healthy_run_reports_nothing_left_behind() {
+    let _guard = serial();
+    let out = out_dir("healthy-cleanup");
+    let o = tests::coupler()
+        .arg("run")
+        .arg(case("ns-ns-couette.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("coupler");
+    assert!(o.status.success(), "{}", show(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("leftover files"), "{err}");
+    assert!(proto::cleanup::leftover_files(&run_id(&out)).is_empty());
+}
+
 /// Spawn a coupler on the fault-solvers of `ns-ns-couette` with `slow:MS` steps (a healthy
 /// run of a few seconds), and wait until its solvers are up.
 fn slow_run(out: &Path, ms: u32) -> (std::process::Child, Vec<(String, u32)>) {
