@@ -92,16 +92,15 @@ pub fn resolve(case: &Case, solvers: &Solvers) -> Result<Option<(Case, Vec<Resol
             steps,
         });
     }
-    // the file with the new keys validates them; the case keeps what the coupler set in memory,
-    // and only the phases' τ comes from the reload
-    let reloaded = Case::load_with(&case.source_path, &sets)?;
-    let mut resolved = case.clone();
-    for ph in resolved.phases.iter_mut() {
-        if let Some(r) = reloaded.phases.iter().find(|r| r.name == ph.name) {
-            ph.tau = r.tau;
+    // the case keeps what the coupler set in memory; only the phases' τ comes from the file
+    // read with the new keys
+    let resolved = case.with_sets(sets, |resolved, reloaded| {
+        for ph in resolved.phases.iter_mut() {
+            if let Some(r) = reloaded.phases.iter().find(|r| r.name == ph.name) {
+                ph.tau = r.tau;
+            }
         }
-    }
-    resolved.overrides = sets;
+    })?;
     Ok(Some((resolved, done)))
 }
 

@@ -140,14 +140,13 @@ pub fn prepare(
             r.name, union.nu
         ));
     }
-    // the file with the new keys validates them; the case keeps what the coupler set in memory
-    // (a probe's phases), and only the regions' `initial` comes from the reload
-    let reloaded = Case::load_with(&case.source_path, &sets)?;
-    let mut warmed = case.clone();
-    for (r, w) in warmed.regions.iter_mut().zip(&reloaded.regions) {
-        r.initial = w.initial.clone();
-    }
-    warmed.overrides = sets;
+    // the case keeps what the coupler set in memory (a probe's phases); only the regions'
+    // `initial` comes from the file read with the new keys
+    let warmed = case.with_sets(sets, |warmed, reloaded| {
+        for (r, w) in warmed.regions.iter_mut().zip(&reloaded.regions) {
+            r.initial = w.initial.clone();
+        }
+    })?;
     Ok(Some(WarmStart {
         case: warmed,
         report: WarmStartReport {

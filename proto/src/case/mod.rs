@@ -69,9 +69,23 @@ impl Case {
         };
         case.source_path = path.to_path_buf();
         case.overrides = overrides.to_vec();
-        case.read_geometry()?;
-        validate::validate(&case)?;
+        case.finish()?;
         Ok(case)
+    }
+
+    /// This case with the keys `sets` (all of its `--set` overrides, old and new): the file is
+    /// read again with them, which validates them, and `take` copies from that reading into a
+    /// copy of this case what the caller asks for; the rest stays as it is in memory.
+    pub fn with_sets(
+        &self,
+        sets: Vec<String>,
+        take: impl FnOnce(&mut Case, &Case),
+    ) -> Result<Case> {
+        let reloaded = Case::load_with(&self.source_path, &sets)?;
+        let mut out = self.clone();
+        take(&mut out, &reloaded);
+        out.overrides = sets;
+        Ok(out)
     }
 
     /// Parse and validate case text; `path` is used for messages and to resolve relative paths.
@@ -81,10 +95,15 @@ impl Case {
             message: format!("{e}").trim_end().to_string(),
         })?;
         case.source_path = path.to_path_buf();
-        case.read_geometry()?;
-        validate::validate(&case)?;
-        output_keys::validate(&case)?;
+        case.finish()?;
         Ok(case)
+    }
+
+    /// What every load does after parsing: the geometry of format 1, then every rule.
+    fn finish(&mut self) -> Result<()> {
+        self.read_geometry()?;
+        validate::validate(self)?;
+        output_keys::validate(self)
     }
 
     /// Read the geometry that case format 1 wrote among the solver keys: an excluded
