@@ -402,7 +402,7 @@ impl CutResult {
                 continue;
             }
             let near = self.near_singular(k);
-            if near {
+            if near && self.st.reference[k].iter().any(Option::is_some) {
                 stations.push(self.st.points[k]);
             }
             for (c, val) in [(0, self.u[k]), (1, self.v[k])] {
@@ -943,11 +943,11 @@ mod tests {
         );
     }
 
-    #[test]
-    fn points_near_a_singular_corner_are_compared_apart() {
-        let n = 5;
+    /// A diagonal cut through `points` (u compared with 0) with a singular point at `corner`.
+    fn diagonal(points: Vec<[f64; 2]>, corner: f64, radius: f64) -> (CutStations, Cut) {
+        let n = points.len();
         let st = CutStations {
-            points: (0..n).map(|k| [k as f64, k as f64]).collect(),
+            points,
             s: (0..n).map(|k| k as f64).collect(),
             reference: vec![[Some(0.0), None]; n],
             excluded: vec![false; n],
@@ -956,15 +956,21 @@ mod tests {
         let cut = Cut {
             name: "diag".into(),
             from: [0.0, 0.0],
-            to: [4.0, 4.0],
+            to: [corner, corner],
             points: n,
             reference: None,
             divergence_h: None,
             singular: Some(Singular {
-                at: [4.0, 4.0],
-                radius: 1.5,
+                at: [corner, corner],
+                radius,
             }),
         };
+        (st, cut)
+    }
+
+    #[test]
+    fn points_near_a_singular_corner_are_compared_apart() {
+        let (st, cut) = diagonal((0..5).map(|k| [k as f64, k as f64]).collect(), 4.0, 1.5);
         let mut c = CutResult::new(&cut, &st);
         c.u = vec![0.01, -0.02, 0.0, 0.3, 0.5];
         c.compute_errors(1.0);
@@ -979,26 +985,7 @@ mod tests {
 
     #[test]
     fn a_value_sampled_over_a_cell_that_reaches_the_singular_radius_is_compared_apart() {
-        let n = 3;
-        let st = CutStations {
-            points: vec![[47.0, 47.0], [48.0, 48.0], [49.0, 49.0]],
-            s: (0..n).map(|k| k as f64).collect(),
-            reference: vec![[Some(0.0), None]; n],
-            excluded: vec![false; n],
-            label: "exact".into(),
-        };
-        let cut = Cut {
-            name: "diag".into(),
-            from: [0.0, 0.0],
-            to: [50.0, 50.0],
-            points: n,
-            reference: None,
-            divergence_h: None,
-            singular: Some(Singular {
-                at: [50.0, 50.0],
-                radius: 1.0,
-            }),
-        };
+        let (st, cut) = diagonal(vec![[47.0, 47.0], [48.0, 48.0], [49.0, 49.0]], 50.0, 1.0);
         let cell = |p: [f64; 2]| Some([[p[0] - 0.8333, p[1] - 0.25], [p[0] + 0.8333, p[1] + 0.25]]);
         let mut c = CutResult::new(&cut, &st);
         c.u = vec![0.01, -0.02, 0.07];

@@ -33,11 +33,12 @@ pub fn run(case: &Case, plan: &Plan, out: &Path, opts: &RunOptions) -> Result<Ru
     // cleanup whatever happened: dead nodes first, then any file of the run
     let cleaned = proto::cleanup::remove_dead_nodes(&run_id).unwrap_or(0);
     // iceoryx2's global management segment is left by every run: not worth a word
-    let unexpected = proto::cleanup::leftover_files(&run_id)
+    let left = proto::cleanup::leftover_files(&run_id);
+    let unexpected = left
         .iter()
         .filter(|f| !proto::cleanup::is_global_management(f))
         .count();
-    let removed = proto::cleanup::remove_leftovers(&run_id);
+    let removed = proto::cleanup::remove_files(&left);
     if cleaned + unexpected > 0 && opts.progress {
         eprintln!(
             "cleaned {cleaned} dead nodes and {unexpected} leftover files of run {run_id} \

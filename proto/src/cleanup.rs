@@ -127,9 +127,14 @@ pub fn is_global_management(path: &Path) -> bool {
 
 /// Remove whatever [`leftover_files`] finds; returns how many entries were removed.
 pub fn remove_leftovers(run_id: &str) -> usize {
-    let files = leftover_files(run_id);
+    remove_files(&leftover_files(run_id))
+}
+
+/// Remove these files or directories (as [`leftover_files`] lists them); returns how many
+/// entries were removed.
+pub fn remove_files(files: &[PathBuf]) -> usize {
     let mut n = 0;
-    for f in &files {
+    for f in files {
         let ok = if f.is_dir() {
             std::fs::remove_dir_all(f).is_ok()
         } else {
