@@ -40,6 +40,10 @@ pub struct RegionReport {
     /// pending flux balance, the mass-flux corrections and the insertion (USHER) counters.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub open_boundaries: Option<serde_json::Value>,
+    /// A particle region's wall seconds per stage of its step (drift, insertion, neighbours,
+    /// pair_forces, finish, models, sampling), from its `<region>-faces.json`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stages: Option<serde_json::Value>,
     #[serde(skip)]
     cells: u64,
 }
@@ -64,6 +68,7 @@ impl RegionReport {
             cell_steps_per_s: 0.0,
             flux_correction: 0.0,
             open_boundaries: None,
+            stages: None,
             cells,
         }
     }
@@ -810,7 +815,10 @@ pub fn attach_open_boundaries(out: &Path, report: &mut RunReport) {
             continue;
         };
         match serde_json::from_str::<serde_json::Value>(&text) {
-            Ok(v) => r.open_boundaries = v.get("open_boundaries").cloned(),
+            Ok(v) => {
+                r.open_boundaries = v.get("open_boundaries").cloned();
+                r.stages = v.get("stages").cloned();
+            }
             Err(e) => eprintln!(
                 "warning: {} is not JSON ({e}); its balance is not in the summary",
                 p.display()

@@ -126,7 +126,15 @@ pub fn weight(h: f64, rc: f64) -> f64 {
 #[inline]
 pub fn weight_pow(h: f64, rc: f64, p: i32) -> f64 {
     if (0.0..rc).contains(&h) {
-        (1.0 - h / rc).powi(p)
+        let x = 1.0 - h / rc;
+        // the products of `powi` (square-and-multiply) for the usual powers, without its call
+        match p {
+            1 => x,
+            2 => x * x,
+            3 => x * (x * x),
+            4 => (x * x) * (x * x),
+            _ => x.powi(p),
+        }
     } else {
         0.0
     }
@@ -333,6 +341,24 @@ mod tests {
             };
             let v = vest_of(p, |h| 0.1 + 2.0 * h - b * h * h);
             assert!((v - 0.1).abs() < 1e-6, "offset {off} width {w}: {v}");
+        }
+    }
+
+    /// The unrolled powers give the bits of `powi` with an exponent known only at run time
+    /// (as the case's `weight_power` is; a constant exponent may be folded differently), so the
+    /// trajectories do not change.
+    #[test]
+    fn weight_pow_matches_powi_bit_for_bit() {
+        for p in 0..7 {
+            for k in 0..1000 {
+                let h = k as f64 * 0.00123;
+                let want = (1.0 - h / 1.3).powi(std::hint::black_box(p));
+                assert_eq!(
+                    weight_pow(h, 1.3, p).to_bits(),
+                    want.to_bits(),
+                    "p {p}, h {h}"
+                );
+            }
         }
     }
 

@@ -1,6 +1,7 @@
 //! Throughput benchmark of a periodic particle box (shared by the DPD and MD solvers).
 
 use crate::force::PairForce;
+use crate::stage_timers::StageTimers;
 use crate::system::System;
 use serde::Serialize;
 use std::time::Instant;
@@ -27,6 +28,8 @@ pub struct BenchResult {
     /// Compiled version of the list build and pair pass that ran (`scalar`, `avx2`, `avx512`
     /// or `neon`; set `TRIPLE_DECKER_SIMD=off` for the portable one).
     pub kernel: &'static str,
+    /// Wall seconds per stage of the timed steps ([`crate::stage_timers::Stage`]).
+    pub stages: serde_json::Map<String, serde_json::Value>,
 }
 
 /// Time `steps` steps of a filled periodic system after `warmup` untimed steps (a random start
@@ -40,6 +43,7 @@ pub fn run_on<F: PairForce>(
     sys.sampling = false;
     sys.run(warmup);
     let b0 = sys.nlist.builds();
+    sys.timers = StageTimers::default();
     let t0 = Instant::now();
     sys.run(steps);
     let wall = t0.elapsed().as_secs_f64();
@@ -59,5 +63,6 @@ pub fn run_on<F: PairForce>(
         pairs_per_particle: sys.nlist.pairs() as f64 / n.max(1) as f64,
         skin: sys.nlist.skin(),
         kernel: sys.nlist.kernel().name(),
+        stages: sys.timers.report(),
     }
 }

@@ -629,6 +629,8 @@ impl<F: PairForce> Solver for CoupledParticles<F> {
             "inserted": self.sys.flux().inserted,
             "deleted": self.sys.flux().deleted,
             "open_boundaries": self.open_boundary_report(),
+            // wall seconds per stage of the step (stage_timers::Stage)
+            "stages": self.sys.timers.report(),
             "faces": faces,
         }))
         .unwrap_or_default();

@@ -12,6 +12,8 @@ use crate::fix::{BoundaryModel, EndOfStep, Near, Setup};
 #[derive(Clone, Debug)]
 pub struct AdaptiveShearForce {
     pub faces: Vec<Option<AdaptiveShear>>,
+    /// The particles near a face, in index order (scratch of `end_of_step`).
+    near: Vec<u32>,
 }
 
 /// A wall whose bins end at another wall moving with a different velocity (the lid of a cavity
@@ -54,7 +56,10 @@ impl BoundaryModel for AdaptiveShearForce {
         faces
             .iter()
             .any(Option::is_some)
-            .then_some(AdaptiveShearForce { faces })
+            .then_some(AdaptiveShearForce {
+                faces,
+                near: Vec::new(),
+            })
     }
 
     fn describe(&self, _faces: &[FaceBoundary]) -> (&'static str, Vec<bool>) {
@@ -85,14 +90,22 @@ impl BoundaryModel for AdaptiveShearForce {
                 sh.end_step(&fb.velocity);
                 continue;
             }
-            let a = fb.face().axis();
+            let (face, a) = (fb.face(), fb.face().axis());
             let hmax = sh.params.layer_offset + 2.0 * sh.params.layer_width;
-            for i in 0..p.len() {
+            // the particles within hmax, found by a branch-free pass over one coordinate, then
+            // accumulated in index order (the order of one loop over all particles)
+            let c = &p.coord(a)[..p.len()];
+            self.near.resize(c.len() + 1, 0);
+            let mut m = 0;
+            for (i, &ci) in c.iter().enumerate() {
+                self.near[m] = i as u32;
+                m += usize::from(face.distance(ctx.bx, ci) < hmax);
+            }
+            for &i in &self.near[..m] {
+                let i = i as usize;
                 let pos = [p.x[i], p.y[i], p.z[i]];
-                let h = fb.face().distance(ctx.bx, pos[a]);
-                if h < hmax {
-                    sh.accumulate_particle(fb.bin_of(pos), h, [p.vx[i], p.vy[i], p.vz[i]]);
-                }
+                let h = face.distance(ctx.bx, pos[a]);
+                sh.accumulate_particle(fb.bin_of(pos), h, [p.vx[i], p.vy[i], p.vz[i]]);
             }
             sh.end_step(&fb.velocity);
         }

@@ -43,6 +43,7 @@ pub mod sampling;
 pub mod simbox;
 pub mod simd;
 mod slab;
+pub mod stage_timers;
 pub mod storage;
 pub mod system;
 pub mod verlet;

@@ -18,6 +18,7 @@ use crate::pressure_force::PressureTable;
 use crate::rng::{pair_step_key, StreamRng};
 use crate::sampling::{Sample, SampleGrid};
 use crate::simbox::SimBox;
+use crate::stage_timers::{Stage, StageTimers};
 use crate::storage::Particles;
 use crate::verlet::{Finish, VerletList, DEFAULT_SKIN};
 
@@ -91,10 +92,28 @@ pub struct System<F: PairForce> {
     forces_ready: bool,
     /// Largest squared displacement since the list was built, measured by the last drift.
     moved2: Option<f64>,
+    /// Wall time per stage of the step.
+    pub timers: StageTimers,
 }
 
 /// `face_slot[axis][0 = lo, 1 = hi]`: index of a face in the region's faces.
 type FaceSlots = [[Option<usize>; 2]; 3];
+
+/// Bounds (lo, hi) per axis strictly inside which every face is farther than `rc`, with a
+/// margin for rounding: the wall models exert no force there (they act for h < r_c).
+fn beyond_faces(faces: &[FaceBoundary], bx: &SimBox, rc: f64) -> [[f64; 2]; 3] {
+    let mut b = [[f64::NEG_INFINITY, f64::INFINITY]; 3];
+    for fb in faces {
+        let (face, a) = (fb.face(), fb.face().axis());
+        let margin = rc + 1e-9 * (rc + bx.len[a]);
+        if face.is_lo() {
+            b[a][0] = b[a][0].max(bx.lo[a] + margin);
+        } else {
+            b[a][1] = b[a][1].min(bx.hi(a) - margin);
+        }
+    }
+    b
+}
 
 /// The faces of a region in slot order, `face_slot[axis][lo, hi]` and the boundary models
 /// they use ([`Model::build_all`]); every non-periodic axis needs a face on both sides.
@@ -222,6 +241,7 @@ impl<F: PairForce> System<F> {
             jumped: Vec::new(),
             forces_ready: false,
             moved2: None,
+            timers: StageTimers::default(),
         })
     }
 
@@ -295,8 +315,10 @@ impl<F: PairForce> System<F> {
             let mut pvs = [a, b, c];
             let extra: &mut [&mut Vec<f64>] = if half { &mut [] } else { &mut pvs };
             let (nlist, bx, p) = (&mut self.nlist, &self.bx, &mut self.p);
-            self.pool
-                .install(|| nlist.update_moved(bx, p, extra, moved2));
+            let pool = &self.pool;
+            self.timers.time(Stage::Neighbours, || {
+                pool.install(|| nlist.update_moved(bx, p, extra, moved2))
+            });
         }
         let (seed, step, dt) = (self.seed, self.force_evals, self.integ.dt);
         self.force_evals += 1;
@@ -311,22 +333,26 @@ impl<F: PairForce> System<F> {
         let has_external = !body.is_none() || !faces.is_empty();
         let what = Finish {
             external: has_external.then_some(&external as &(dyn Fn([f64; 3]) -> [f64; 3] + Sync)),
+            external_zero_inside: body.is_none().then(|| beyond_faces(faces, bx, rc)),
             kick_dt: kick.then_some(dt),
             next_step_key: Some(pair_step_key(seed, step + 1)),
         };
+        let timers = &mut self.timers;
         self.pool.install(|| {
-            if half {
-                let vx = std::mem::take(&mut p.vx);
-                let vy = std::mem::take(&mut p.vy);
-                let vz = std::mem::take(&mut p.vz);
-                nlist.pair_pass(pf, p, [&vx, &vy, &vz], seed, step, dt);
-                p.vx = vx;
-                p.vy = vy;
-                p.vz = vz;
-            } else {
-                nlist.pair_pass(pf, p, [&pv[0], &pv[1], &pv[2]], seed, step, dt);
-            }
-            nlist.finish(p, what);
+            timers.time(Stage::PairForces, || {
+                if half {
+                    let vx = std::mem::take(&mut p.vx);
+                    let vy = std::mem::take(&mut p.vy);
+                    let vz = std::mem::take(&mut p.vz);
+                    nlist.pair_pass(pf, p, [&vx, &vy, &vz], seed, step, dt);
+                    p.vx = vx;
+                    p.vy = vy;
+                    p.vz = vz;
+                } else {
+                    nlist.pair_pass(pf, p, [&pv[0], &pv[1], &pv[2]], seed, step, dt);
+                }
+            });
+            timers.time(Stage::Finish, || nlist.finish(p, what));
         });
         self.forces_ready = true;
     }
@@ -380,9 +406,14 @@ impl<F: PairForce> System<F> {
             };
             let pv = if half { None } else { Some(&mut self.pv) };
             let (p, exited, bufs) = (&mut self.p, &mut self.exited, &mut self.exit_buffers);
-            self.moved2 = self.pool.install(|| drift(&ctx, p, pv, exited, bufs));
+            let pool = &self.pool;
+            self.moved2 = self.timers.time(Stage::Drift, || {
+                pool.install(|| drift(&ctx, p, pv, exited, bufs))
+            });
         }
+        let t = std::time::Instant::now();
         self.pre_force();
+        self.timers.add(Stage::Insertion, t.elapsed());
         // the pair forces at t + dt, then v(t + dt) = v + dt/2 (f(t) + f(t + dt))
         self.compute_forces(true);
         self.after_step();
@@ -419,12 +450,29 @@ impl<F: PairForce> System<F> {
             faces: &self.faces,
             p: &self.p,
         };
-        for m in self.models.iter_mut() {
-            m.end_of_step(&ctx);
-        }
-        if self.sampling {
-            self.grid.accumulate(&self.p);
-        }
+        // the two read the particles only and write their own state: they run side by side
+        let (models, grid, p) = (&mut self.models, &mut self.grid, &self.p);
+        let sampling = self.sampling;
+        let (tm, ts) = self.pool.install(|| {
+            rayon::join(
+                || {
+                    let t = std::time::Instant::now();
+                    for m in models.iter_mut() {
+                        m.end_of_step(&ctx);
+                    }
+                    t.elapsed()
+                },
+                || {
+                    let t = std::time::Instant::now();
+                    if sampling {
+                        grid.accumulate(p);
+                    }
+                    t.elapsed()
+                },
+            )
+        });
+        self.timers.add(Stage::Models, tm);
+        self.timers.add(Stage::Sampling, ts);
     }
 
     /// Virial pressure P = n k_B T + sum(r.F)/(3V) at the last force evaluation.
@@ -562,5 +610,42 @@ impl<F: PairForce> System<F> {
         let extra =
             8 * self.pv.iter().map(|v| v.capacity()).sum::<usize>() + self.nlist.heap_bytes();
         self.p.bytes_per_particle() + extra as f64 / n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The finish sweep does not call the external force strictly inside `beyond_faces`: every
+    /// point there is farther than r_c from every face, so the force there is exactly zero; the
+    /// bounds sit at r_c from each face, up to the rounding margin.
+    #[test]
+    fn no_wall_force_strictly_inside_the_skipped_bounds() {
+        let bx = SimBox::new([6.0, 8.0, 4.0], [false, false, true]);
+        let faces = [Face::XLo, Face::XHi, Face::YLo, Face::YHi]
+            .map(|f| FaceSpec::wall(f, [0.3, 0.0, 0.0]))
+            .to_vec();
+        let rc = 1.0;
+        let (fb, _, models) = layout(&bx, faces, rc, 1).expect("layout");
+        let b = beyond_faces(&fb, &bx, rc);
+        for a in 0..2 {
+            assert!((b[a][0] - (bx.lo[a] + rc)).abs() < 1e-6, "{b:?}");
+            assert!((b[a][1] - (bx.hi(a) - rc)).abs() < 1e-6, "{b:?}");
+        }
+        assert_eq!(b[2], [f64::NEG_INFINITY, f64::INFINITY]);
+        let mut inside = 0;
+        for i in 0..=60 {
+            for j in 0..=80 {
+                let pos = [i as f64 * 0.1, j as f64 * 0.1, 1.0];
+                if (0..3).all(|a| pos[a] > b[a][0] && pos[a] < b[a][1]) {
+                    let mut f = [0.0; 3];
+                    external_force(&models, &fb, &bx, rc, pos, &mut f);
+                    assert_eq!(f.map(f64::to_bits), [0.0f64.to_bits(); 3], "{pos:?}");
+                    inside += 1;
+                }
+            }
+        }
+        assert!(inside > 1000, "{inside}");
     }
 }

@@ -100,6 +100,9 @@ pub struct VerletList {
 pub struct Finish<'a> {
     /// Force on a particle at a position, added to its pair force (walls, body force).
     pub external: Option<&'a (dyn Fn([f64; 3]) -> [f64; 3] + Sync)>,
+    /// Bounds (lo, hi) per axis strictly inside which `external` is zero: it is not called for
+    /// a particle there.
+    pub external_zero_inside: Option<[[f64; 2]; 3]>,
     /// Apply v ← v + dt/2 f with this dt (the Groot–Warren second half kick).
     pub kick_dt: Option<f64>,
     /// Key the per-particle pair noise of the next evaluation with this per-evaluation key
@@ -666,9 +669,18 @@ impl VerletList {
                     }
                 }
                 if let Some(ext) = what.external {
+                    let inside = |pos: [f64; 3]| match what.external_zero_inside {
+                        Some(b) => (0..3).all(|a| pos[a] > b[a][0] && pos[a] < b[a][1]),
+                        None => false,
+                    };
                     for k in 0..fx.len() {
                         let i = lo + k;
-                        let e = ext([x[i], y[i], z[i]]);
+                        let pos = [x[i], y[i], z[i]];
+                        if inside(pos) {
+                            // the force there is +0 and the sum is never −0: adding it is no-op
+                            continue;
+                        }
+                        let e = ext(pos);
                         fx[k] += e[0];
                         fy[k] += e[1];
                         fz[k] += e[2];

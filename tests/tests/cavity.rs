@@ -191,6 +191,32 @@ fn assert_cavity(s: &serde_json::Value, limits: &Limits) {
             "{region}: N changed: {ob}"
         );
         assert_eq!(n("flux_corrections"), iterations, "{region}: {ob}");
+        // the wall time per stage of the step: every stage, the pair forces the largest, and
+        // their sum within the solver's wall time (models and sampling run side by side, so
+        // the sum may pass the step's time by at most the smaller of the two)
+        let st = &s["regions"][region]["stages"];
+        let sec = |k: &str| st[k].as_f64().unwrap_or_else(|| panic!("{k} in {st}"));
+        let names = [
+            "drift",
+            "insertion",
+            "neighbours",
+            "pair_forces",
+            "finish",
+            "models",
+            "sampling",
+        ];
+        let total: f64 = names.iter().map(|k| sec(k)).sum();
+        let wall = s["regions"][region]["wall_s"].as_f64().expect("wall_s");
+        println!("{region} stages: {st} (sum {total:.2} s, wall {wall:.2} s)");
+        assert!(
+            names.iter().all(|k| sec(k) <= sec("pair_forces")),
+            "{region}: {st}"
+        );
+        assert!(
+            total <= wall + sec("models").min(sec("sampling")) + 0.5,
+            "{region}: {st}, wall {wall}"
+        );
+        assert!(total > 0.5 * wall, "{region}: {st}, wall {wall}");
     }
     let p = &s["regions"]["md"]["open_boundaries"]["placement"];
     let (attempts, failures) = (

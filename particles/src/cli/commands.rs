@@ -172,6 +172,12 @@ fn bench_cmd<C: SolverCli>(a: BenchArgs<C>) -> Result<(), CliError> {
         r.bytes_per_particle,
         r.temperature
     );
+    let stages: Vec<String> = r
+        .stages
+        .iter()
+        .map(|(k, v)| format!("{k} {:.3}", v.as_f64().unwrap_or(0.0)))
+        .collect();
+    println!("  wall s per stage: {}", stages.join(", "));
     Ok(())
 }
 
