@@ -443,7 +443,7 @@ impl<F: PairForce> System<F> {
         self.jumped = jumped;
     }
 
-    /// The models' `end_of_step` hooks, then the sampling grid.
+    /// The models' `end_of_step` hooks and the sampling grid, side by side.
     fn after_step(&mut self) {
         let ctx = EndOfStep {
             bx: &self.bx,
