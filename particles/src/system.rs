@@ -374,9 +374,11 @@ impl<F: PairForce> System<F> {
     pub fn run(&mut self, n: usize) {
         let pool = std::sync::Arc::clone(&self.pool);
         pool.install(|| {
-            for _ in 0..n {
-                self.step_once();
-            }
+            crate::hot_pool::hot(|| {
+                for _ in 0..n {
+                    self.step_once();
+                }
+            })
         });
     }
 
