@@ -7,8 +7,17 @@
 use rayon::Yield;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+/// Sets the flag when dropped: on return and on unwinding alike.
+struct SetOnDrop<'a>(&'a AtomicBool);
+
+impl Drop for SetOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Release);
+    }
+}
+
 /// Run `f` on the current worker of the current pool with the pool's other workers kept
-/// awake until it returns.
+/// awake until it returns or panics (the panic then propagates).
 pub fn hot<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     let others = rayon::current_num_threads().saturating_sub(1);
     if others == 0 {
@@ -25,9 +34,9 @@ pub fn hot<R: Send>(f: impl FnOnce() -> R + Send) -> R {
                 }
             });
         }
-        let r = f();
-        done.store(true, Ordering::Release);
-        r
+        // the waiting workers stop when `f` returns or unwinds, so a panic is not a hang
+        let _stop = SetOnDrop(&done);
+        f()
     })
 }
 
@@ -60,5 +69,26 @@ mod tests {
             });
             assert!(sums.iter().all(|&s| s == serial), "{threads} threads");
         }
+    }
+
+    /// A panic inside `hot` reaches the caller instead of leaving the other workers waiting.
+    #[test]
+    fn a_panic_inside_propagates() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .expect("a thread pool");
+        let r = pool.install(|| {
+            std::panic::catch_unwind(|| {
+                hot(|| {
+                    let s: u64 = (0..10_000u64).into_par_iter().sum();
+                    if s > 0 {
+                        panic!("inside hot");
+                    }
+                    s
+                })
+            })
+        });
+        assert!(r.is_err());
     }
 }
