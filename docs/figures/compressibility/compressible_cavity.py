@@ -835,18 +835,25 @@ def plot(work, png, n=64):
     fig.savefig(png, dpi=110)
 
 
-def figures(work):
+def logged(path, body):
+    """Run body(say): every line it says is printed and then written to `path`."""
     lines = []
 
     def say(s):
         print(s, flush=True)
         lines.append(s)
-    validation(work, say)
-    rows = prediction_rows(work)
-    prediction_table(rows, say)
-    write_csv(rows, os.path.join(HERE, 'compressible.csv'))
-    plot(work, os.path.join(HERE, 'compressible.png'))
-    open(os.path.join(work, 'summary.md'), 'w').write('\n'.join(lines) + '\n')
+    body(say)
+    open(path, 'w').write('\n'.join(lines) + '\n')
+
+
+def figures(work):
+    def body(say):
+        validation(work, say)
+        rows = prediction_rows(work)
+        prediction_table(rows, say)
+        write_csv(rows, os.path.join(HERE, 'compressible.csv'))
+        plot(work, os.path.join(HERE, 'compressible.png'))
+    logged(os.path.join(work, 'summary.md'), body)
 
 
 if __name__ == '__main__' and len(sys.argv) > 1 and sys.argv[1] in ('figures', 'all'):
@@ -1051,16 +1058,12 @@ def constitutive_plot(work, rows, png):
 
 
 def constitutive(work):
-    lines = []
-
-    def say(s):
-        print(s, flush=True)
-        lines.append(s)
-    rows = constitutive_outputs(work, say)
-    if rows:
-        write_csv(rows, os.path.join(HERE, 'constitutive.csv'))
-        constitutive_plot(work, rows, os.path.join(HERE, 'constitutive.png'))
-    open(os.path.join(work, 'constitutive.md'), 'w').write('\n'.join(lines) + '\n')
+    def body(say):
+        rows = constitutive_outputs(work, say)
+        if rows:
+            write_csv(rows, os.path.join(HERE, 'constitutive.csv'))
+            constitutive_plot(work, rows, os.path.join(HERE, 'constitutive.png'))
+    logged(os.path.join(work, 'constitutive.md'), body)
 
 
 if __name__ == '__main__' and len(sys.argv) > 1 and sys.argv[1] in ('constitutive',
