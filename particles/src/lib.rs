@@ -28,7 +28,7 @@ pub mod fix_registry;
 pub mod fluid_region;
 pub mod force;
 pub mod health;
-mod hot_pool;
+pub mod hot_pool;
 pub mod initial_flow;
 pub mod insertion;
 pub mod integrator;
